@@ -1,0 +1,35 @@
+# grain: grain (micro-relief) generation on die surface meshes by 3D image quilting.
+cmake_minimum_required(VERSION 3.22)
+project(grain VERSION 0.1.0 LANGUAGES C CXX)
+
+option(GRAIN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(GRAIN_BUILD_BENCH "Build the Google Benchmark benchmarks" ON)
+option(GRAIN_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+set(GRAIN_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(CompilerOptions)
+include(Dependencies)
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(tools)
+
+if(GRAIN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRAIN_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(GRAIN_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,0 +1,10 @@
+# Google Benchmark benchmarks (BM_<Unit>_<Operation>), mirroring the source tree. Run by scripts/bench.sh.
+function(grain_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} grain_options benchmark::benchmark benchmark::benchmark_main)
+endfunction()
+# --- mesh io (begin)
+# --- mesh io (end)
+# --- height-map io (begin)
+# --- height-map io (end)

@@ -1,0 +1,17 @@
+# Warnings, floating-point determinism and sanitizers for every grain target (through grain_options).
+add_library(grain_options INTERFACE)
+target_compile_options(grain_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
+  # No fused multiply-add contraction: the same source gives the same bits on every machine and at any -O level.
+  -ffp-contract=off)
+
+# Debug invariant checks (GRAIN_ASSERT) stay on in the tests of every build type.
+if(GRAIN_BUILD_TESTS)
+  target_compile_definitions(grain_options INTERFACE GRAIN_ENABLE_ASSERTS=1)
+endif()
+
+if(GRAIN_SANITIZE)
+  target_compile_options(grain_options INTERFACE -fsanitize=${GRAIN_SANITIZE} -fno-omit-frame-pointer
+    -fno-sanitize-recover=all)
+  target_link_options(grain_options INTERFACE -fsanitize=${GRAIN_SANITIZE})
+endif()

@@ -1,0 +1,27 @@
+# Every third-party dependency is looked up here, and every one is a Debian package (scripts/setup.sh installs them).
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(OpenEXR 3 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# OpenMesh (Debian's libopenmesh-dev) ships no CMake package; its headers and libraries are found directly.
+find_path(OPENMESH_INCLUDE_DIR OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh REQUIRED)
+find_library(OPENMESH_CORE_LIBRARY NAMES OpenMeshCore REQUIRED)
+add_library(grain_openmesh INTERFACE)
+target_include_directories(grain_openmesh SYSTEM INTERFACE ${OPENMESH_INCLUDE_DIR})
+target_link_libraries(grain_openmesh INTERFACE ${OPENMESH_CORE_LIBRARY})
+target_compile_definitions(grain_openmesh INTERFACE _USE_MATH_DEFINES)
+
+if(GRAIN_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(GRAIN_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,8 @@
+# grain::core: the papers' algorithms on in-memory data; no files.
+add_library(grain_core
+  src/status.cpp
+  src/geometry.cpp
+)
+add_library(grain::core ALIAS grain_core)
+target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grain_core PRIVATE grain_options)

@@ -1,0 +1,83 @@
+// Pull-based mesh readers: STL (binary and ASCII), PLY (ascii, binary LE/BE) and OBJ, a chunk of triangles per call.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "grain/core/geometry.hpp"
+#include "grain/core/status.hpp"
+
+namespace grain::io {
+
+enum class MeshFormat { StlBinary, StlAscii, PlyAscii, PlyBinaryLittleEndian, PlyBinaryBigEndian, Obj };
+
+/// "stl-binary", "stl-ascii", "ply-ascii", "ply-binary-le", "ply-binary-be", "obj".
+std::string_view mesh_format_name(MeshFormat format);
+
+/// Length unit of the input file; coordinates are scaled to mm on read.
+enum class LengthUnit { Millimetre, Inch, Metre };
+
+/// Parses "mm", "in" or "m".
+std::optional<LengthUnit> parse_length_unit(std::string_view text);
+/// Millimetres per unit: 1, 25.4, 1000.
+double millimetres_per(LengthUnit unit);
+
+struct MeshReadOptions {
+  LengthUnit unit = LengthUnit::Millimetre;
+  /// false: a non-finite coordinate is an error; true: its triangle is dropped and counted.
+  bool drop_nonfinite = false;
+};
+
+/// Counts a reader gathers while it reads; complete once read() has returned 0.
+struct MeshReadStats {
+  std::uint64_t triangles = 0;             ///< triangles handed out
+  std::uint64_t nonfinite_dropped = 0;     ///< triangles dropped for NaN/Inf (drop_nonfinite only)
+  std::uint64_t polygons_triangulated = 0; ///< faces with more than 3 corners, fan-triangulated
+  std::uint64_t vertices = 0;              ///< vertex records in an indexed file (PLY, OBJ); 0 for STL
+};
+
+/// A streaming reader. Not thread-safe; one reader per thread.
+/// Memory: STL readers use a fixed buffer; PLY and OBJ keep the vertex positions (12 B each) and a fixed buffer.
+class MeshReader {
+ public:
+  virtual ~MeshReader() = default;
+
+  /// Fills the front of `out` with the next triangles (positions in mm) and returns how many were written:
+  /// at least 1 while triangles remain, 0 at the end of the input. An error is sticky: later calls return it again.
+  virtual Result<std::size_t> read(std::span<Triangle> out) = 0;
+
+  /// Triangles the file declares, where the format says so before the data (binary STL); nullopt otherwise.
+  virtual std::optional<std::uint64_t> declared_triangles() const = 0;
+
+  MeshFormat format() const { return format_; }
+  const MeshReadStats& stats() const { return stats_; }
+  /// The name used in messages (the path, or the name given for an in-memory buffer).
+  const std::string& source_name() const { return source_name_; }
+
+ protected:
+  MeshReader(MeshFormat format, std::string source_name) : format_(format), source_name_(std::move(source_name)) {}
+  MeshReadStats stats_;
+
+ private:
+  MeshFormat format_;
+  std::string source_name_;
+};
+
+/// Opens a mesh file, choosing the format from its bytes: "ply" magic for PLY; for STL the size invariant
+/// 84 + 50·n == file size selects binary (never a leading "solid"); else ASCII STL for .stl files and for files
+/// that begin with "solid"; OBJ for .obj files. Errors: unreadable path, directory, unknown format, malformed header.
+Result<std::unique_ptr<MeshReader>> open_mesh_reader(const std::filesystem::path& path,
+                                                     const MeshReadOptions& options = {});
+
+/// The same over bytes in memory (tests, fuzzing); `name` is used in messages and its extension guides detection.
+/// The bytes must outlive the reader.
+Result<std::unique_ptr<MeshReader>> open_mesh_reader(std::span<const std::byte> bytes, std::string name,
+                                                     const MeshReadOptions& options = {});
+
+}  // namespace grain::io

@@ -1,0 +1,16 @@
+# The GoogleTest suite: tests/ mirrors the source tree; tests/support holds named meshes and checkers.
+# grain_add_test(NAME SOURCES... [LIBS ...]) builds one test executable and registers its tests with CTest.
+function(grain_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE grain_test_support ${ARG_LIBS} grain_options GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# Real meshes and textures made by other people, read in place; tests that use them skip when the folder is absent.
+get_filename_component(GRAIN_SHARED_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
+
+add_subdirectory(support)
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(tools)

@@ -1,0 +1,6 @@
+# The grain command: one file per subcommand, thin over the libraries.
+add_executable(grain
+  main.cpp
+  exit_codes.cpp
+)
+target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

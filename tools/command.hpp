@@ -1,0 +1,30 @@
+// How subcommands plug into the grain command: each registers its options and the action to run when chosen.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+#include "grain/core/status.hpp"
+
+namespace grain::tools {
+
+/// The chosen subcommand's work; returns the process exit code.
+using Action = std::function<int()>;
+
+/// Exit codes of the grain command (documented in README.md).
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,       ///< internal error, cancelled
+  kExitUsage = 2,         ///< bad command line (CLI11's own code as well)
+  kExitBadInput = 3,      ///< malformed or unsupported input file
+  kExitIo = 4,            ///< cannot read or write a file, disk full
+  kExitTooLarge = 5,      ///< a size beyond a format's or the budget's limit
+};
+
+/// Exit code for an error's code.
+int exit_code_for(const Error& error);
+/// Prints "grain: MESSAGE" on stderr and returns exit_code_for(error).
+int report_error(const Error& error);
+
+}  // namespace grain::tools

@@ -1,0 +1,31 @@
+// Entry point of the grain command: parses the subcommand, runs it, maps failures to exit codes.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+
+#include "command.hpp"
+
+int main(int argc, char** argv) {
+  using namespace grain::tools;
+  CLI::App app{"grain: puts grain (leather-like micro-relief) onto die surface meshes by 3D image quilting"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "grain 0.1.0");
+  Action action;
+  // --- subcommands (begin)
+  // --- subcommands (end)
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return action ? action() : kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "grain: internal error: %s\n", e.what());
+    return kExitFailure;
+  } catch (...) {
+    std::fprintf(stderr, "grain: internal error: unknown exception\n");
+    return kExitFailure;
+  }
+}
