@@ -15,3 +15,9 @@ if(GRAIN_SANITIZE)
     -fno-sanitize-recover=all)
   target_link_options(grain_options INTERFACE -fsanitize=${GRAIN_SANITIZE})
 endif()
+
+# Fuzz builds instrument every library for coverage; the fuzz targets add the libFuzzer main.
+if(GRAIN_BUILD_FUZZ)
+  target_compile_options(grain_options INTERFACE -fsanitize=fuzzer-no-link)
+  target_link_options(grain_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for SECONDS (default 20), seeded with the
+# malformed corpus the tests write, small generated parts and ../shared/data when present: scripts/fuzz.sh [SECONDS]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+seconds=${1:-20}
+build=$root/build/fuzz
+CC=clang CXX=clang++ "$root/scripts/build.sh" "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DGRAIN_BUILD_FUZZ=ON -DGRAIN_BUILD_TESTS=OFF -DGRAIN_BUILD_BENCH=OFF -DGRAIN_SANITIZE=address,undefined
+
+corpus=$build/corpus
+rm -rf "$corpus"
+mkdir -p "$corpus"
+# The test suite can write its malformed inputs as seeds (GRAIN_WRITE_CORPUS); use them when the Release tests exist.
+if [ -x "$root/build/release/tests/io/grain_io_tests" ]; then
+  GRAIN_WRITE_CORPUS="$corpus" "$root/build/release/tests/io/grain_io_tests" --gtest_filter='*Corpus*' >/dev/null || true
+fi
+shared=$root/../shared/data
+for target in stl ply obj image; do
+  mkdir -p "$corpus/$target"
+done
+if [ -d "$shared" ]; then
+  find "$shared/meshes" -name '*.stl' -size -300k -exec cp {} "$corpus/stl/" \; 2>/dev/null || true
+  find "$shared/meshes" -name '*.obj' -size -300k -exec cp {} "$corpus/obj/" \; 2>/dev/null || true
+  find "$shared/textures" -type f -size -300k -exec cp {} "$corpus/image/" \; 2>/dev/null || true
+fi
+
+status=0
+for target in stl ply obj image; do
+  exe=$build/tests/fuzz/${target}_reader_fuzz
+  echo "fuzz: $target for ${seconds}s"
+  mkdir -p "$build/artifacts/$target"
+  if ! "$exe" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=0 \
+      -artifact_prefix="$build/artifacts/$target/" "$corpus/$target" >"$build/$target.log" 2>&1; then
+    echo "fuzz: $target found a failure; see $build/$target.log and $build/artifacts/$target/"
+    tail -n 40 "$build/$target.log"
+    status=1
+  else
+    grep -E "^#[0-9]+.*DONE" "$build/$target.log" | tail -n 1 || true
+  fi
+done
+exit $status
