@@ -2,7 +2,10 @@
 add_library(grain_core
   src/status.cpp
   src/geometry.cpp
+  src/height_map.cpp
+  src/procedural_grain.cpp
 )
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grain_core PRIVATE grain_options)
+target_link_libraries(grain_core PRIVATE TBB::tbb)  # procedural grains: parallel rows

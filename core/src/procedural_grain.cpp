@@ -1,0 +1,295 @@
+// Procedural grains from periodic hash-based noise: gradient noise, value noise and cellular (Worley) noise whose
+// lattices repeat with the image, so the result tiles; every pixel is a pure function of (x, y, seed).
+#include "grain/core/procedural_grain.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+namespace grain {
+
+std::string_view procedural_grain_kind_name(ProceduralGrainKind kind) {
+  switch (kind) {
+    case ProceduralGrainKind::Leather: return "leather";
+    case ProceduralGrainKind::Cells: return "cells";
+  }
+  return "unknown";
+}
+
+std::optional<ProceduralGrainKind> parse_procedural_grain_kind(std::string_view name) {
+  if (name == "leather") return ProceduralGrainKind::Leather;
+  if (name == "cells") return ProceduralGrainKind::Cells;
+  return std::nullopt;
+}
+
+namespace {
+
+// --- integer hashing -----------------------------------------------------------------------------------------------
+
+// SplitMix64's finaliser: a bijective 64-bit mix with full avalanche.
+std::uint64_t mix64(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// Hash of a lattice point (i, j) of noise layer `key` (the key already mixes in the seed).
+std::uint64_t hash_point(std::uint64_t key, std::int64_t i, std::int64_t j) {
+  std::uint64_t h = mix64(key ^ (static_cast<std::uint64_t>(i) * 0x9e3779b97f4a7c15ULL));
+  return mix64(h ^ (static_cast<std::uint64_t>(j) * 0xc2b2ae3d27d4eb4fULL));
+}
+
+// Uniform in [0, 1) from the top 53 bits.
+double unit_interval(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+
+std::int64_t wrap_index(std::int64_t i, std::int64_t period) { return ((i % period) + period) % period; }
+
+double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
+double smoothstep01(double v) {
+  v = clamp01(v);
+  return v * v * (3.0 - 2.0 * v);
+}
+double quintic(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+
+// --- periodic noises (lattice coordinates; periods are integer lattice counts) ---------------------------------------
+
+// Perlin-style gradient noise in about [-1, 1]; f(s + ps, t) = f(s, t + pt) = f(s, t).
+double gradient_noise(double s, double t, std::int64_t ps, std::int64_t pt, std::uint64_t key) {
+  static constexpr double kDiag = 0.70710678118654752;
+  static constexpr std::array<double, 8> kGx = {1.0, -1.0, 0.0, 0.0, kDiag, -kDiag, kDiag, -kDiag};
+  static constexpr std::array<double, 8> kGy = {0.0, 0.0, 1.0, -1.0, kDiag, kDiag, -kDiag, -kDiag};
+  const double fs = std::floor(s);
+  const double ft = std::floor(t);
+  const auto i = static_cast<std::int64_t>(fs);
+  const auto j = static_cast<std::int64_t>(ft);
+  const double u = s - fs;
+  const double v = t - ft;
+  const auto corner = [&](std::int64_t di, std::int64_t dj) {
+    const std::uint64_t g = hash_point(key, wrap_index(i + di, ps), wrap_index(j + dj, pt)) & 7U;
+    return kGx[g] * (u - static_cast<double>(di)) + kGy[g] * (v - static_cast<double>(dj));
+  };
+  const double a = quintic(u);
+  const double b = quintic(v);
+  const double n0 = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * a;
+  const double n1 = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * a;
+  return (n0 + (n1 - n0) * b) * 1.41421356237309505;
+}
+
+// Smooth value noise in [0, 1], periodic like gradient_noise.
+double value_noise(double s, double t, std::int64_t ps, std::int64_t pt, std::uint64_t key) {
+  const double fs = std::floor(s);
+  const double ft = std::floor(t);
+  const auto i = static_cast<std::int64_t>(fs);
+  const auto j = static_cast<std::int64_t>(ft);
+  const auto corner = [&](std::int64_t di, std::int64_t dj) {
+    return unit_interval(hash_point(key, wrap_index(i + di, ps), wrap_index(j + dj, pt)));
+  };
+  const double a = quintic(s - fs);
+  const double b = quintic(t - ft);
+  const double n0 = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * a;
+  const double n1 = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * a;
+  return n0 + (n1 - n0) * b;
+}
+
+// Distances (in cell units) to the nearest and second-nearest feature points, and the nearest cell's hash.
+struct Cellular {
+  double f1;
+  double f2;
+  std::uint64_t id;
+};
+
+// The 5x5 neighbourhood ordered by distance from the centre cell, so that the box-distance test below prunes most
+// of the outer ring after the inner cells have been seen.
+constexpr std::array<std::array<int, 2>, 25> kCellOrder = {{
+    {0, 0},  {1, 0},   {-1, 0}, {0, 1},  {0, -1}, {1, 1},   {-1, 1}, {1, -1}, {-1, -1}, {2, 0},  {-2, 0}, {0, 2},  {0, -2},
+    {2, 1},  {2, -1},  {-2, 1}, {-2, -1}, {1, 2}, {-1, 2},  {1, -2}, {-1, -2}, {2, 2},  {-2, 2}, {2, -2}, {-2, -2},
+}};
+
+// Worley noise with one feature point per cell, jittered within the middle 80 % of the cell (more even cell sizes
+// than full jitter, like real grain); the lattice repeats every (ps, pt) cells.
+Cellular cellular_noise(double s, double t, std::int64_t ps, std::int64_t pt, std::uint64_t key) {
+  const double fs = std::floor(s);
+  const double ft = std::floor(t);
+  const auto i = static_cast<std::int64_t>(fs);
+  const auto j = static_cast<std::int64_t>(ft);
+  const double u = s - fs;  // position inside the centre cell
+  const double v = t - ft;
+  double d1 = 1e30;
+  double d2 = 1e30;
+  std::uint64_t id = 0;
+  for (const auto& offset : kCellOrder) {
+    const double ox = static_cast<double>(offset[0]);
+    const double oy = static_cast<double>(offset[1]);
+    // Squared distance from the point to the neighbour cell's box [ox, ox+1] x [oy, oy+1]: no feature point in it
+    // can be closer, so the cell is skipped when it cannot improve d2.
+    const double bx = std::max({ox - u, 0.0, u - (ox + 1.0)});
+    const double by = std::max({oy - v, 0.0, v - (oy + 1.0)});
+    if (bx * bx + by * by >= d2) continue;
+    const std::uint64_t h = hash_point(key, wrap_index(i + offset[0], ps), wrap_index(j + offset[1], pt));
+    const double px = ox + 0.1 + 0.8 * unit_interval(h);
+    const double py = oy + 0.1 + 0.8 * unit_interval(mix64(h));
+    const double d = (px - u) * (px - u) + (py - v) * (py - v);
+    if (d < d1) {
+      d2 = d1;
+      d1 = d;
+      id = h;
+    } else if (d < d2) {
+      d2 = d;
+    }
+  }
+  return {std::sqrt(d1), std::sqrt(d2), id};
+}
+
+// --- the grains --------------------------------------------------------------------------------------------------
+
+// Lattice counts across the image for every layer, derived once from the physical sizes (mm) and the image extent.
+struct GrainLayout {
+  std::int64_t cells = 1;       // pebbles across the image
+  std::int64_t sub_cells = 1;   // finer secondary cells
+  std::int64_t warp = 1;        // domain-warp lattice
+  std::int64_t fine = 1;        // fine noise lattice
+  // Two wrinkle layers, each along an integer direction (a, b) so that the rotated lattice still tiles.
+  struct Wrinkle {
+    std::int64_t a = 1;
+    std::int64_t b = 0;
+    std::int64_t across = 1;  // lattice count across the wrinkles (short wavelength)
+    std::int64_t along = 1;   // lattice count along them (long wavelength)
+  };
+  std::array<Wrinkle, 2> wrinkles;
+  std::uint64_t seed_key = 0;
+};
+
+std::int64_t lattice_count(double extent_mm, double wavelength_mm, std::int64_t max_count) {
+  const double n = std::round(extent_mm / wavelength_mm);
+  return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min(n, 1e9)), 1, std::max<std::int64_t>(1, max_count));
+}
+
+GrainLayout make_layout(const ProceduralGrainOptions& o) {
+  GrainLayout layout;
+  layout.seed_key = mix64(o.seed ^ 0x6a09e667f3bcc909ULL);
+  const double extent_mm = static_cast<double>(o.size_px) * o.pixel_pitch_mm;
+  const std::int64_t max_cells = o.size_px / 3;  // keep cells at least 3 px wide
+  const double cell = o.cell_size_mm;
+  layout.cells = lattice_count(extent_mm, cell, max_cells);
+  layout.sub_cells = lattice_count(extent_mm, cell / 2.6, max_cells);
+  layout.warp = lattice_count(extent_mm, cell * 2.5, max_cells);
+  layout.fine = lattice_count(extent_mm, std::max(cell * 0.22, 2.0 * o.pixel_pitch_mm), o.size_px / 2);
+  // Directions of small integer vectors (every angle class of leather creases); both layers differ.
+  static constexpr std::array<std::array<std::int64_t, 2>, 8> kDirections = {
+      {{1, 0}, {0, 1}, {1, 1}, {1, -1}, {2, 1}, {1, 2}, {2, -1}, {1, -2}}};
+  const std::uint64_t pick = mix64(layout.seed_key ^ 0x3c6ef372fe94f82bULL);
+  const std::size_t first = pick % kDirections.size();
+  const std::size_t second = (first + 1 + (pick >> 8) % (kDirections.size() - 1)) % kDirections.size();
+  const std::array<std::size_t, 2> chosen = {first, second};
+  for (std::size_t k = 0; k < 2; ++k) {
+    GrainLayout::Wrinkle& w = layout.wrinkles[k];
+    w.a = kDirections[chosen[k]][0];
+    w.b = kDirections[chosen[k]][1];
+    const double length = std::sqrt(static_cast<double>(w.a * w.a + w.b * w.b));
+    const double across_mm = cell * (k == 0 ? 1.7 : 1.1);
+    const double along_mm = cell * (k == 0 ? 7.0 : 4.5);
+    w.across = lattice_count(extent_mm / length, across_mm, max_cells);
+    w.along = lattice_count(extent_mm / length, along_mm, max_cells);
+  }
+  return layout;
+}
+
+// Keys of the noise layers (each an independent stream of the same seed).
+std::uint64_t layer_key(const GrainLayout& layout, std::uint64_t layer) {
+  return mix64(layout.seed_key + layer * 0xbb67ae8584caa73bULL);
+}
+
+// A crease profile from the Worley "edge distance" f2 - f1 (0 on a cell boundary): 0 in the groove, rising with
+// rounded shoulders to 1 on the cell's plateau at `width` (cell units).
+double shoulder(double edge, double width) {
+  const double s = clamp01(edge / width);
+  return 1.0 - (1.0 - s) * (1.0 - s);
+}
+
+// Ridged directional noise: close to 1 on narrow lines where the noise crosses zero (the wrinkles), 0 elsewhere.
+double wrinkle(const GrainLayout& layout, std::size_t k, double x, double y) {
+  const GrainLayout::Wrinkle& w = layout.wrinkles[k];
+  const double s = (static_cast<double>(w.a) * x + static_cast<double>(w.b) * y) * static_cast<double>(w.across);
+  const double t = (static_cast<double>(-w.b) * x + static_cast<double>(w.a) * y) * static_cast<double>(w.along);
+  const double n = gradient_noise(s, t, w.across, w.along, layer_key(layout, 10 + k));
+  const double r = clamp01(1.0 - std::fabs(n) * 2.2);
+  return r * r * r;
+}
+
+// Leather: warped pebbles (irregular rounded cells of varying height) between creases, a finer secondary cell
+// pattern, two directional wrinkle families that cut across pebbles, and a little fine noise (pores).
+double leather_height(const GrainLayout& layout, double x, double y) {
+  const double cells = static_cast<double>(layout.cells);
+  const double warp = static_cast<double>(layout.warp);
+  const double wx = 0.32 * gradient_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 1));
+  const double wy = 0.32 * gradient_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 2));
+  const Cellular c = cellular_noise(x * cells + wx, y * cells + wy, layout.cells, layout.cells, layer_key(layout, 3));
+  const double pebble = shoulder(c.f2 - c.f1, 0.5) * (1.0 - 0.3 * std::min(c.f1 * c.f1, 1.0)) *
+                        (0.75 + 0.25 * unit_interval(mix64(c.id)));
+
+  const double sub = static_cast<double>(layout.sub_cells);
+  const Cellular f = cellular_noise(x * sub + 0.5 * wx, y * sub + 0.5 * wy, layout.sub_cells, layout.sub_cells,
+                                    layer_key(layout, 4));
+  const double secondary = shoulder(f.f2 - f.f1, 0.4);
+
+  const double creases = wrinkle(layout, 0, x, y) + 0.6 * wrinkle(layout, 1, x, y);
+  const double fine_n = static_cast<double>(layout.fine);
+  const double fine = value_noise(x * fine_n, y * fine_n, layout.fine, layout.fine, layer_key(layout, 5));
+  return 0.62 * pebble + 0.14 * secondary - 0.32 * creases + 0.06 * fine;
+}
+
+// Cells: clean flat-topped Voronoi cells with smooth grooves, no warp or noise.
+double cells_height(const GrainLayout& layout, double x, double y) {
+  const double cells = static_cast<double>(layout.cells);
+  const Cellular c = cellular_noise(x * cells, y * cells, layout.cells, layout.cells, layer_key(layout, 3));
+  return smoothstep01((c.f2 - c.f1) / 0.3);
+}
+
+Status check_options(const ProceduralGrainOptions& o) {
+  if (o.size_px < 1 || o.size_px > ProceduralGrainOptions::kMaxSizePx) {
+    return Error{ErrorCode::InvalidArgument, "procedural grain size " + std::to_string(o.size_px) +
+                                                 " px is outside 1.." +
+                                                 std::to_string(ProceduralGrainOptions::kMaxSizePx)};
+  }
+  if (!std::isfinite(o.pixel_pitch_mm) || o.pixel_pitch_mm <= 0.0) {
+    return Error{ErrorCode::InvalidArgument, "procedural grain pixel pitch must be a positive number of mm"};
+  }
+  if (!std::isfinite(o.cell_size_mm) || o.cell_size_mm <= 0.0) {
+    return Error{ErrorCode::InvalidArgument, "procedural grain cell size must be a positive number of mm"};
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<HeightMap> make_procedural_grain(const ProceduralGrainOptions& options) {
+  GRAIN_TRY(check_options(options));
+  Result<HeightMap> created = HeightMap::create(options.size_px, options.size_px, options.pixel_pitch_mm);
+  if (!created.ok()) return created.error();
+  HeightMap map = std::move(created).value();
+  const GrainLayout layout = make_layout(options);
+  const std::int32_t n = options.size_px;
+  const double inv_n = 1.0 / static_cast<double>(n);
+  const bool leather = options.kind == ProceduralGrainKind::Leather;
+  tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, n), [&](const tbb::blocked_range<std::int32_t>& rows) {
+    for (std::int32_t y = rows.begin(); y != rows.end(); ++y) {
+      std::span<float> out = map.row(y);
+      // Image units in [0, 1): every layer has an integer lattice count across the image, hence the seamless wrap.
+      const double v = (static_cast<double>(y) + 0.5) * inv_n;
+      for (std::int32_t x = 0; x < n; ++x) {
+        const double u = (static_cast<double>(x) + 0.5) * inv_n;
+        out[static_cast<std::size_t>(x)] =
+            static_cast<float>(leather ? leather_height(layout, u, v) : cells_height(layout, u, v));
+      }
+    }
+  });
+  normalize_to_unit_range(map);
+  return map;
+}
+
+}  // namespace grain
