@@ -7,6 +7,16 @@ target_link_libraries(grain_io PUBLIC grain::core PRIVATE grain_options)
 # --- mesh io (begin)
 target_sources(grain_io PRIVATE
   src/atomic_file.cpp
+  src/byte_source.cpp
+  src/text_scanner.cpp
+  src/mesh_reader.cpp
+  src/stl_binary_reader.cpp
+  src/stl_ascii_reader.cpp
+  src/ply_header.cpp
+  src/ply_reader.cpp
+  src/obj_reader.cpp
+  src/stl_writer.cpp
+  src/ply_writer.cpp
 )
 # --- mesh io (end)
 
