@@ -21,4 +21,12 @@ target_sources(grain_io PRIVATE
 # --- mesh io (end)
 
 # --- height-map io (begin)
+target_sources(grain_io PRIVATE
+  src/height_map_io.cpp
+  src/exr_image.cpp
+  src/png_image.cpp
+  src/jpeg_image.cpp
+  src/tiff_image.cpp
+)
+target_link_libraries(grain_io PRIVATE OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
 # --- height-map io (end)

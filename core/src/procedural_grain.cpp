@@ -191,8 +191,8 @@ GrainLayout make_layout(const ProceduralGrainOptions& o) {
     w.a = kDirections[chosen[k]][0];
     w.b = kDirections[chosen[k]][1];
     const double length = std::sqrt(static_cast<double>(w.a * w.a + w.b * w.b));
-    const double across_mm = cell * (k == 0 ? 1.7 : 1.1);
-    const double along_mm = cell * (k == 0 ? 7.0 : 4.5);
+    const double across_mm = cell * (k == 0 ? 3.0 : 2.0);
+    const double along_mm = cell * (k == 0 ? 10.0 : 6.0);
     w.across = lattice_count(extent_mm / length, across_mm, max_cells);
     w.along = lattice_count(extent_mm / length, along_mm, max_cells);
   }
@@ -216,31 +216,35 @@ double wrinkle(const GrainLayout& layout, std::size_t k, double x, double y) {
   const GrainLayout::Wrinkle& w = layout.wrinkles[k];
   const double s = (static_cast<double>(w.a) * x + static_cast<double>(w.b) * y) * static_cast<double>(w.across);
   const double t = (static_cast<double>(-w.b) * x + static_cast<double>(w.a) * y) * static_cast<double>(w.along);
-  const double n = gradient_noise(s, t, w.across, w.along, layer_key(layout, 10 + k));
-  const double r = clamp01(1.0 - std::fabs(n) * 2.2);
-  return r * r * r;
+  // Bend the lines: a second noise on the same periodic lattice shifts them across by up to about a wavelength.
+  const double bend = 0.9 * gradient_noise(s, 2.0 * t, w.across, 2 * w.along, layer_key(layout, 20 + k));
+  const double n = gradient_noise(s + bend, t, w.across, w.along, layer_key(layout, 10 + k));
+  const double r = clamp01(1.0 - std::fabs(n) * 1.8);
+  return r * r;
 }
 
-// Leather: warped pebbles (irregular rounded cells of varying height) between creases, a finer secondary cell
-// pattern, two directional wrinkle families that cut across pebbles, and a little fine noise (pores).
+// Leather: warped pebbles (irregular rounded cells of varying height) between creases, a faint finer secondary
+// cell pattern, two directional wrinkle families that cut across pebbles as furrows, slow variation of the pebble
+// relief, and a little fine noise (pores).
 double leather_height(const GrainLayout& layout, double x, double y) {
   const double cells = static_cast<double>(layout.cells);
   const double warp = static_cast<double>(layout.warp);
   const double wx = 0.32 * gradient_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 1));
   const double wy = 0.32 * gradient_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 2));
   const Cellular c = cellular_noise(x * cells + wx, y * cells + wy, layout.cells, layout.cells, layer_key(layout, 3));
-  const double pebble = shoulder(c.f2 - c.f1, 0.5) * (1.0 - 0.3 * std::min(c.f1 * c.f1, 1.0)) *
-                        (0.75 + 0.25 * unit_interval(mix64(c.id)));
+  const double relief = 0.55 + 0.45 * value_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 6));
+  const double pebble = shoulder(c.f2 - c.f1, 0.7) * (1.0 - 0.45 * std::min(c.f1 * c.f1, 1.0)) *
+                        (0.7 + 0.3 * unit_interval(mix64(c.id))) * relief;
 
   const double sub = static_cast<double>(layout.sub_cells);
   const Cellular f = cellular_noise(x * sub + 0.5 * wx, y * sub + 0.5 * wy, layout.sub_cells, layout.sub_cells,
                                     layer_key(layout, 4));
-  const double secondary = shoulder(f.f2 - f.f1, 0.4);
+  const double secondary = shoulder(f.f2 - f.f1, 0.5);
 
   const double creases = wrinkle(layout, 0, x, y) + 0.6 * wrinkle(layout, 1, x, y);
   const double fine_n = static_cast<double>(layout.fine);
   const double fine = value_noise(x * fine_n, y * fine_n, layout.fine, layout.fine, layer_key(layout, 5));
-  return 0.62 * pebble + 0.14 * secondary - 0.32 * creases + 0.06 * fine;
+  return 0.62 * pebble + 0.05 * secondary - 0.4 * creases + 0.05 * fine;
 }
 
 // Cells: clean flat-topped Voronoi cells with smooth grooves, no warp or noise.
