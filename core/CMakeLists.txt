@@ -4,6 +4,13 @@ add_library(grain_core
   src/geometry.cpp
   src/height_map.cpp
   src/procedural_grain.cpp
+  src/demo_parts.cpp
+  src/demo_part_octant.cpp
+  src/demo_part_panel.cpp
+  src/demo_part_box.cpp
+  src/mesh_welder.cpp
+  src/mesh_analysis.cpp
+  src/mesh_edge_census.cpp
 )
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -10,5 +10,8 @@ grain_add_test(grain_core_tests
   SOURCES
 # --- height map (end)
 # --- demo parts and mesh analysis (begin)
+    demo_parts_test.cpp
+    mesh_welder_test.cpp
+    mesh_analysis_test.cpp
 # --- demo parts and mesh analysis (end)
   LIBS grain::core)

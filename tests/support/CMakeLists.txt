@@ -1,5 +1,6 @@
 add_library(grain_test_support STATIC
   test_paths.cpp
+  named_meshes.cpp
 )
 target_include_directories(grain_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(grain_test_support PUBLIC grain::core GTest::gtest PRIVATE grain_options)
