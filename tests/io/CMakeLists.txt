@@ -2,6 +2,16 @@ grain_add_test(grain_io_tests
   SOURCES
     atomic_file_test.cpp
 # --- mesh io (begin)
+    stl_reader_test.cpp
+    stl_ascii_reader_test.cpp
+    ply_reader_test.cpp
+    obj_reader_test.cpp
+    mesh_reader_test.cpp
+    mesh_truncation_test.cpp
+    mesh_formats_agree_test.cpp
+    mesh_real_files_test.cpp
+    stl_writer_test.cpp
+    ply_writer_test.cpp
 # --- mesh io (end)
 # --- height-map io (begin)
 # --- height-map io (end)

@@ -1,0 +1,74 @@
+// The same mesh through binary STL, ASCII STL, the three PLY encodings and OBJ gives identical triangles.
+#include <bit>
+#include <cmath>
+
+#include "grain/io/mesh_reader.hpp"
+#include "mesh_test_util.hpp"
+
+namespace grain::io {
+namespace {
+
+// Coordinates with awkward decimal expansions, tiny and large magnitudes, negative zero.
+std::vector<Triangle> awkward_mesh() {
+  std::vector<Triangle> mesh = test::grid_triangles(9, 7, 0.1f);
+  mesh.push_back({{Vec3f{1e-7f, -0.0f, 3.4e10f}, Vec3f{0.1f, 0.2f, 0.3f}, Vec3f{-123456.789f, 1.0f / 3.0f, 2.5e-30f}}});
+  mesh.push_back({{Vec3f{std::nextafter(1.0f, 2.0f), 16777217.0f, -7.0f}, Vec3f{0.1f, 0.2f, 0.3f},
+                   Vec3f{1e-7f, -0.0f, 3.4e10f}}});
+  return mesh;
+}
+
+bool same_bits(const std::vector<Triangle>& a, const std::vector<Triangle>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      for (int k = 0; k < 3; ++k) {
+        if (std::bit_cast<std::uint32_t>(a[i].v[c][k]) != std::bit_cast<std::uint32_t>(b[i].v[c][k])) return false;
+      }
+    }
+  }
+  return true;
+}
+
+TEST(MeshFormatsAgree, EveryFormatGivesTheSameFloatBits) {
+  const auto mesh = awkward_mesh();
+  const struct {
+    MeshFormat format;
+    const char* name;
+  } cases[] = {{MeshFormat::StlBinary, "m.stl"}, {MeshFormat::StlAscii, "m.stl"},
+               {MeshFormat::PlyAscii, "m.ply"},  {MeshFormat::PlyBinaryLittleEndian, "m.ply"},
+               {MeshFormat::PlyBinaryBigEndian, "m.ply"}, {MeshFormat::Obj, "m.obj"}};
+  for (const auto& c : cases) {
+    const std::string bytes = test::encode_triangles(mesh, c.format);
+    auto reader = open_mesh_reader(test::byte_span(bytes), c.name);
+    ASSERT_TRUE(reader.ok()) << reader.error().message;
+    EXPECT_EQ(reader.value()->format(), c.format);
+    EXPECT_TRUE(same_bits(read_ok(bytes, c.name), mesh)) << mesh_format_name(c.format);
+  }
+}
+
+// Scaling happens in double on the value the file holds: a float for binary files, the printed decimal for text
+// files (not the same number). Each family agrees exactly; across families they differ by at most one float ulp.
+TEST(MeshFormatsAgree, InchScalingAgreesWithinEachFamilyOfFormats) {
+  const auto mesh = awkward_mesh();
+  MeshReadOptions inches;
+  inches.unit = LengthUnit::Inch;
+  const auto binary = read_ok(test::encode_triangles(mesh, MeshFormat::StlBinary), "m.stl", inches);
+  EXPECT_TRUE(same_bits(read_ok(test::encode_triangles(mesh, MeshFormat::PlyBinaryBigEndian), "m.ply", inches), binary));
+  EXPECT_TRUE(same_bits(read_ok(test::encode_triangles(mesh, MeshFormat::PlyBinaryLittleEndian), "m.ply", inches), binary));
+  const auto text = read_ok(test::encode_triangles(mesh, MeshFormat::StlAscii), "m.stl", inches);
+  EXPECT_TRUE(same_bits(read_ok(test::encode_triangles(mesh, MeshFormat::Obj), "m.obj", inches), text));
+  EXPECT_TRUE(same_bits(read_ok(test::encode_triangles(mesh, MeshFormat::PlyAscii), "m.ply", inches), text));
+  ASSERT_EQ(text.size(), binary.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      for (int k = 0; k < 3; ++k) {
+        const float a = text[i].v[c][k];
+        const float b = binary[i].v[c][k];
+        EXPECT_TRUE(a == b || std::nextafter(a, b) == b) << a << " vs " << b;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace grain::io

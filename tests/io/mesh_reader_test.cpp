@@ -1,0 +1,93 @@
+// open_mesh_reader: paths that cannot be read, units, format names, and files read the same as memory.
+#include "grain/io/mesh_reader.hpp"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "mesh_test_util.hpp"
+#include "support/test_paths.hpp"
+
+namespace grain::io {
+namespace {
+
+TEST(MeshReader, NonexistentPathIsAnIoErrorNamingThePath) {
+  test::ScratchDir dir;
+  auto reader = open_mesh_reader(dir / "missing.stl");
+  ASSERT_FALSE(reader.ok());
+  EXPECT_EQ(reader.error().code, ErrorCode::Io);
+  EXPECT_NE(reader.error().message.find((dir / "missing.stl").string()), std::string::npos);
+}
+
+TEST(MeshReader, DirectoryIsAnIoErrorNamingThePath) {
+  test::ScratchDir dir;
+  auto reader = open_mesh_reader(dir.path());
+  ASSERT_FALSE(reader.ok());
+  EXPECT_EQ(reader.error().code, ErrorCode::Io);
+  EXPECT_NE(reader.error().message.find(dir.path().string() + ": is a directory"), std::string::npos)
+      << reader.error().message;
+}
+
+TEST(MeshReader, UnreadableFileIsAnIoError) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root reads every file";
+  test::ScratchDir dir;
+  test::write_mesh(dir / "locked.stl", test::box_triangles({0, 0, 0}, {1, 1, 1}), MeshFormat::StlBinary);
+  ASSERT_EQ(::chmod((dir / "locked.stl").c_str(), 0), 0);
+  auto reader = open_mesh_reader(dir / "locked.stl");
+  ASSERT_FALSE(reader.ok());
+  EXPECT_EQ(reader.error().code, ErrorCode::Io);
+  EXPECT_NE(reader.error().message.find("locked.stl"), std::string::npos);
+}
+
+TEST(MeshReader, FileReadsTheSameAsMemoryForEveryFormat) {
+  test::ScratchDir dir;
+  const auto grid = test::grid_triangles(40, 30);
+  for (MeshFormat format : {MeshFormat::StlBinary, MeshFormat::StlAscii, MeshFormat::PlyAscii,
+                            MeshFormat::PlyBinaryLittleEndian, MeshFormat::PlyBinaryBigEndian, MeshFormat::Obj}) {
+    const std::string name = format == MeshFormat::Obj ? "m.obj" : format >= MeshFormat::PlyAscii ? "m.ply" : "m.stl";
+    const std::string bytes = test::encode_triangles(grid, format);
+    test::write_bytes(dir / name, bytes);
+    auto from_file = test::read_all_triangles(dir / name);
+    ASSERT_TRUE(from_file.ok()) << from_file.error().message;
+    EXPECT_EQ(from_file.value(), read_ok(bytes, name)) << mesh_format_name(format);
+    EXPECT_EQ(from_file.value(), grid) << mesh_format_name(format);
+  }
+}
+
+TEST(MeshReader, ParsesLengthUnits) {
+  EXPECT_EQ(parse_length_unit("mm"), LengthUnit::Millimetre);
+  EXPECT_EQ(parse_length_unit("in"), LengthUnit::Inch);
+  EXPECT_EQ(parse_length_unit("m"), LengthUnit::Metre);
+  EXPECT_FALSE(parse_length_unit("ft").has_value());
+  EXPECT_EQ(millimetres_per(LengthUnit::Inch), 25.4);
+  EXPECT_EQ(millimetres_per(LengthUnit::Metre), 1000.0);
+  EXPECT_EQ(millimetres_per(LengthUnit::Millimetre), 1.0);
+}
+
+TEST(MeshReader, NamesFormats) {
+  EXPECT_EQ(mesh_format_name(MeshFormat::StlBinary), "stl-binary");
+  EXPECT_EQ(mesh_format_name(MeshFormat::PlyBinaryBigEndian), "ply-binary-be");
+  EXPECT_EQ(mesh_format_name(MeshFormat::Obj), "obj");
+}
+
+TEST(MeshReader, InchesScaleBy25Point4InEveryFormat) {
+  const auto box = test::box_triangles({0.1f, 0.2f, 0.3f}, {1.5f, 2.5f, 3.5f});
+  MeshReadOptions inches;
+  inches.unit = LengthUnit::Inch;
+  for (MeshFormat format : {MeshFormat::StlBinary, MeshFormat::StlAscii, MeshFormat::PlyAscii,
+                            MeshFormat::PlyBinaryLittleEndian, MeshFormat::Obj}) {
+    const std::string name = format == MeshFormat::Obj ? "m.obj" : format >= MeshFormat::PlyAscii ? "m.ply" : "m.stl";
+    const auto t = read_ok(test::encode_triangles(box, format), name, inches);
+    ASSERT_EQ(t.size(), box.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        for (int a = 0; a < 3; ++a) {
+          EXPECT_EQ(t[i].v[c][a], static_cast<float>(static_cast<double>(box[i].v[c][a]) * 25.4))
+              << mesh_format_name(format);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace grain::io
