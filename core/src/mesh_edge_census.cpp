@@ -4,6 +4,8 @@
 #include <new>
 #include <string>
 
+#include <tbb/parallel_sort.h>
+
 #include "mesh_analysis_parts.hpp"
 
 namespace grain::detail {
@@ -101,7 +103,7 @@ Result<EdgeCensus> count_edges(std::span<const TriangleIds> triangles, std::uint
         buffer.push_back(((smaller - base) << 33) | (larger << 1) | (a > b ? 1u : 0u));
       }
     }
-    std::sort(buffer.begin(), buffer.end());
+    tbb::parallel_sort(buffer.begin(), buffer.end());  // plain integers: the sorted order is unique
     count_runs(buffer, base, census, boundary_graph);
     ++census.passes;
     if (end == kKeyEnd || end > largest_key) break;

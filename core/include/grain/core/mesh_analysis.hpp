@@ -68,8 +68,10 @@ struct MeshStatistics {
 ///
 /// Memory beyond the inputs: 4 B per vertex (union-find, used in turn for components and boundary loops), the
 /// edge buffer of at most memory_budget_bytes, and a 512 KiB histogram for the median. Time: one pass over the
-/// triangles for the measures, one per edge pass (about 24 * triangles / budget passes), and up to four
-/// histogram passes for the median. Deterministic: results do not depend on the budget.
+/// triangles for the measures, one per edge pass (24 B of edge uses per triangle; a pass that overflows the
+/// buffer drops its upper half, so about 24..48 * triangles / budget passes, at least 1), and two to four
+/// histogram passes for the median. The edge sort runs on TBB's threads. Deterministic: results depend neither
+/// on the budget nor on the thread count.
 /// Errors: InvalidArgument (a vertex id out of range, more than kMaxWeldedVertices + 1 positions, a budget below
 /// kMinAnalysisBudgetBytes), TooLarge (out of memory, or one edge used by more triangles than the buffer holds).
 Result<MeshStatistics> analyze_mesh(std::span<const Vec3f> positions, std::span<const TriangleIds> triangles,

@@ -79,7 +79,7 @@ class MeshWelder {
   std::uint64_t hash_of(Vec3f p) const;
   bool same_key(Vec3f a, Vec3f b) const;
   Status grow_table();
-  Result<std::uint32_t> vertex_for(Vec3f p);
+  Result<std::uint32_t> vertex_for(Vec3f p, std::uint64_t hash);
 
   MeshWelderOptions options_;
   std::vector<Vec3f> positions_;
