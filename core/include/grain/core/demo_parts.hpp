@@ -47,9 +47,12 @@ class DemoStripSource;
 /// Contract:
 ///  - triangle_count() is exact and known at creation, before anything is generated (a binary STL header can be
 ///    written first); at most 2^32 - 1 (what binary STL can hold), else create() fails with TooLarge.
-///  - Triangles are near-equilateral or near-right-isosceles, edges about 0.8-1.35 x edge_length_mm, none
-///    degenerate, all counter-clockwise seen from outside (open parts: from above/outside); the count is close to
-///    4 * area / (sqrt(3) * edge^2), the count of equilateral triangles of that edge.
+///  - Triangles are near-equilateral (octant) or near-right-isosceles (panel, box: quad grids of pitch
+///    0.93 x edge split along the shorter diagonal), none degenerate, all counter-clockwise seen from outside
+///    (open parts: from above/outside). Measured at edges 0.05-2 mm: sides 0.6-1.33 x edge_length_mm (the short
+///    ones in the panel's corner fans), smallest angle >= 35 deg (45 deg for the octant; >= 31 deg at 5-10 mm),
+///    and the count within 7 % of 4 * area / (sqrt(3) * edge^2), the count of equilateral triangles of that
+///    edge (coarser edges round up to relatively more triangles, +30 % at 10 mm).
 ///  - Every vertex is computed once per row from integer grid indices, so the corners that triangles share
 ///    (including across patch seams) are bitwise identical: exact welding gives a manifold mesh.
 ///  - Deterministic: the sequence of triangles does not depend on the chunk sizes asked for.
