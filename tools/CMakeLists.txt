@@ -2,5 +2,7 @@
 add_executable(grain
   main.cpp
   exit_codes.cpp
+  gen_command.cpp
+  inspect_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

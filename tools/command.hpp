@@ -22,6 +22,10 @@ enum ExitCode : int {
   kExitTooLarge = 5,      ///< a size beyond a format's or the budget's limit
 };
 
+/// Subcommand registration, one per tools/*_command.cpp file.
+void register_gen(CLI::App& app, Action& action);
+void register_inspect(CLI::App& app, Action& action);
+
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);
 /// Prints "grain: MESSAGE" on stderr and returns exit_code_for(error).

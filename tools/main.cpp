@@ -12,8 +12,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "grain 0.1.0");
   Action action;
-  // --- subcommands (begin)
-  // --- subcommands (end)
+  register_gen(app, action);
+  register_inspect(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

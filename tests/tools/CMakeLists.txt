@@ -1,4 +1,5 @@
 grain_add_test(grain_tools_tests
   SOURCES
     cli_test.cpp
-  LIBS grain::io)
+    gen_inspect_test.cpp
+  LIBS grain::io grain_openmesh nlohmann_json::nlohmann_json)

@@ -1,0 +1,32 @@
+// run_grain: popen of the grain executable.
+#include "support/run_grain.hpp"
+
+#include <sys/wait.h>
+
+#include <cstdio>
+
+#include "support/test_paths.hpp"
+
+namespace grain::test {
+
+namespace {
+CommandOutput run_shell(const std::string& command) {
+  CommandOutput result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+}  // namespace
+
+CommandOutput run_grain(const std::string& args) {
+  return run_shell(grain_executable().string() + " " + args + " 2>&1");
+}
+
+CommandOutput run_grain_stdout(const std::string& args) { return run_shell(grain_executable().string() + " " + args); }
+
+}  // namespace grain::test

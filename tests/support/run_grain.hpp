@@ -1,0 +1,19 @@
+// Runs the grain executable as a user would and captures what it prints.
+#pragma once
+
+#include <string>
+
+namespace grain::test {
+
+struct CommandOutput {
+  int exit_code = -1;
+  std::string output;  ///< stdout and stderr together
+};
+
+/// Runs `grain ARGS` through the shell (arguments are passed as written; quote paths yourself).
+CommandOutput run_grain(const std::string& args);
+
+/// Runs `grain ARGS` and keeps only stdout (stderr goes to the test log), e.g. for --json output.
+CommandOutput run_grain_stdout(const std::string& args);
+
+}  // namespace grain::test

@@ -1,0 +1,199 @@
+// `grain inspect FILE`: what a mesh or a height-map file holds, as text or one JSON object.
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "grain/core/mesh_analysis.hpp"
+#include "grain/core/mesh_welder.hpp"
+#include "grain/io/height_map_io.hpp"
+#include "grain/io/mesh_reader.hpp"
+
+namespace grain::tools {
+
+namespace {
+
+struct InspectArgs {
+  std::string path;
+  std::string units = "mm";
+  bool drop_nonfinite = false;
+  double weld_tolerance_mm = 0.0;
+  std::string channel;
+  bool json = false;
+};
+
+using nlohmann::ordered_json;
+
+ordered_json vec_json(Vec3f v) { return ordered_json::array({v.x, v.y, v.z}); }
+
+// Image files are told apart from meshes by their magic bytes, as the height-map reader itself does.
+bool looks_like_image(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::array<unsigned char, 4> m{};
+  in.read(reinterpret_cast<char*>(m.data()), m.size());
+  if (in.gcount() < 4) return false;
+  const bool exr = m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01;
+  const bool png = m[0] == 0x89 && m[1] == 'P' && m[2] == 'N' && m[3] == 'G';
+  const bool jpeg = m[0] == 0xFF && m[1] == 0xD8 && m[2] == 0xFF;
+  const bool tiff = (m[0] == 'I' && m[1] == 'I' && m[2] == 42 && m[3] == 0) ||
+                    (m[0] == 'M' && m[1] == 'M' && m[2] == 0 && m[3] == 42);
+  return exr || png || jpeg || tiff;
+}
+
+struct MeshReport {
+  io::MeshFormat format{};
+  io::MeshReadStats read;
+  std::uint64_t merged_corners = 0;
+  MeshStatistics stats;
+};
+
+Result<MeshReport> analyze_mesh_file(const InspectArgs& args) {
+  const auto unit = io::parse_length_unit(args.units);
+  if (!unit) return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m");
+  auto reader = io::open_mesh_reader(args.path, {.unit = *unit, .drop_nonfinite = args.drop_nonfinite});
+  GRAIN_TRY(reader);
+  auto welder = MeshWelder::create({.tolerance_mm = args.weld_tolerance_mm});
+  GRAIN_TRY(welder);
+  if (auto declared = reader.value()->declared_triangles()) GRAIN_TRY(welder.value().reserve(*declared));
+  std::vector<Triangle> chunk(1 << 14);
+  while (true) {
+    auto n = reader.value()->read(chunk);
+    GRAIN_TRY(n);
+    if (n.value() == 0) break;
+    GRAIN_TRY(welder.value().add(std::span(chunk).first(n.value())));
+  }
+  MeshReport report{.format = reader.value()->format(), .read = reader.value()->stats(),
+                    .merged_corners = welder.value().merged_corner_count(), .stats = {}};
+  reader.value().reset();
+  const WeldedMesh mesh = welder.value().release();
+  auto stats = analyze_mesh(mesh.positions, mesh.triangles);
+  GRAIN_TRY(stats);
+  report.stats = stats.value();
+  return report;
+}
+
+ordered_json mesh_json(const std::string& path, const MeshReport& r) {
+  const MeshStatistics& s = r.stats;
+  return {{"file", path},
+          {"kind", "mesh"},
+          {"format", io::mesh_format_name(r.format)},
+          {"triangles", s.triangle_count},
+          {"vertices", s.vertex_count},
+          {"merged_corners", r.merged_corners},
+          {"bbox_min", vec_json(s.bbox_min)},
+          {"bbox_max", vec_json(s.bbox_max)},
+          {"area_mm2", s.total_area_mm2},
+          {"edge_length_min_mm", s.edge_length_min_mm},
+          {"edge_length_median_mm", s.edge_length_median_mm},
+          {"edge_length_max_mm", s.edge_length_max_mm},
+          {"smallest_angle_deg", s.smallest_angle_deg},
+          {"degenerate_triangles", s.degenerate_triangle_count},
+          {"nonfinite_dropped", r.read.nonfinite_dropped},
+          {"polygons_triangulated", r.read.polygons_triangulated},
+          {"edges", s.edge_count},
+          {"boundary_edges", s.boundary_edge_count},
+          {"boundary_loops", s.boundary_loop_count},
+          {"nonmanifold_edges", s.non_manifold_edge_count},
+          {"orientation_inconsistent_edges", s.orientation_inconsistent_edge_count},
+          {"components", s.component_count},
+          {"euler_characteristic", s.euler_characteristic()},
+          {"closed_manifold", s.is_closed_manifold()}};
+}
+
+void print_mesh_text(const std::string& path, const MeshReport& r) {
+  const MeshStatistics& s = r.stats;
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::printf("%s: %s mesh\n", path.c_str(), std::string(io::mesh_format_name(r.format)).c_str());
+  std::printf("  triangles            %llu\n", u(s.triangle_count));
+  std::printf("  vertices (welded)    %llu (%llu corners merged)\n", u(s.vertex_count), u(r.merged_corners));
+  std::printf("  bounding box         [%.6g, %.6g, %.6g] - [%.6g, %.6g, %.6g] mm\n", s.bbox_min.x, s.bbox_min.y,
+              s.bbox_min.z, s.bbox_max.x, s.bbox_max.y, s.bbox_max.z);
+  std::printf("  area                 %.6g mm2\n", s.total_area_mm2);
+  std::printf("  edge length          min %.6g, median %.6g, max %.6g mm\n", s.edge_length_min_mm,
+              s.edge_length_median_mm, s.edge_length_max_mm);
+  std::printf("  smallest angle       %.3f deg\n", s.smallest_angle_deg);
+  std::printf("  degenerate triangles %llu\n", u(s.degenerate_triangle_count));
+  std::printf("  non-finite dropped   %llu\n", u(r.read.nonfinite_dropped));
+  std::printf("  boundary edges       %llu in %llu loops\n", u(s.boundary_edge_count), u(s.boundary_loop_count));
+  std::printf("  non-manifold edges   %llu\n", u(s.non_manifold_edge_count));
+  std::printf("  inconsistent edges   %llu (orientation)\n", u(s.orientation_inconsistent_edge_count));
+  std::printf("  components           %llu\n", u(s.component_count));
+  std::printf("  closed manifold      %s (Euler characteristic %lld)\n", s.is_closed_manifold() ? "yes" : "no",
+              static_cast<long long>(s.euler_characteristic()));
+}
+
+int inspect_mesh(const InspectArgs& args) {
+  auto report = analyze_mesh_file(args);
+  if (!report.ok()) return report_error(report.error());
+  if (args.json) {
+    std::printf("%s\n", mesh_json(args.path, report.value()).dump(2).c_str());
+  } else {
+    print_mesh_text(args.path, report.value());
+  }
+  return kExitOk;
+}
+
+int inspect_height_map(const InspectArgs& args) {
+  auto loaded = io::read_height_map(args.path, {.channel = args.channel});
+  if (!loaded.ok()) return report_error(loaded.error());
+  const HeightMap& map = loaded.value().map;
+  const io::HeightMapInfo& info = loaded.value().info;
+  const ordered_json j = {{"file", args.path},
+                          {"kind", "height_map"},
+                          {"format", io::image_format_name(info.format)},
+                          {"width", map.width()},
+                          {"height", map.height()},
+                          {"channel", info.channel},
+                          {"bits_per_sample", info.bits_per_sample},
+                          {"sample_type", io::sample_type_name(info.sample_type)},
+                          {"pixel_pitch_mm", map.pixel_pitch_mm()},
+                          {"min", map.min()},
+                          {"max", map.max()},
+                          {"mean", map.mean()}};
+  if (args.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+    return kExitOk;
+  }
+  std::printf("%s: %s height map\n", args.path.c_str(), std::string(io::image_format_name(info.format)).c_str());
+  std::printf("  size        %d x %d px\n", map.width(), map.height());
+  std::printf("  channel     %s (%d-bit %s)\n", info.channel.c_str(), info.bits_per_sample,
+              std::string(io::sample_type_name(info.sample_type)).c_str());
+  if (map.pixel_pitch_mm() > 0) {
+    std::printf("  pitch       %.6g mm/px (%.6g x %.6g mm, stored in the file)\n", map.pixel_pitch_mm(),
+                map.width() * map.pixel_pitch_mm(), map.height() * map.pixel_pitch_mm());
+  } else {
+    std::printf("  pitch       not stored in the file (give --pixel-size when using it)\n");
+  }
+  std::printf("  values      min %.6g, max %.6g, mean %.6g\n", map.min(), map.max(), map.mean());
+  return kExitOk;
+}
+
+int run_inspect(const InspectArgs& args) {
+  return looks_like_image(args.path) ? inspect_height_map(args) : inspect_mesh(args);
+}
+
+}  // namespace
+
+void register_inspect(CLI::App& app, Action& action) {
+  auto args = std::make_shared<InspectArgs>();
+  CLI::App* cmd = app.add_subcommand("inspect", "Describe a mesh (STL, PLY, OBJ) or a height map (EXR, PNG, JPEG, TIFF)");
+  cmd->add_option("file", args->path, "The file to inspect")->required();
+  cmd->add_option("--units", args->units, "Length unit of a mesh file: mm, in or m (scaled to mm)")
+      ->check(CLI::IsMember({"mm", "in", "m"}))
+      ->capture_default_str();
+  cmd->add_flag("--drop-nonfinite", args->drop_nonfinite,
+                "Drop and count triangles with NaN/Inf coordinates instead of rejecting the file");
+  cmd->add_option("--weld-tolerance", args->weld_tolerance_mm,
+                  "Weld corners on a lattice of this step in mm (0: bitwise-equal positions only)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--channel", args->channel, "EXR channel to read (default Y, else R, else Z, else the only one)");
+  cmd->add_flag("--json", args->json, "Print one JSON object instead of text");
+  cmd->callback([args, &action] { action = [args] { return run_inspect(*args); }; });
+}
+
+}  // namespace grain::tools
