@@ -13,5 +13,7 @@ grain_add_test(grain_core_tests
     demo_parts_test.cpp
     mesh_welder_test.cpp
     mesh_analysis_test.cpp
+  # tbb::task_arena in the mesh analysis thread-count test
+  LIBS TBB::tbb
 # --- demo parts and mesh analysis (end)
   LIBS grain::core)

@@ -1,6 +1,7 @@
 #include "grain/core/mesh_analysis.hpp"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -184,6 +185,19 @@ TEST(MeshAnalysis, GivesTheSameStatisticsUnderATinyBudgetAsUnderALargeOne) {
   EXPECT_EQ(large.non_manifold_edge_count, 1u);
   EXPECT_EQ(large.orientation_inconsistent_edge_count, 1u + 3u);
   EXPECT_EQ(large.edge_count, (60u * 41 + 40u * 61 + 60u * 40) + 7u + 18u);
+}
+
+TEST(MeshAnalysis, GivesTheSameStatisticsOnOneThreadAsOnAll) {
+  const WeldedMesh mesh = weld(jittered_grid());
+  MeshStatistics one_thread;
+  tbb::task_arena(1).execute([&] { one_thread = analyze(mesh, 4096); });
+  const MeshStatistics all_threads = analyze(mesh, 4096);
+  EXPECT_EQ(one_thread.edge_count, all_threads.edge_count);
+  EXPECT_EQ(one_thread.boundary_edge_count, all_threads.boundary_edge_count);
+  EXPECT_EQ(one_thread.orientation_inconsistent_edge_count, all_threads.orientation_inconsistent_edge_count);
+  EXPECT_EQ(one_thread.edge_pass_count, all_threads.edge_pass_count);
+  EXPECT_EQ(one_thread.edge_length_median_mm, all_threads.edge_length_median_mm);
+  EXPECT_EQ(one_thread.total_area_mm2, all_threads.total_area_mm2);
 }
 
 TEST(MeshAnalysis, MedianMatchesABruteForceMedian) {
