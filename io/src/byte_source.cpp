@@ -60,7 +60,8 @@ class FileSource final : public ByteSource {
     std::memmove(buffer_.data(), buffer_.data() + begin_, kept);
     begin_ = 0;
     end_ = kept;
-    const std::uint64_t target = std::min<std::uint64_t>(buffer_.size(), kept + remaining());
+    // remaining() counts from the window start, so it already includes the kept bytes.
+    const std::uint64_t target = std::min<std::uint64_t>(buffer_.size(), remaining());
     while (end_ < target) {
       const ssize_t n = ::read(fd_, buffer_.data() + end_, target - end_);
       if (n < 0 && errno == EINTR) continue;

@@ -165,3 +165,19 @@ TEST(Inspect, MissingFileIsAnIoError) {
 
 }  // namespace
 }  // namespace grain::test
+
+namespace grain::test {
+namespace {
+
+// The readers refill a fixed buffer of a few MiB; a part of ~12 MB crosses many refills and the end of the file.
+TEST(Inspect, ReadsFilesLargerThanTheReadBuffer) {
+  ScratchDir dir;
+  const auto part = gen_part(dir, "panel", 0.45);
+  ASSERT_GT(std::filesystem::file_size(part), std::uintmax_t{9} << 20);
+  const auto j = inspect_json(part);
+  EXPECT_EQ(j["triangles"].get<std::uint64_t>() * 50 + 84, std::filesystem::file_size(part));
+  EXPECT_EQ(j["boundary_loops"], 1);
+}
+
+}  // namespace
+}  // namespace grain::test
