@@ -14,5 +14,9 @@ grain_add_test(grain_io_tests
     ply_writer_test.cpp
 # --- mesh io (end)
 # --- height-map io (begin)
+    height_map_io_test.cpp
+  # The test writes its own images with the libraries; LIBS/SOURCES values accumulate in grain_add_test.
+  LIBS OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF
+  SOURCES
 # --- height-map io (end)
   LIBS grain::io grain_openmesh)
