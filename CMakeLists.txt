@@ -21,6 +21,7 @@ include(Dependencies)
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(streaming)
 add_subdirectory(tools)
 
 if(GRAIN_BUILD_TESTS)

@@ -13,4 +13,5 @@ get_filename_component(GRAIN_SHARED_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/dat
 add_subdirectory(support)
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(streaming)
 add_subdirectory(tools)

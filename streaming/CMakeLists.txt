@@ -1,0 +1,11 @@
+# grain::streaming: the tile store and its on-disk format, the tile cache, ingest, the passes, the planner.
+add_library(grain_streaming
+  src/tile.cpp
+  src/tile_codec.cpp
+  src/tile_file.cpp
+  src/tile_cache.cpp
+)
+add_library(grain::streaming ALIAS grain_streaming)
+target_include_directories(grain_streaming PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Public headers use core's Status and geometry; io (AtomicFile), zstd and zlib (crc32) stay private.
+target_link_libraries(grain_streaming PUBLIC grain::core PRIVATE grain::io grain_options PkgConfig::ZSTD ZLIB::ZLIB)

@@ -1,0 +1,58 @@
+// The on-disk encoding of a Tile (format version 1, docs/tile-format.md): a checksummed header, a stream directory,
+// then every stream compressed separately with zstd.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "grain/core/status.hpp"
+#include "grain/streaming/tile.hpp"
+
+namespace grain::streaming {
+
+/// The format version this grain writes and the only one it reads.
+inline constexpr std::uint32_t kTileFormatVersion = 1;
+
+/// Reversible transform of a stream's 4-byte words applied before zstd (docs/tile-format.md, "Filters").
+enum class TileStreamFilter : std::uint8_t {
+  None = 0,          ///< the little-endian bytes as they are
+  Shuffle = 1,       ///< byte planes: all first bytes of the words, then all second bytes, ...
+  DeltaShuffle = 2,  ///< each word minus the same component of the previous element (mod 2^32), then Shuffle
+};
+
+struct TileCodecOptions {
+  /// zstd compression level, 1 (fastest) .. 19 (ZSTD_maxCLevel()); 3 is zstd's default and fast.
+  int zstd_level = 3;
+  /// Pick for each stream the filter that suits its content (DeltaShuffle for positions and triangles, Shuffle for
+  /// the rest). When false, `filter` is used for every stream.
+  bool automatic_filters = true;
+  TileStreamFilter filter = TileStreamFilter::None;
+};
+
+/// Encodes a valid tile. The bytes depend only on the tile, the options and the zstd library version (one-shot,
+/// single-threaded compression), so encoding the same tile twice gives the same bytes.
+/// Errors: InvalidArgument when validate(tile) fails or a level is out of range (the tile is never written half
+/// valid); Internal when zstd fails. Memory: the output plus about twice the largest stream.
+Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {});
+
+/// Decodes a tile encoded by encode_tile. Safe on hostile bytes: every count and size is checked in 64-bit arithmetic
+/// against the header, the bytes present and kMaxTileElements before anything is allocated, every stream's checksum
+/// and decompressed size are checked, and the decoded tile must pass validate().
+/// Errors (message "SOURCE_NAME: tile ID: what", the id once the header checksum held): Malformed for a wrong magic,
+/// a truncated or over-long input, a checksum mismatch (naming the header, the directory or the stream), a size or
+/// count that does not add up, an invalid tile; Unsupported for another format version or unknown flags.
+/// Memory: the decoded tile plus one stream's decompressed bytes.
+Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view source_name);
+
+/// Encodes `tile` and writes it to `path` through io::AtomicFile (nothing appears at `path` unless all of it was
+/// written). Errors: those of encode_tile, Io naming the path.
+Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options = {});
+
+/// Reads the whole tile file at `path` and decodes it; messages name the path. Errors: Io (missing, unreadable, not a
+/// regular file, shrank while read), those of decode_tile. Memory: the file's bytes plus what decode_tile needs.
+Result<Tile> read_tile_file(const std::filesystem::path& path);
+
+}  // namespace grain::streaming
