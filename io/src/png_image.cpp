@@ -175,6 +175,26 @@ Status check_compressed_size(const DecodeInput& in, const PngLayout& layout) {
   return {};
 }
 
+// Walks the chunk lengths before libpng sees them: libpng allocates a chunk's length before reading it, and only
+// warns about ancillary chunks above its limit, so a corrupt length could make it allocate up to 2 GiB.
+Status check_chunk_lengths(const DecodeInput& in) {
+  const auto b = in.bytes;
+  std::size_t at = 8;  // after the signature
+  while (b.size() >= 12 && at <= b.size() - 12) {
+    std::uint32_t length = 0;
+    for (std::size_t k = 0; k < 4; ++k) length = (length << 8) | std::to_integer<std::uint32_t>(b[at + k]);
+    char type[5] = {};
+    for (std::size_t k = 0; k < 4; ++k) type[k] = static_cast<char>(std::to_integer<unsigned char>(b[at + 4 + k]));
+    if (length > 0x7fffffffU || length > b.size() - at - 12) {
+      return malformed_at_byte(in.name, at,
+                               "PNG chunk of " + std::to_string(length) + " bytes runs past the end of the file");
+    }
+    at += 12 + static_cast<std::size_t>(length);
+    if (std::strcmp(type, "IEND") == 0) break;
+  }
+  return {};  // a missing IEND is left to libpng, which reports where the data ends
+}
+
 Error png_failure(const DecodeInput& in, const PngContext& ctx) {
   const std::string message = ctx.message;
   if (message.find("exceeds user limit") != std::string::npos) {
@@ -201,6 +221,7 @@ double stored_pitch(png_structp png, png_infop info) {
 }  // namespace
 
 Result<LoadedHeightMap> decode_png(const DecodeInput& in) {
+  GRAIN_TRY(check_chunk_lengths(in));
   PngContext ctx;
   ctx.data = reinterpret_cast<const unsigned char*>(in.bytes.data());
   ctx.size = in.bytes.size();
