@@ -66,8 +66,45 @@ inline float to_float(double mm) {
   return static_cast<float>(mm);
 }
 
+/// Clinger's fast path: a plain decimal ([-+]digits[.digits][e[-+]digits]) with at most 19 digits whose value is
+/// m·10^e with m < 2^53 and |e| <= 22 is exactly one IEEE multiplication or division of exact doubles, so it is
+/// correctly rounded. Returns false for anything else (the caller then uses std::from_chars).
+inline bool parse_simple_decimal(std::string_view token, double& out) {
+  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const char* p = token.data();
+  const char* end = p + token.size();
+  bool negative = false;
+  if (p < end && (*p == '-' || *p == '+')) negative = *p++ == '-';
+  std::uint64_t mantissa = 0;
+  int digits = 0;
+  int exponent = 0;
+  for (; p < end && *p >= '0' && *p <= '9'; ++p, ++digits) mantissa = mantissa * 10 + static_cast<unsigned>(*p - '0');
+  if (p < end && *p == '.') {
+    for (++p; p < end && *p >= '0' && *p <= '9'; ++p, ++digits, --exponent) {
+      mantissa = mantissa * 10 + static_cast<unsigned>(*p - '0');
+    }
+  }
+  if (digits == 0 || digits > 19) return false;
+  if (p < end && (*p == 'e' || *p == 'E')) {
+    ++p;
+    bool negative_exponent = false;
+    if (p < end && (*p == '-' || *p == '+')) negative_exponent = *p++ == '-';
+    if (p == end) return false;
+    int e = 0;
+    for (; p < end && *p >= '0' && *p <= '9' && e < 10000; ++p) e = e * 10 + (*p - '0');
+    exponent += negative_exponent ? -e : e;
+  }
+  if (p != end || mantissa >= (std::uint64_t{1} << 53) || exponent < -22 || exponent > 22) return false;
+  const double m = static_cast<double>(mantissa);
+  out = exponent >= 0 ? m * kPow10[exponent] : m / kPow10[-exponent];
+  if (negative) out = -out;
+  return true;
+}
+
 /// Parses a whole token as a decimal number (a leading '+' allowed; "inf"/"nan" parse as non-finite).
 inline bool parse_double(std::string_view token, double& out) {
+  if (parse_simple_decimal(token, out)) return true;
   if (token.size() > 1 && token[0] == '+' && token[1] != '-' && token[1] != '+') token.remove_prefix(1);
   const char* last = token.data() + token.size();
   const auto [end, ec] = std::from_chars(token.data(), last, out);
@@ -87,6 +124,14 @@ inline bool parse_double(std::string_view token, double& out) {
 /// correct rounding), otherwise in double, scaled, then rounded once.
 inline bool parse_coordinate(std::string_view token, double mm_per_unit, float& out) {
   if (mm_per_unit == 1.0) {
+    // The correctly rounded double rounds to the correctly rounded float unless it lies exactly halfway between
+    // two floats (the 29 bits below float precision are 1000...0); then float parsing decides.
+    double fast = 0;
+    if (parse_simple_decimal(token, fast) &&
+        (fast == 0 || (std::bit_cast<std::uint64_t>(fast) & 0x1FFFFFFFu) != 0x10000000u)) {
+      out = static_cast<float>(fast);
+      return true;
+    }
     std::string_view t = token;
     if (t.size() > 1 && t[0] == '+' && t[1] != '-' && t[1] != '+') t.remove_prefix(1);
     const char* last = t.data() + t.size();

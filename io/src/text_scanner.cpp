@@ -38,6 +38,26 @@ void TextScanner::release() {
   begin_ = end_ = p_ = nullptr;
 }
 
+namespace {
+
+// Byte classes for the scanning loops: ordinary token bytes, spaces, newline, and the backslash that may start a
+// line continuation.
+enum ByteClass : unsigned char { kToken = 0, kSpace = 1, kNewline = 2, kBackslash = 3 };
+
+struct ByteClasses {
+  unsigned char of[256] = {};
+  constexpr ByteClasses() {
+    for (const unsigned char c : {' ', '\t', '\r', '\v', '\f'}) of[c] = kSpace;
+    of[static_cast<unsigned char>('\n')] = kNewline;
+    of[static_cast<unsigned char>('\\')] = kBackslash;
+  }
+};
+constexpr ByteClasses kClasses;
+
+unsigned char class_of(const char* p) { return kClasses.of[static_cast<unsigned char>(*p)]; }
+
+}  // namespace
+
 std::size_t TextScanner::continuation_length(const char* p) const {
   if (!line_continuations_ || *p != '\\') return 0;
   if (end_ - p >= 2 && p[1] == '\n') return 2;
@@ -45,38 +65,42 @@ std::size_t TextScanner::continuation_length(const char* p) const {
   return 0;
 }
 
-bool TextScanner::is_space(const char* p) const {
-  const char c = *p;
-  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
-}
+bool TextScanner::is_space(const char* p) const { return class_of(p) == kSpace; }
 
 void TextScanner::skip_spaces(bool cross_newlines) {
   for (;;) {
+    if (!window_reaches_end_ && static_cast<std::size_t>(end_ - p_) < kMaxToken) refill();
     while (p_ < end_) {
-      if (!window_reaches_end_ && static_cast<std::size_t>(end_ - p_) < kMaxToken) {
-        refill();
-        continue;
-      }
-      if (is_space(p_)) {
+      const unsigned char c = class_of(p_);
+      if (c == kSpace) {
         ++p_;
-      } else if (*p_ == '\n' && cross_newlines) {
+      } else if (c == kNewline && cross_newlines) {
         ++p_;
         ++line_;
-      } else if (const std::size_t n = continuation_length(p_); n > 0) {
-        p_ += n;
+      } else if (c == kBackslash && continuation_length(p_) > 0) {
+        p_ += continuation_length(p_);
         ++line_;
       } else {
-        return;
+        break;
       }
     }
-    if (window_reaches_end_) return;
-    refill();
+    if (p_ == end_ && !window_reaches_end_ && status_.ok()) continue;  // a long run of spaces: read on
+    // The token (or line remainder) that starts here must lie within the window.
+    if (!window_reaches_end_ && static_cast<std::size_t>(end_ - p_) < kMaxToken) refill();
+    return;
   }
 }
 
 std::string_view TextScanner::take_token() {
   const char* start = p_;
-  while (p_ < end_ && !is_space(p_) && *p_ != '\n' && continuation_length(p_) == 0) ++p_;
+  for (;;) {
+    while (p_ < end_ && class_of(p_) == kToken) ++p_;
+    if (p_ < end_ && class_of(p_) == kBackslash && continuation_length(p_) == 0) {
+      ++p_;  // an ordinary backslash inside a token
+      continue;
+    }
+    break;
+  }
   if (p_ == end_ && !window_reaches_end_) {
     fail(malformed_at_line(source_.name(), line_, "a token longer than " + std::to_string(kMaxToken) + " bytes"));
     return {};

@@ -1,6 +1,8 @@
 // The same mesh through binary STL, ASCII STL, the three PLY encodings and OBJ gives identical triangles.
 #include <bit>
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 
 #include "grain/io/mesh_reader.hpp"
 #include "mesh_test_util.hpp"
@@ -44,6 +46,44 @@ TEST(MeshFormatsAgree, EveryFormatGivesTheSameFloatBits) {
     EXPECT_EQ(reader.value()->format(), c.format);
     EXPECT_TRUE(same_bits(read_ok(bytes, c.name), mesh)) << mesh_format_name(c.format);
   }
+}
+
+TEST(MeshFormatsAgree, TextCoordinatesRoundTripRandomFloatsExactly) {
+  // Random finite floats of every magnitude, printed with 9 digits (OBJ) and shortest round-trip digits (PLY).
+  std::vector<Vec3f> points;
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  while (points.size() < 30000) {
+    Vec3f p;
+    for (int k = 0; k < 3; ++k) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      float f = std::bit_cast<float>(static_cast<std::uint32_t>(state >> 32));
+      if (!std::isfinite(f)) f = 1.5f;
+      p[k] = f;
+    }
+    points.push_back(p);
+  }
+  std::string obj;
+  std::string ply = "ply\nformat ascii 1.0\nelement vertex " + std::to_string(points.size()) +
+                    "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                    std::to_string(points.size() / 3) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const Vec3f& p : points) {
+    char line[128];
+    std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", double(p.x), double(p.y), double(p.z));
+    obj += line;
+    for (int k = 0; k < 3; ++k) {
+      char text[32];
+      ply.append(text, std::to_chars(text, text + sizeof text, p[k]).ptr);
+      ply += k < 2 ? ' ' : '\n';
+    }
+  }
+  std::vector<Triangle> expected;
+  for (std::size_t i = 0; i + 2 < points.size(); i += 3) {
+    obj += "f " + std::to_string(i + 1) + " " + std::to_string(i + 2) + " " + std::to_string(i + 3) + "\n";
+    ply += "3 " + std::to_string(i) + " " + std::to_string(i + 1) + " " + std::to_string(i + 2) + "\n";
+    expected.push_back({{points[i], points[i + 1], points[i + 2]}});
+  }
+  EXPECT_TRUE(same_bits(read_ok(obj, "r.obj"), expected));
+  EXPECT_TRUE(same_bits(read_ok(ply, "r.ply"), expected));
 }
 
 // Scaling happens in double on the value the file holds: a float for binary files, the printed decimal for text

@@ -53,9 +53,7 @@ TEST_P(RealMeshFile, AgreesWithOpenMeshOnTheTriangleCount) {
   ASSERT_TRUE(OpenMesh::IO::read_mesh(mesh, path->string(), options));
   auto ours = test::read_all_triangles(*path);
   ASSERT_TRUE(ours.ok()) << ours.error().message;
-  // OpenMesh drops faces it cannot add without breaking manifoldness, so it may hold fewer.
-  EXPECT_LE(mesh.n_faces(), ours.value().size());
-  EXPECT_GE(static_cast<double>(mesh.n_faces()), 0.99 * static_cast<double>(ours.value().size()));
+  EXPECT_EQ(mesh.n_faces(), ours.value().size());
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedData, RealMeshFile, ::testing::ValuesIn(kFiles),

@@ -44,7 +44,12 @@ TEST(PlyReader, ResumesInsideALargePolygonAcrossReads) {
   std::string header = "element vertex 10\nproperty float x\nproperty float y\nproperty float z\n"
                        "element face 1\nproperty list uchar int vertex_indices\nproperty int flags\n";
   std::string body;
-  for (int i = 0; i < 10; ++i) body += std::to_string(i) + " " + std::to_string(i * i) + " 0\n";
+  for (int i = 0; i < 10; ++i) {
+    body += std::to_string(i);
+    body += ' ';
+    body += std::to_string(i * i);
+    body += " 0\n";
+  }
   body += "10 0 1 2 3 4 5 6 7 8 9 77\n";
   const std::string text = ascii_header(header) + body;
   auto reader = open_mesh_reader(test::byte_span(text), "big.ply");
