@@ -17,7 +17,7 @@ namespace grain {
 /// Which demo part to make.
 ///  - Octant: the part x, y, z >= 0 of the sphere of radius 25 mm about the origin (Miura 2011's test part), pole
 ///    on +z; open, its three quarter-circle arcs form one boundary loop; normals point away from the centre.
-///  - Panel: a car-interior-like panel about 148 x 98 x 28 mm: a gently doubly-curved top (sag about 4 mm) over
+///  - Panel: a car-interior-like panel about 151 x 99 x 28 mm: a gently doubly-curved top (sag about 4 mm) over
 ///    the rectangle |x| <= 68, |y| <= 43, a 5 mm fillet into side walls with draft 3 deg (side y < 0), 5 deg
 ///    (x > 0), 7 deg (y > 0) and 10 deg (x < 0) against +z, blended around the corners, down to z = 0. Open at
 ///    the bottom: the rim at z = 0 is its only boundary loop. A height field over the plan, normals upward/outward.
