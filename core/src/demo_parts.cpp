@@ -59,6 +59,7 @@ DemoPartGenerator::~DemoPartGenerator() = default;
 std::uint64_t DemoPartGenerator::triangle_count() const { return source_->triangle_count(); }
 
 std::size_t DemoPartGenerator::generate(std::span<Triangle> out) {
+  GRAIN_ASSERT(!out.empty());  // 0 means "finished"
   std::size_t written = 0;
   while (written < out.size()) {
     if (strip_pos_ == strip_.size()) {

@@ -164,7 +164,7 @@ Status MeshWelder::add(std::span<const Triangle> triangles) {
   if (!failure_.ok()) return failure_;
   // Lookups are random accesses into two arrays far larger than the caches once meshes are big. Hashing a batch
   // of corners first and prefetching their slots, then the positions those slots name, overlaps those misses
-  // (measured about 25 % faster at 3 M vertices); prefetches are hints only, the probing below decides.
+  // (measured about 20 % faster at 0.7 M vertices); prefetches are hints only, the probing below decides.
   constexpr std::size_t kBatchTriangles = 128;
   std::array<std::uint64_t, 3 * kBatchTriangles> hashes;
   try {

@@ -148,6 +148,14 @@ TEST(DemoParts, BoxIsAClosedManifoldSphereWithOutwardNormals) {
     }
     EXPECT_EQ(box.stats.bbox_min, (Vec3f{-30, -20, -15}));
     EXPECT_EQ(box.stats.bbox_max, (Vec3f{30, 20, 15}));
+    // Every vertex lies 5 mm (the edge radius) from the inner box [-25,25] x [-15,15] x [-10,10].
+    const Vec3d inner{25, 15, 10};
+    for (const Vec3f& p : box.mesh.positions) {
+      const Vec3d q = vec_cast<double>(p);
+      const Vec3d c{std::clamp(q.x, -inner.x, inner.x), std::clamp(q.y, -inner.y, inner.y),
+                    std::clamp(q.z, -inner.z, inner.z)};
+      ASSERT_NEAR(norm(q - c), 5.0, 1e-5);
+    }
     // Flat faces 2(50x30 + 50x20 + 30x20), quarter cylinders 2 pi r (2 x 50), the corner sphere 4 pi r^2.
     const double area = 6200.0 + 2.0 * std::numbers::pi * 5.0 * 100.0 + 4.0 * std::numbers::pi * 25.0;
     EXPECT_NEAR(box.stats.total_area_mm2, area, 0.01 * area);

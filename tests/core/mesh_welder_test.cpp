@@ -82,6 +82,18 @@ TEST(MeshWelder, ToleranceMergesJitteredCornersAndKeepsTheFirstPosition) {
   EXPECT_EQ(snapped.positions()[0], cube[0].v[0]);  // the first corner seen, not a lattice point
 }
 
+TEST(MeshWelder, ToleranceSnapsToALatticeRatherThanTestingDistances) {
+  // With a 1 mm lattice: 0.49 and 0.51 round to 0 and 1 (kept apart although 0.02 mm close); 0.55 and 1.45 both
+  // round to 1 (merged although 0.9 mm apart).
+  auto at_x = [](float x) { return Triangle{{Vec3f{x, 0, 0}, Vec3f{x, 5, 0}, Vec3f{x, 0, 5}}}; };
+  MeshWelder close = make_welder(MeshWelderOptions{.tolerance_mm = 1.0});
+  ASSERT_TRUE(close.add(std::vector<Triangle>{at_x(0.49f), at_x(0.51f)}).ok());
+  EXPECT_EQ(close.vertex_count(), 6u);
+  MeshWelder far = make_welder(MeshWelderOptions{.tolerance_mm = 1.0});
+  ASSERT_TRUE(far.add(std::vector<Triangle>{at_x(0.55f), at_x(1.45f)}).ok());
+  EXPECT_EQ(far.vertex_count(), 3u);
+}
+
 TEST(MeshWelder, RefusesMoreVerticesThanItsLimitAndStaysFailed) {
   MeshWelder welder = make_welder(MeshWelderOptions{.max_vertex_count = 5});
   const Status status = welder.add(test::unit_cube());

@@ -74,8 +74,8 @@ class DemoPartGenerator {
   /// Triangles handed out so far.
   std::uint64_t generated_count() const { return generated_; }
 
-  /// Fills the front of `out` with the next triangles and returns how many: out.size() until fewer remain, 0 at
-  /// the end.
+  /// Fills the front of `out` (not empty) with the next triangles and returns how many: out.size() until fewer
+  /// remain, 0 at the end.
   std::size_t generate(std::span<Triangle> out);
 
  private:
