@@ -110,30 +110,51 @@ void le_to_native_in_place(std::span<std::byte> bytes) {
   }
 }
 
+// Word access for the filters' hot loops: one load or store on a little-endian host.
+std::uint32_t load_le32(const std::byte* p) {
+  if constexpr (std::endian::native == std::endian::little) {
+    std::uint32_t v;
+    std::memcpy(&v, p, 4);
+    return v;
+  } else {
+    return get_u32(p);
+  }
+}
+void store_le32(std::byte* p, std::uint32_t v) {
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(p, &v, 4);
+  } else {
+    put_u32(p, v);
+  }
+}
+
 // Forward filter: `le` (little-endian words, elements of `stride` words) to `out` (same size).
 void apply_filter(TileStreamFilter filter, std::uint32_t stride, std::span<const std::byte> le, std::byte* out) {
   const std::size_t words = le.size() / 4;
-  const bool delta = filter == TileStreamFilter::DeltaShuffle;
+  const std::size_t lag = filter == TileStreamFilter::DeltaShuffle ? stride : words;  // lag >= words: no delta
+  std::byte* planes[4] = {out, out + words, out + 2 * words, out + 3 * words};
   for (std::size_t i = 0; i < words; ++i) {
-    std::uint32_t w = get_u32(le.data() + 4 * i);
-    if (delta && i >= stride) w -= get_u32(le.data() + 4 * (i - stride));  // mod 2^32, exactly reversible
-    for (std::size_t plane = 0; plane < 4; ++plane) {
-      out[plane * words + i] = static_cast<std::byte>((w >> (8 * plane)) & 0xffu);
-    }
+    std::uint32_t w = load_le32(le.data() + 4 * i);
+    if (i >= lag) w -= load_le32(le.data() + 4 * (i - lag));  // mod 2^32, exactly reversible
+    planes[0][i] = static_cast<std::byte>(w & 0xffu);
+    planes[1][i] = static_cast<std::byte>((w >> 8) & 0xffu);
+    planes[2][i] = static_cast<std::byte>((w >> 16) & 0xffu);
+    planes[3][i] = static_cast<std::byte>(w >> 24);
   }
 }
 
 // Inverse of apply_filter: `filtered` to little-endian words in `le` (same size).
 void undo_filter(TileStreamFilter filter, std::uint32_t stride, std::span<const std::byte> filtered, std::byte* le) {
   const std::size_t words = filtered.size() / 4;
-  const bool delta = filter == TileStreamFilter::DeltaShuffle;
+  const std::size_t lag = filter == TileStreamFilter::DeltaShuffle ? stride : words;
+  const std::byte* planes[4] = {filtered.data(), filtered.data() + words, filtered.data() + 2 * words,
+                                filtered.data() + 3 * words};
   for (std::size_t i = 0; i < words; ++i) {
-    std::uint32_t w = 0;
-    for (std::size_t plane = 0; plane < 4; ++plane) {
-      w |= std::uint32_t{std::to_integer<std::uint8_t>(filtered[plane * words + i])} << (8 * plane);
-    }
-    if (delta && i >= stride) w += get_u32(le + 4 * (i - stride));
-    put_u32(le + 4 * i, w);
+    std::uint32_t w = std::to_integer<std::uint32_t>(planes[0][i]) | std::to_integer<std::uint32_t>(planes[1][i]) << 8 |
+                      std::to_integer<std::uint32_t>(planes[2][i]) << 16 |
+                      std::to_integer<std::uint32_t>(planes[3][i]) << 24;
+    if (i >= lag) w += load_le32(le + 4 * (i - lag));
+    store_le32(le + 4 * i, w);
   }
 }
 
@@ -173,16 +194,6 @@ std::vector<StreamToWrite> streams_of(const Tile& tile) {
   return streams;
 }
 
-// Measured on a wavy 0.05 mm grid tile (bench/streaming/tile_codec_bench.cpp, docs/tile-format.md): positions and
-// triangles, whose neighbouring elements are close, shrink most with DeltaShuffle; other streams with Shuffle.
-TileStreamFilter filter_for(const StreamToWrite& s, const TileCodecOptions& options) {
-  if (!options.automatic_filters) return options.filter;
-  if (s.domain == kDomainCore && (s.name == "positions" || s.name == "triangles")) {
-    return TileStreamFilter::DeltaShuffle;
-  }
-  return TileStreamFilter::Shuffle;
-}
-
 struct CCtxDeleter {
   void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
 };
@@ -190,23 +201,84 @@ struct DCtxDeleter {
   void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
 };
 
-// Compresses one stream into `out` (capacity ZSTD_compressBound); returns the compressed size.
-Result<std::size_t> compress_stream(ZSTD_CCtx* cctx, StreamToWrite& s, int level, std::vector<std::byte>& le,
-                                    std::vector<std::byte>& filtered, std::byte* out, std::size_t capacity) {
-  le.resize(s.native.size());
-  native_to_le(s.native, le.data());
-  std::span<const std::byte> source(le);
-  if (s.filter != TileStreamFilter::None) {
-    filtered.resize(le.size());
-    apply_filter(s.filter, type_words(s.type), le, filtered.data());
-    source = filtered;
+// A reusable buffer that is not zero-filled: every byte used is written first. Zero-filling (std::vector) the
+// megabytes of scratch an encode needs cost as much as zstd itself.
+class Scratch {
+ public:
+  std::byte* get(std::size_t n) {
+    if (n > capacity_) {
+      data_.reset(new std::byte[n]);
+      capacity_ = n;
+    }
+    return data_.get();
   }
-  const std::size_t n = ZSTD_compressCCtx(cctx, out, capacity, source.data(), source.size(), level);
-  if (ZSTD_isError(n)) {
-    return Error{ErrorCode::Internal, "stream '" + std::string(s.name) + "': zstd: " + ZSTD_getErrorName(n)};
+
+ private:
+  std::unique_ptr<std::byte[]> data_;
+  std::size_t capacity_ = 0;
+};
+
+// The filters automatic choice tries, on the first kFilterSampleBytes of each stream. Whether neighbouring elements
+// are close (DeltaShuffle wins) depends on the tile's vertex and triangle order, which only the data tells: on the
+// benchmark tile in scan order DeltaShuffle gives 1.2 bytes a triangle and Shuffle 2.0, in scrambled order Shuffle
+// gives 8.9 and DeltaShuffle 10.0 (docs/tile-format.md).
+constexpr std::array<TileStreamFilter, 3> kFilterCandidates = {TileStreamFilter::None, TileStreamFilter::Shuffle,
+                                                               TileStreamFilter::DeltaShuffle};
+constexpr std::size_t kFilterSampleBytes = std::size_t{64} << 10;
+
+class StreamCompressor {
+ public:
+  StreamCompressor(ZSTD_CCtx* cctx, int level) : cctx_(cctx), level_(level) {}
+
+  // The stream's little-endian words: its own memory on a little-endian host.
+  std::span<const std::byte> little_endian(std::span<const std::byte> native) {
+    if constexpr (std::endian::native == std::endian::little) {
+      return native;
+    } else {
+      std::byte* le = le_.get(native.size());
+      native_to_le(native, le);
+      return {le, native.size()};
+    }
   }
-  return n;
-}
+
+  // zstd of filter(le); the bytes stay valid until the next call.
+  Result<std::span<const std::byte>> compress(std::span<const std::byte> le, TileStreamFilter filter,
+                                              std::uint32_t stride) {
+    std::span<const std::byte> source = le;
+    if (filter != TileStreamFilter::None) {
+      std::byte* filtered = filtered_.get(le.size());
+      apply_filter(filter, stride, le, filtered);
+      source = {filtered, le.size()};
+    }
+    const std::size_t capacity = ZSTD_compressBound(source.size());
+    std::byte* out = compressed_.get(capacity);
+    const std::size_t n = ZSTD_compressCCtx(cctx_, out, capacity, source.data(), source.size(), level_);
+    if (ZSTD_isError(n)) return Error{ErrorCode::Internal, std::string("zstd: ") + ZSTD_getErrorName(n)};
+    return std::span<const std::byte>(out, n);
+  }
+
+  // The candidate filter that compresses the start of the stream best (the first of equals).
+  Result<TileStreamFilter> best_filter(std::span<const std::byte> le, std::uint32_t stride) {
+    const std::size_t element = std::size_t{stride} * 4;
+    const std::span<const std::byte> sample = le.first(std::min(le.size(), kFilterSampleBytes / element * element));
+    TileStreamFilter best = kFilterCandidates[0];
+    std::size_t best_size = SIZE_MAX;
+    for (const TileStreamFilter f : kFilterCandidates) {
+      Result<std::span<const std::byte>> c = compress(sample, f, stride);
+      if (!c.ok()) return c.error();
+      if (c.value().size() < best_size) {
+        best = f;
+        best_size = c.value().size();
+      }
+    }
+    return best;
+  }
+
+ private:
+  ZSTD_CCtx* cctx_;
+  int level_;
+  Scratch le_, filtered_, compressed_;
+};
 
 std::size_t directory_bytes_of(const std::vector<StreamToWrite>& streams) {
   std::size_t bytes = 0;
@@ -263,30 +335,37 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
   }
   std::vector<StreamToWrite> streams = streams_of(tile);
   const std::size_t directory_bytes = directory_bytes_of(streams);
-  std::size_t capacity = kHeaderBytes + directory_bytes;
-  for (StreamToWrite& s : streams) {
-    s.filter = filter_for(s, options);
-    if (!s.native.empty()) capacity += ZSTD_compressBound(s.native.size());
-  }
-  std::vector<std::byte> out(capacity);
-  const std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
+  // One context per thread, reused: creating one per tile spent a third of the encoding time in page faults.
+  thread_local const std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
   if (!cctx) return Error{ErrorCode::TooLarge, "tile " + std::to_string(tile.id) + ": cannot allocate a zstd context"};
-  std::vector<std::byte> le, filtered;
-  std::size_t cursor = kHeaderBytes + directory_bytes;
+  StreamCompressor compressor(cctx.get(), options.zstd_level);
+  std::vector<std::byte> out(kHeaderBytes + directory_bytes);  // header and directory are filled in at the end
+  std::size_t capacity = out.size();
+  for (const StreamToWrite& s : streams) capacity += s.native.empty() ? 0 : ZSTD_compressBound(s.native.size());
+  out.reserve(capacity);  // address space only; the blobs are appended without reallocation
   for (StreamToWrite& s : streams) {
     if (s.native.empty()) continue;  // an empty stream has no blob (compressed size 0)
-    Result<std::size_t> n = compress_stream(cctx.get(), s, options.zstd_level, le, filtered, out.data() + cursor,
-                                            out.size() - cursor);
-    if (!n.ok()) return Error{n.error().code, "tile " + std::to_string(tile.id) + ": " + n.error().message};
-    s.compressed_bytes = n.value();
-    s.crc = crc_of({out.data() + cursor, n.value()});
-    cursor += n.value();
+    const auto failed = [&](const Error& e) {
+      return Error{e.code, "tile " + std::to_string(tile.id) + ": stream '" + std::string(s.name) + "': " + e.message};
+    };
+    const std::span<const std::byte> le = compressor.little_endian(s.native);
+    s.filter = options.filter;
+    if (options.automatic_filters) {
+      Result<TileStreamFilter> best = compressor.best_filter(le, type_words(s.type));
+      if (!best.ok()) return failed(best.error());
+      s.filter = best.value();
+    }
+    Result<std::span<const std::byte>> blob = compressor.compress(le, s.filter, type_words(s.type));
+    if (!blob.ok()) return failed(blob.error());
+    s.compressed_bytes = blob.value().size();
+    s.crc = crc_of(blob.value());
+    out.insert(out.end(), blob.value().begin(), blob.value().end());
   }
-  out.resize(cursor);
   write_directory(streams, out.data() + kHeaderBytes);
   const std::uint32_t directory_crc = crc_of({out.data() + kHeaderBytes, directory_bytes});
   write_header(tile, static_cast<std::uint32_t>(streams.size()), static_cast<std::uint32_t>(directory_bytes),
-               cursor - kHeaderBytes - directory_bytes, directory_crc, out.data());
+               out.size() - kHeaderBytes - directory_bytes, directory_crc, out.data());
+  out.shrink_to_fit();
   return out;
 }
 
@@ -476,7 +555,7 @@ Result<std::vector<Entry>> read_directory(std::span<const std::byte> bytes, cons
 
 // Decompresses entry `e` into `out` (exactly e.raw_bytes, already allocated), undoing its filter.
 Status decompress_stream(ZSTD_DCtx* dctx, std::span<const std::byte> file, const Entry& e, std::span<std::byte> out,
-                         std::vector<std::byte>& scratch, const Failure& fail) {
+                         Scratch& scratch, const Failure& fail) {
   const auto stream_error = [&](std::string_view why) { return fail.malformed("stream '" + e.name + "': " + std::string(why)); };
   if (e.raw_bytes == 0) return {};
   const std::span<const std::byte> blob = file.subspan(e.blob_offset, e.compressed_bytes);
@@ -485,22 +564,18 @@ Status decompress_stream(ZSTD_DCtx* dctx, std::span<const std::byte> file, const
   if (content != e.raw_bytes) return stream_error("zstd frame does not announce the stream's " + std::to_string(e.raw_bytes) + " bytes");
   const std::size_t frame = ZSTD_findFrameCompressedSize(blob.data(), blob.size());
   if (ZSTD_isError(frame) || frame != blob.size()) return stream_error("blob is not exactly one zstd frame");
-  std::byte* target = out.data();
-  if (e.filter != TileStreamFilter::None) {
-    scratch.resize(out.size());
-    target = scratch.data();
-  }
+  std::byte* target = e.filter == TileStreamFilter::None ? out.data() : scratch.get(out.size());
   const std::size_t n = ZSTD_decompressDCtx(dctx, target, out.size(), blob.data(), blob.size());
   if (ZSTD_isError(n)) return stream_error(std::string("zstd: ") + ZSTD_getErrorName(n));
   if (n != out.size()) return stream_error("decompressed to " + std::to_string(n) + " bytes, expected " + std::to_string(out.size()));
-  if (e.filter != TileStreamFilter::None) undo_filter(e.filter, type_words(e.type), scratch, out.data());
+  if (e.filter != TileStreamFilter::None) undo_filter(e.filter, type_words(e.type), {target, n}, out.data());
   le_to_native_in_place(out);
   return {};
 }
 
 template <class T>
 Status decode_into(ZSTD_DCtx* dctx, std::span<const std::byte> file, const Entry& e, std::vector<T>& values,
-                   std::vector<std::byte>& scratch, const Failure& fail) {
+                   Scratch& scratch, const Failure& fail) {
   values.resize(e.count);  // e.count * sizeof(T) == e.raw_bytes, checked in read_directory
   return decompress_stream(dctx, file, e, std::as_writable_bytes(std::span<T>(values)), scratch, fail);
 }
@@ -526,9 +601,9 @@ Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view sour
   Result<std::vector<Entry>> entries = read_directory(bytes, h, fail);
   if (!entries.ok()) return entries.error();
 
-  const std::unique_ptr<ZSTD_DCtx, DCtxDeleter> dctx(ZSTD_createDCtx());
+  thread_local const std::unique_ptr<ZSTD_DCtx, DCtxDeleter> dctx(ZSTD_createDCtx());
   if (!dctx) return Error{ErrorCode::TooLarge, std::string(source_name) + ": cannot allocate a zstd context"};
-  std::vector<std::byte> scratch;
+  Scratch scratch;
   Tile tile;
   tile.id = h.id;
   tile.bounds_min = h.bounds_min;

@@ -26,8 +26,8 @@ enum class TileStreamFilter : std::uint8_t {
 struct TileCodecOptions {
   /// zstd compression level, 1 (fastest) .. 19 (ZSTD_maxCLevel()); 3 is zstd's default and fast.
   int zstd_level = 3;
-  /// Pick for each stream the filter that suits its content (DeltaShuffle for positions and triangles, Shuffle for
-  /// the rest). When false, `filter` is used for every stream.
+  /// Pick for each stream the filter that compresses its first 64 KiB best (a trial compression of each; about 20 %
+  /// of the encoding time). When false, `filter` is used for every stream. Either way the result is deterministic.
   bool automatic_filters = true;
   TileStreamFilter filter = TileStreamFilter::None;
 };
@@ -35,7 +35,8 @@ struct TileCodecOptions {
 /// Encodes a valid tile. The bytes depend only on the tile, the options and the zstd library version (one-shot,
 /// single-threaded compression), so encoding the same tile twice gives the same bytes.
 /// Errors: InvalidArgument when validate(tile) fails or a level is out of range (the tile is never written half
-/// valid); Internal when zstd fails. Memory: the output plus about twice the largest stream.
+/// valid); Internal when zstd fails. Memory: the output plus about twice the largest stream, and a zstd context of
+/// about 1.3 MB that each calling thread keeps for its next call. Thread-safe (no shared state).
 Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {});
 
 /// Decodes a tile encoded by encode_tile. Safe on hostile bytes: every count and size is checked in 64-bit arithmetic
@@ -44,7 +45,8 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
 /// Errors (message "SOURCE_NAME: tile ID: what", the id once the header checksum held): Malformed for a wrong magic,
 /// a truncated or over-long input, a checksum mismatch (naming the header, the directory or the stream), a size or
 /// count that does not add up, an invalid tile; Unsupported for another format version or unknown flags.
-/// Memory: the decoded tile plus one stream's decompressed bytes.
+/// Memory: the decoded tile plus one stream's decompressed bytes, and a zstd context of about 0.1 MB that each
+/// calling thread keeps. Thread-safe.
 Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view source_name);
 
 /// Encodes `tile` and writes it to `path` through io::AtomicFile (nothing appears at `path` unless all of it was
