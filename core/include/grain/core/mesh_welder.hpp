@@ -63,7 +63,11 @@ class MeshWelder {
   std::uint32_t vertex_count() const { return static_cast<std::uint32_t>(positions_.size()); }
   std::uint64_t triangle_count() const { return triangles_.size(); }
   /// Corners that reused an existing vertex: 3 * triangle_count() - vertex_count() (a 12-triangle cube: 28).
-  std::uint64_t merged_corner_count() const { return 3 * triangles_.size() - positions_.size(); }
+  /// (After a failed add() the failed triangle's new vertices count against it, never below 0.)
+  std::uint64_t merged_corner_count() const {
+    const std::uint64_t corners = 3 * std::uint64_t{triangles_.size()};
+    return corners > positions_.size() ? corners - positions_.size() : 0;
+  }
 
   std::span<const Vec3f> positions() const { return positions_; }
   std::span<const TriangleIds> triangles() const { return triangles_; }
