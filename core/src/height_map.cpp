@@ -10,7 +10,11 @@
 namespace grain {
 
 HeightMap::HeightMap(std::int32_t width, std::int32_t height, double pixel_pitch_mm, std::vector<float> samples)
-    : width_(width), height_(height), samples_(std::move(samples)) {
+    : width_(width),
+      height_(height),
+      inv_width_(1.0 / static_cast<double>(width)),
+      inv_height_(1.0 / static_cast<double>(height)),
+      samples_(std::move(samples)) {
   set_pixel_pitch_mm(pixel_pitch_mm);
 }
 
@@ -123,8 +127,8 @@ void cubic_indices(std::int32_t i0, std::int32_t n, Wrap wrap, std::size_t out[4
 
 float HeightMap::sample_bicubic_px(double x, double y, Wrap wrap) const {
   GRAIN_ASSERT(!samples_.empty());
-  const detail::Lattice lx = detail::lattice(x, width_, wrap);
-  const detail::Lattice ly = detail::lattice(y, height_, wrap);
+  const detail::Lattice lx = detail::lattice(x, width_, inv_width_, wrap);
+  const detail::Lattice ly = detail::lattice(y, height_, inv_height_, wrap);
   std::size_t xs[4];
   std::size_t ys[4];
   cubic_indices(lx.i0, width_, wrap, xs);

@@ -92,6 +92,8 @@ class HeightMap {
   std::int32_t height_ = 0;
   double pixel_pitch_mm_ = 0.0;
   double inv_pitch_ = 0.0;  // 1 / pitch, 0 when the pitch is unknown
+  double inv_width_ = 0.0;  // 1 / width and 1 / height, for Repeat without divisions
+  double inv_height_ = 0.0;
   std::vector<float> samples_;
 };
 
@@ -127,9 +129,12 @@ inline Lattice lattice_clamp(double coord, std::int32_t n) {
 }
 
 // Reduces a coordinate into [0, n) for Repeat; |coord| beyond 2^30 periods loses all meaning and is clamped first.
-inline double wrap_coordinate(double c, std::int32_t n) {
+// Multiplies by 1/n instead of dividing (a division costs as much as the rest of the sample); when rounding puts the
+// quotient on the wrong side of an integer, c lands just outside [0, n) and the final selections bring it to 0,
+// the same point of the periodic map.
+inline double wrap_coordinate(double c, std::int32_t n, double inv_n) {
   const double period = static_cast<double>(n);
-  double q = c / period;
+  double q = c * inv_n;
   q = q > -1073741824.0 ? q : -1073741824.0;  // NaN -> bound
   q = q < 1073741824.0 ? q : 1073741824.0;
   c -= static_cast<double>(floor_to_int(q)) * period;
@@ -137,23 +142,23 @@ inline double wrap_coordinate(double c, std::int32_t n) {
   return c < period ? c : 0.0;
 }
 
-inline Lattice lattice_repeat(double coord, std::int32_t n) {
-  const double c = wrap_coordinate(coord - 0.5, n);
+inline Lattice lattice_repeat(double coord, std::int32_t n, double inv_n) {
+  const double c = wrap_coordinate(coord - 0.5, n, inv_n);
   const std::int32_t i0 = floor_to_int(c);
   const std::int32_t i1 = i0 + 1 < n ? i0 + 1 : 0;
   return {i0, i1, static_cast<float>(c - static_cast<double>(i0))};
 }
 
-inline Lattice lattice(double coord, std::int32_t n, Wrap wrap) {
-  return wrap == Wrap::Repeat ? lattice_repeat(coord, n) : lattice_clamp(coord, n);
+inline Lattice lattice(double coord, std::int32_t n, double inv_n, Wrap wrap) {
+  return wrap == Wrap::Repeat ? lattice_repeat(coord, n, inv_n) : lattice_clamp(coord, n);
 }
 
 }  // namespace detail
 
 inline float HeightMap::sample_bilinear_px(double x, double y, Wrap wrap) const {
   GRAIN_ASSERT(!samples_.empty());
-  const detail::Lattice lx = detail::lattice(x, width_, wrap);
-  const detail::Lattice ly = detail::lattice(y, height_, wrap);
+  const detail::Lattice lx = detail::lattice(x, width_, inv_width_, wrap);
+  const detail::Lattice ly = detail::lattice(y, height_, inv_height_, wrap);
   const std::size_t w = static_cast<std::size_t>(width_);
   const float* r0 = samples_.data() + static_cast<std::size_t>(ly.i0) * w;
   const float* r1 = samples_.data() + static_cast<std::size_t>(ly.i1) * w;
