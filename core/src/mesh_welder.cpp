@@ -69,11 +69,7 @@ Result<MeshWelder> MeshWelder::create(const MeshWelderOptions& options) {
     return Error{ErrorCode::InvalidArgument, "max_vertex_count above 4294967294"};
   }
   MeshWelder welder(options);
-  try {
-    welder.slots_.assign(kInitialSlots, kEmptySlot);
-  } catch (const std::bad_alloc&) {
-    return out_of_memory("the hash table");
-  }
+  GRAIN_TRY(welder.ensure_table());
   return welder;
 }
 
@@ -142,8 +138,19 @@ Result<std::uint32_t> MeshWelder::vertex_for(Vec3f p, std::uint64_t hash) {
   return id;
 }
 
+Status MeshWelder::ensure_table() {
+  if (!slots_.empty()) return {};
+  try {
+    slots_.assign(kInitialSlots, kEmptySlot);
+  } catch (const std::bad_alloc&) {
+    return out_of_memory("the hash table");
+  }
+  return {};
+}
+
 Status MeshWelder::reserve(std::uint64_t triangle_count) {
   if (!failure_.ok()) return failure_;
+  GRAIN_TRY(ensure_table());
   try {
     triangles_.reserve(triangle_count);
     positions_.reserve(triangle_count / 2 + 3);
@@ -162,6 +169,7 @@ Status MeshWelder::reserve(std::uint64_t triangle_count) {
 
 Status MeshWelder::add(std::span<const Triangle> triangles) {
   if (!failure_.ok()) return failure_;
+  GRAIN_TRY(ensure_table());
   // Lookups are random accesses into two arrays far larger than the caches once meshes are big. Hashing a batch
   // of corners first and prefetching their slots, then the positions those slots name, overlaps those misses
   // (measured about 20 % faster at 0.7 M vertices); prefetches are hints only, the probing below decides.
@@ -208,7 +216,7 @@ WeldedMesh MeshWelder::release() {
   WeldedMesh mesh{std::move(positions_), std::move(triangles_)};
   positions_ = {};
   triangles_ = {};
-  std::fill(slots_.begin(), slots_.end(), kEmptySlot);  // keeps the table's size: no allocation here
+  slots_ = {};  // freed now (the caller analyses the mesh next); add() makes a small table again
   return mesh;
 }
 

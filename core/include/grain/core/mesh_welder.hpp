@@ -74,7 +74,7 @@ class MeshWelder {
   /// Bytes held by the arrays and the hash table (capacities).
   std::uint64_t memory_bytes() const;
 
-  /// Moves the mesh out and frees the hash table; the welder is empty afterwards.
+  /// Moves the mesh out and frees the hash table; the welder is empty afterwards and can weld anew.
   WeldedMesh release();
 
  private:
@@ -82,6 +82,7 @@ class MeshWelder {
 
   std::uint64_t hash_of(Vec3f p) const;
   bool same_key(Vec3f a, Vec3f b) const;
+  Status ensure_table();
   Status grow_table();
   Result<std::uint32_t> vertex_for(Vec3f p, std::uint64_t hash);
 
