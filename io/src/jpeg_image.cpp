@@ -114,6 +114,7 @@ Result<LoadedHeightMap> decode_jpeg(const DecodeInput& in) {
   JpegDecoder d;
   const auto* data = reinterpret_cast<const unsigned char*>(in.bytes.data());
   const auto size = static_cast<unsigned long>(in.bytes.size());
+  // No byte offset: libjpeg-turbo reads ahead into its own buffers, so its source position is not where it stopped.
   const auto failure = [&] {
     return error_in(ErrorCode::Malformed, in.name, std::string("JPEG: ") + d.error.message);
   };

@@ -94,7 +94,12 @@ struct TiffLayout {
 };
 
 Error tiff_failure(const DecodeInput& in, const TiffSource& src, const char* what) {
-  const char* detail = src.error[0] != '\0' ? src.error : (src.warning[0] != '\0' ? src.warning : "no detail");
+  std::string detail = src.error[0] != '\0' ? src.error : (src.warning[0] != '\0' ? src.warning : "no detail");
+  // libtiff repeats the file name inside its messages; the error already starts with it.
+  const std::string repeated = in.name + ": ";
+  for (std::size_t at = detail.find(repeated); at != std::string::npos; at = detail.find(repeated)) {
+    detail.erase(at, repeated.size());
+  }
   return error_in(ErrorCode::Malformed, in.name, std::string("TIFF: ") + what + ": " + detail);
 }
 
@@ -221,7 +226,7 @@ Result<LoadedHeightMap> decode_tiff(const DecodeInput& in) {
   // "rm": read only, no memory mapping.
   h.tiff = TIFFClientOpenExt(in.name.c_str(), "rm", &src, tiff_read, tiff_write, tiff_seek, tiff_close, tiff_size,
                              tiff_map, tiff_unmap, h.options);
-  if (h.tiff == nullptr) return tiff_failure(in, src, "cannot read the header");
+  if (h.tiff == nullptr) return tiff_failure(in, src, "cannot read the header or first directory");
 
   Result<TiffLayout> layout = read_layout(in, h.tiff);
   if (!layout.ok()) return layout.error();
