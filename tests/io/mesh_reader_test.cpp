@@ -53,6 +53,22 @@ TEST(MeshReader, FileReadsTheSameAsMemoryForEveryFormat) {
   }
 }
 
+TEST(MeshReader, FilesLargerThanTheReadBufferReadTheSameAsMemory) {
+  // Over 4 MiB in every format, so tokens, records and facets straddle the file reader's buffer refills.
+  test::ScratchDir dir;
+  const auto grid = test::grid_triangles(400, 300, 0.37f);
+  for (MeshFormat format : {MeshFormat::StlBinary, MeshFormat::StlAscii, MeshFormat::PlyAscii,
+                            MeshFormat::PlyBinaryLittleEndian, MeshFormat::PlyBinaryBigEndian, MeshFormat::Obj}) {
+    const std::string name = format == MeshFormat::Obj ? "m.obj" : format >= MeshFormat::PlyAscii ? "m.ply" : "m.stl";
+    const std::string bytes = test::encode_triangles(grid, format);
+    ASSERT_GT(bytes.size(), std::size_t{4} << 20) << mesh_format_name(format);
+    test::write_bytes(dir / name, bytes);
+    auto from_file = test::read_all_triangles(dir / name);
+    ASSERT_TRUE(from_file.ok()) << from_file.error().message;
+    EXPECT_TRUE(from_file.value() == grid) << mesh_format_name(format);
+  }
+}
+
 TEST(MeshReader, ParsesLengthUnits) {
   EXPECT_EQ(parse_length_unit("mm"), LengthUnit::Millimetre);
   EXPECT_EQ(parse_length_unit("in"), LengthUnit::Inch);

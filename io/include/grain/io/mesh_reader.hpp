@@ -69,14 +69,33 @@ class MeshReader {
   std::string source_name_;
 };
 
-/// Opens a mesh file, choosing the format from its bytes: "ply" magic for PLY; for STL the size invariant
-/// 84 + 50·n == file size selects binary (never a leading "solid"); else ASCII STL for .stl files and for files
-/// that begin with "solid"; OBJ for .obj files. Errors: unreadable path, directory, unknown format, malformed header.
+/// Opens a mesh file, choosing the format from its bytes: "ply" magic for PLY; OBJ for .obj files; binary STL when
+/// the size invariant 84 + 50·n == file size holds (n = uint32 at byte 80; never decided by a leading "solid");
+/// else ASCII STL when the text begins with "solid" (after whitespace). A .stl file that is neither says why it is
+/// not binary (declared count, the byte and facet where it ends) and that it is not ASCII.
+///
+/// What each reader accepts (anything else is an error, see below):
+/// - ASCII STL: one or more `solid [name]` ... `endsolid [name]` blocks, keywords in any case, names of any bytes;
+///   each facet exactly `facet normal n n n / outer loop / vertex x y z ×3 / endloop / endfacet`.
+/// - PLY ascii/binary_little_endian/binary_big_endian 1.0: vertex x, y, z of any scalar type; `face` with a
+///   `vertex_indices` (or `vertex_index`) list of integers, polygons fan-triangulated; `tristrips` with -1
+///   restarts and alternate winding (triangles with a repeated corner are not emitted); other elements and
+///   properties skipped. The vertex element must precede faces and strips. ASCII records are one per line.
+/// - OBJ: `v x y z [w]` (or `v x y z r g b`), `f` corners as v, v/t, v//n or v/t/n, negative indices relative to
+///   the vertices read so far, polygons fan-triangulated, `\` line continuations; vn, vt, vp, o, g, s, usemtl,
+///   mtllib, l, p, # and display attributes skipped. A face may only use vertices defined before it: a forward
+///   reference is an error naming the line. Free-form geometry (curv, surf, ...) is Unsupported.
+///
+/// Errors never crash and never allocate from an unchecked count: Io (missing, unreadable, a directory; message
+/// names the path), Malformed ("FILE: byte N: reason" for binary data, "FILE: line N: reason" for text; includes
+/// empty files, truncation, counts beyond the bytes present, NaN/Inf coordinates unless drop_nonfinite, indices
+/// out of range, faces with fewer than 3 corners), Unsupported (unknown format). Empty but valid files (an 84-byte
+/// binary STL, `solid x endsolid x`, a PLY without faces) read as 0 triangles.
 Result<std::unique_ptr<MeshReader>> open_mesh_reader(const std::filesystem::path& path,
                                                      const MeshReadOptions& options = {});
 
-/// The same over bytes in memory (tests, fuzzing); `name` is used in messages and its extension guides detection.
-/// The bytes must outlive the reader.
+/// The same over bytes in memory (tests, fuzzing; safe on hostile bytes); `name` is used in messages and its
+/// extension guides detection. The bytes must outlive the reader. A file is read with read() into one 4 MiB buffer.
 Result<std::unique_ptr<MeshReader>> open_mesh_reader(std::span<const std::byte> bytes, std::string name,
                                                      const MeshReadOptions& options = {});
 
