@@ -23,7 +23,6 @@ constexpr std::size_t kHeaderCrcOffset = 76;
 constexpr std::size_t kEntryFixedBytes = 29;  // name length byte + 28 bytes of fields after the name
 constexpr std::size_t kMaxNameBytes = 64;
 constexpr std::uint32_t kCoreStreams = 4;
-constexpr std::uint32_t kMaxAttributeStreams = 64;
 // A zstd block (3-byte header and at least one byte) yields at most 128 KiB, so no valid frame expands more than this.
 constexpr std::uint64_t kMaxZstdExpansion = 32768;
 

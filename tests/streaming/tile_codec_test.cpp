@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <thread>
 
 #include "support/test_paths.hpp"
 #include "tile_samples.hpp"
@@ -146,6 +147,14 @@ TEST(TileCodec, EncodingIsDeterministic) {
   EXPECT_EQ(encode(back.value()), first);  // decode then encode gives the same bytes
 }
 
+TEST(TileCodec, EncodingDoesNotDependOnWhatTheThreadEncodedBefore) {
+  const Tile tile = test::random_tile(3, 1500, 60, 2500, 21);
+  std::vector<std::byte> fresh;
+  std::thread([&] { fresh = encode(tile); }).join();  // a new thread: a new zstd context
+  (void)encode(test::random_tile(4, 20000, 10, 40000, 22));  // this thread's context has seen a larger tile
+  EXPECT_EQ(encode(tile), fresh);
+}
+
 TEST(TileCodec, HeaderFollowsTheDocumentedLayout) {
   const Tile tile = test::tiny_tile();
   const std::vector<std::byte> b = encode(tile);
@@ -172,6 +181,51 @@ TEST(TileCodec, HeaderFollowsTheDocumentedLayout) {
   EXPECT_EQ(std::to_integer<int>(b[dir[3].fields + 1]), 6);  // triangles: uint32x3
   EXPECT_EQ(le32(b, dir[3].fields + 4), 4u);
   EXPECT_EQ(le64(b, dir[3].fields + 8), 48u);
+}
+
+// The documented inverse of filter `filter` (docs/tile-format.md, "Blobs and filters"), written apart from the codec.
+std::vector<std::uint32_t> unfilter_as_documented(const std::vector<std::byte>& blob, int filter, std::size_t stride) {
+  const std::size_t words = blob.size() / 4;
+  std::vector<std::uint32_t> w(words);
+  for (std::size_t i = 0; i < words; ++i) {
+    for (std::size_t p = 0; p < 4; ++p) {
+      const std::size_t at = filter == 0 ? 4 * i + p : p * words + i;
+      w[i] |= std::uint32_t{std::to_integer<std::uint8_t>(blob[at])} << (8 * p);
+    }
+    if (filter == 2 && i >= stride) w[i] += w[i - stride];
+  }
+  return w;
+}
+
+template <class T>
+std::vector<std::uint32_t> words_of(std::span<const T> values) {
+  std::vector<std::uint32_t> w(values.size() * sizeof(T) / 4);
+  if (!w.empty()) std::memcpy(w.data(), values.data(), w.size() * 4);
+  return w;
+}
+
+TEST(TileCodec, BlobsHoldTheDocumentedFilterOfTheStreamWords) {
+  const Tile tile = test::random_tile(12, 400, 30, 700, 9);
+  for (const int filter : {0, 1, 2}) {
+    TileCodecOptions options;
+    options.automatic_filters = false;
+    options.filter = static_cast<TileStreamFilter>(filter);
+    const std::vector<std::byte> b = encode(tile, options);
+    const std::vector<DocEntry> dir = doc_directory(b);
+    const std::vector<std::vector<std::uint32_t>> expected = {
+        words_of(std::span(tile.owned_positions)), words_of(std::span(tile.ghosts)),
+        words_of(std::span(tile.ghost_positions)), words_of(std::span(tile.triangles)),
+        words_of(*tile.vertex_attribute<float>("curvature"))};
+    const std::size_t strides[] = {3, 2, 3, 3, 1};
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      EXPECT_EQ(std::to_integer<int>(b[dir[i].fields + 2]), filter);
+      std::vector<std::byte> raw(le64(b, dir[i].fields + 8));
+      const std::size_t n =
+          ZSTD_decompress(raw.data(), raw.size(), b.data() + dir[i].blob_offset, dir[i].compressed);
+      ASSERT_EQ(n, raw.size()) << dir[i].name;
+      EXPECT_EQ(unfilter_as_documented(raw, filter, strides[i]), expected[i]) << dir[i].name << " filter " << filter;
+    }
+  }
 }
 
 // --- hostile bytes -------------------------------------------------------------------------------------------------

@@ -15,6 +15,8 @@ namespace grain::streaming {
 
 /// The format version this grain writes and the only one it reads.
 inline constexpr std::uint32_t kTileFormatVersion = 1;
+/// Most attribute streams a tile file may hold (besides its four core streams).
+inline constexpr std::uint32_t kMaxAttributeStreams = 64;
 
 /// Reversible transform of a stream's 4-byte words applied before zstd (docs/tile-format.md, "Filters").
 enum class TileStreamFilter : std::uint8_t {
@@ -34,7 +36,8 @@ struct TileCodecOptions {
 
 /// Encodes a valid tile. The bytes depend only on the tile, the options and the zstd library version (one-shot,
 /// single-threaded compression), so encoding the same tile twice gives the same bytes.
-/// Errors: InvalidArgument when validate(tile) fails or a level is out of range (the tile is never written half
+/// Errors: InvalidArgument when validate(tile) fails, a level is out of range or there are more than
+/// kMaxAttributeStreams attribute streams (the tile is never written half
 /// valid); Internal when zstd fails. Memory: the output plus about twice the largest stream, and a zstd context of
 /// about 1.3 MB that each calling thread keeps for its next call. Thread-safe (no shared state).
 Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {});
