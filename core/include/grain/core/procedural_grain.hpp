@@ -35,7 +35,8 @@ struct ProceduralGrainOptions {
 
 /// Makes a size_px x size_px height map of the chosen grain with the given pixel pitch.
 ///
-/// - Heights lie in [0, 1] with min exactly 0 and max exactly 1 (high = raised grain, low = creases).
+/// - Heights lie in [0, 1] with min exactly 0 and max exactly 1 (high = raised grain, low = creases); only a map
+///   too small to hold a pattern (a 1 x 1 map) is constant, and then all 0.
 /// - Seamless: every noise layer is periodic with the image size, so the map tiles with Wrap::Repeat. For that the
 ///   number of cells across the image is rounded to an integer (at least 1), and cells are kept at least 3 px wide,
 ///   so the realised cell size can differ a little from cell_size_mm.
