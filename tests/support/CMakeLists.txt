@@ -1,5 +1,6 @@
 add_library(grain_test_support STATIC
   test_paths.cpp
+  run_grain.cpp
   mesh_files.cpp
   named_meshes.cpp
 )
