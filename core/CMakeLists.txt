@@ -14,5 +14,4 @@ add_library(grain_core
 )
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grain_core PRIVATE grain_options)
-target_link_libraries(grain_core PRIVATE TBB::tbb)  # procedural grains: parallel rows
+target_link_libraries(grain_core PRIVATE grain_options TBB::tbb)

@@ -1,12 +1,7 @@
 # grain::io: one reader and one writer per format, the atomic output file, height-map images.
-add_library(grain_io)
-add_library(grain::io ALIAS grain_io)
-target_include_directories(grain_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grain_io PUBLIC grain::core PRIVATE grain_options)
-
-# --- mesh io (begin)
-target_sources(grain_io PRIVATE
+add_library(grain_io
   src/atomic_file.cpp
+  # mesh readers and writers
   src/byte_source.cpp
   src/text_scanner.cpp
   src/mesh_reader.cpp
@@ -17,16 +12,15 @@ target_sources(grain_io PRIVATE
   src/obj_reader.cpp
   src/stl_writer.cpp
   src/ply_writer.cpp
-)
-# --- mesh io (end)
-
-# --- height-map io (begin)
-target_sources(grain_io PRIVATE
+  # height-map images
   src/height_map_io.cpp
   src/exr_image.cpp
   src/png_image.cpp
   src/jpeg_image.cpp
   src/tiff_image.cpp
 )
-target_link_libraries(grain_io PRIVATE OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
-# --- height-map io (end)
+add_library(grain::io ALIAS grain_io)
+target_include_directories(grain_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(grain_io
+  PUBLIC grain::core
+  PRIVATE grain_options OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)

@@ -1,7 +1,6 @@
 grain_add_test(grain_io_tests
   SOURCES
     atomic_file_test.cpp
-# --- mesh io (begin)
     stl_reader_test.cpp
     stl_ascii_reader_test.cpp
     ply_reader_test.cpp
@@ -12,11 +11,6 @@ grain_add_test(grain_io_tests
     mesh_real_files_test.cpp
     stl_writer_test.cpp
     ply_writer_test.cpp
-# --- mesh io (end)
-# --- height-map io (begin)
     height_map_io_test.cpp
-  # The test writes its own images with the libraries; LIBS/SOURCES values accumulate in grain_add_test.
-  LIBS OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF
-  SOURCES
-# --- height-map io (end)
-  LIBS grain::io grain_openmesh)
+  # The height-map tests write their own images with the libraries; the real-file tests compare with OpenMesh.
+  LIBS grain::io grain_openmesh OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
