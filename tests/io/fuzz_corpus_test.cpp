@@ -1,0 +1,113 @@
+// The malformed corpus: damaged variants of small valid files of every format. Each must be rejected (or, for the
+// few damages that leave a valid file, read) without a crash, with an error that names the file. With
+// GRAIN_WRITE_CORPUS=DIR the files are also written to DIR/{stl,ply,obj,image}/ as seeds for the fuzz targets.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "grain/core/procedural_grain.hpp"
+#include "grain/io/height_map_io.hpp"
+#include "support/mesh_files.hpp"
+#include "support/test_paths.hpp"
+
+namespace grain::test {
+namespace {
+
+struct CorpusFile {
+  std::string name;  // also the name the reader reports
+  std::string bytes;
+};
+
+// Prefixes at a few lengths, single flipped bytes, and the valid file itself.
+std::vector<CorpusFile> damaged_variants(const std::string& stem, const std::string& ext, const std::string& valid) {
+  std::vector<CorpusFile> files{{stem + "-valid" + ext, valid}};
+  const std::size_t n = valid.size();
+  for (const std::size_t cut : {std::size_t{0}, std::size_t{1}, n / 7, n / 3, n / 2, n - 1}) {
+    if (cut < n) files.push_back({stem + "-cut" + std::to_string(cut) + ext, valid.substr(0, cut)});
+  }
+  for (const std::size_t at : {std::size_t{0}, std::size_t{5}, n / 5, n / 2, n - 2}) {
+    if (at >= n) continue;
+    std::string flipped = valid;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x5A);
+    files.push_back({stem + "-flip" + std::to_string(at) + ext, flipped});
+  }
+  return files;
+}
+
+std::vector<CorpusFile> mesh_corpus(io::MeshFormat format, const std::string& ext) {
+  const auto box = box_triangles({0, 0, 0}, {1, 2, 3});
+  auto files = damaged_variants(std::string(io::mesh_format_name(format)), ext, encode_triangles(box, format));
+  files.push_back({"count-overflow" + ext, std::string(80, ' ') + std::string("\xff\xff\xff\xff", 4)});
+  return files;
+}
+
+std::vector<CorpusFile> image_corpus(const ScratchDir& dir) {
+  auto map = make_procedural_grain({.kind = ProceduralGrainKind::Cells, .size_px = 24, .pixel_pitch_mm = 0.1});
+  EXPECT_TRUE(map.ok());
+  std::vector<CorpusFile> files;
+  for (const std::string ext : {".exr", ".png"}) {
+    const auto path = dir / ("grain" + ext);
+    EXPECT_TRUE(io::write_height_map(path, map.value()).ok());
+    const auto variants = damaged_variants("grain", ext, read_bytes(path));
+    files.insert(files.end(), variants.begin(), variants.end());
+  }
+  return files;
+}
+
+void maybe_write_seeds(const std::string& kind, const std::vector<CorpusFile>& files) {
+  const char* dir = std::getenv("GRAIN_WRITE_CORPUS");
+  if (dir == nullptr) return;
+  const std::filesystem::path folder = std::filesystem::path(dir) / kind;
+  std::filesystem::create_directories(folder);
+  for (const CorpusFile& f : files) write_bytes(folder / f.name, f.bytes);
+}
+
+void expect_rejected_by_name_or_read(const CorpusFile& f, const Status& status) {
+  if (f.name.find("-valid") != std::string::npos) {
+    EXPECT_TRUE(status.ok()) << f.name << ": " << status.error().message;
+    return;
+  }
+  if (!status.ok()) {
+    EXPECT_NE(status.error().message.find(f.name), std::string::npos) << status.error().message;
+  }
+}
+
+TEST(FuzzCorpus, DamagedMeshesAreRejectedNamingTheFile) {
+  const std::vector<std::pair<std::string, std::vector<io::MeshFormat>>> kinds = {
+      {"stl", {io::MeshFormat::StlBinary, io::MeshFormat::StlAscii}},
+      {"ply", {io::MeshFormat::PlyAscii, io::MeshFormat::PlyBinaryLittleEndian, io::MeshFormat::PlyBinaryBigEndian}},
+      {"obj", {io::MeshFormat::Obj}}};
+  for (const auto& [kind, formats] : kinds) {
+    std::vector<CorpusFile> files;
+    for (const io::MeshFormat format : formats) {
+      const auto variants = mesh_corpus(format, "." + kind);
+      files.insert(files.end(), variants.begin(), variants.end());
+    }
+    std::size_t rejected = 0;
+    for (const CorpusFile& f : files) {
+      const auto read = read_all_triangles(f.bytes, f.name);
+      expect_rejected_by_name_or_read(f, read.status());
+      rejected += read.ok() ? 0 : 1;
+    }
+    EXPECT_GT(rejected, files.size() / 2) << kind;
+    maybe_write_seeds(kind, files);
+  }
+}
+
+TEST(FuzzCorpus, DamagedImagesAreRejectedNamingTheFile) {
+  ScratchDir dir;
+  const auto files = image_corpus(dir);
+  std::size_t rejected = 0;
+  for (const CorpusFile& f : files) {
+    const auto read = io::read_height_map(byte_span(f.bytes), f.name);
+    expect_rejected_by_name_or_read(f, read.status());
+    rejected += read.ok() ? 0 : 1;
+  }
+  EXPECT_GT(rejected, files.size() / 2);
+  maybe_write_seeds("image", files);
+}
+
+}  // namespace
+}  // namespace grain::test
