@@ -1,5 +1,6 @@
 // Encode and decode speed of the tile format on a realistic fine tile: a wavy surface meshed at 0.05 mm, 2^17
-// triangles, with the encoded size per triangle beside the speed.
+// triangles, with the encoded size per triangle beside the speed. Bytes per second count the tile's raw stream bytes
+// (what decoding produces), items per second its triangles.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

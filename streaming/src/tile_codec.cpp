@@ -211,6 +211,13 @@ class Scratch {
     }
     return data_.get();
   }
+  // Frees the buffer when it grew beyond `keep_bytes` (one unusually large tile must not pin its memory).
+  void trim(std::size_t keep_bytes) {
+    if (capacity_ > keep_bytes) {
+      data_.reset();
+      capacity_ = 0;
+    }
+  }
 
  private:
   std::unique_ptr<std::byte[]> data_;
@@ -224,10 +231,14 @@ class Scratch {
 constexpr std::array<TileStreamFilter, 3> kFilterCandidates = {TileStreamFilter::None, TileStreamFilter::Shuffle,
                                                                TileStreamFilter::DeltaShuffle};
 constexpr std::size_t kFilterSampleBytes = std::size_t{64} << 10;
+// Scratch a thread keeps between encodes: enough for tiles of the target size (2^17-2^18 triangles).
+constexpr std::size_t kKeepScratchBytes = std::size_t{32} << 20;
 
+// Compresses streams, keeping its zstd context and buffers for the thread's next tile: fresh memory on every call
+// spent more time in page faults than zstd spent compressing.
 class StreamCompressor {
  public:
-  StreamCompressor(ZSTD_CCtx* cctx, int level) : cctx_(cctx), level_(level) {}
+  bool ok() const { return cctx_ != nullptr; }
 
   // The stream's little-endian words: its own memory on a little-endian host.
   std::span<const std::byte> little_endian(std::span<const std::byte> native) {
@@ -240,43 +251,51 @@ class StreamCompressor {
     }
   }
 
-  // zstd of filter(le); the bytes stay valid until the next call.
-  Result<std::span<const std::byte>> compress(std::span<const std::byte> le, TileStreamFilter filter,
-                                              std::uint32_t stride) {
+  // Writes zstd(filter(le)) to `out` (at least ZSTD_compressBound(le.size()) bytes); returns its size.
+  Result<std::size_t> compress(std::span<const std::byte> le, TileStreamFilter filter, std::uint32_t stride,
+                               int level, std::byte* out) {
     std::span<const std::byte> source = le;
     if (filter != TileStreamFilter::None) {
       std::byte* filtered = filtered_.get(le.size());
       apply_filter(filter, stride, le, filtered);
       source = {filtered, le.size()};
     }
-    const std::size_t capacity = ZSTD_compressBound(source.size());
-    std::byte* out = compressed_.get(capacity);
-    const std::size_t n = ZSTD_compressCCtx(cctx_, out, capacity, source.data(), source.size(), level_);
+    const std::size_t n =
+        ZSTD_compressCCtx(cctx_.get(), out, ZSTD_compressBound(source.size()), source.data(), source.size(), level);
     if (ZSTD_isError(n)) return Error{ErrorCode::Internal, std::string("zstd: ") + ZSTD_getErrorName(n)};
-    return std::span<const std::byte>(out, n);
+    return n;
   }
 
   // The candidate filter that compresses the start of the stream best (the first of equals).
-  Result<TileStreamFilter> best_filter(std::span<const std::byte> le, std::uint32_t stride) {
+  Result<TileStreamFilter> best_filter(std::span<const std::byte> le, std::uint32_t stride, int level) {
     const std::size_t element = std::size_t{stride} * 4;
     const std::span<const std::byte> sample = le.first(std::min(le.size(), kFilterSampleBytes / element * element));
+    std::byte* out = trial_.get(ZSTD_compressBound(sample.size()));
     TileStreamFilter best = kFilterCandidates[0];
     std::size_t best_size = SIZE_MAX;
     for (const TileStreamFilter f : kFilterCandidates) {
-      Result<std::span<const std::byte>> c = compress(sample, f, stride);
-      if (!c.ok()) return c.error();
-      if (c.value().size() < best_size) {
+      Result<std::size_t> n = compress(sample, f, stride, level, out);
+      if (!n.ok()) return n.error();
+      if (n.value() < best_size) {
         best = f;
-        best_size = c.value().size();
+        best_size = n.value();
       }
     }
     return best;
   }
 
+  // Room for all of a tile's compressed streams.
+  std::byte* blobs(std::size_t n) { return blobs_.get(n); }
+
+  void trim() {
+    le_.trim(kKeepScratchBytes);
+    filtered_.trim(kKeepScratchBytes);
+    blobs_.trim(kKeepScratchBytes);
+  }
+
  private:
-  ZSTD_CCtx* cctx_;
-  int level_;
-  Scratch le_, filtered_, compressed_;
+  std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx_{ZSTD_createCCtx()};
+  Scratch le_, filtered_, trial_, blobs_;
 };
 
 std::size_t directory_bytes_of(const std::vector<StreamToWrite>& streams) {
@@ -334,14 +353,14 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
   }
   std::vector<StreamToWrite> streams = streams_of(tile);
   const std::size_t directory_bytes = directory_bytes_of(streams);
-  // One context per thread, reused: creating one per tile spent a third of the encoding time in page faults.
-  thread_local const std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx(ZSTD_createCCtx());
-  if (!cctx) return Error{ErrorCode::TooLarge, "tile " + std::to_string(tile.id) + ": cannot allocate a zstd context"};
-  StreamCompressor compressor(cctx.get(), options.zstd_level);
-  std::vector<std::byte> out(kHeaderBytes + directory_bytes);  // header and directory are filled in at the end
-  std::size_t capacity = out.size();
+  thread_local StreamCompressor compressor;
+  if (!compressor.ok()) {
+    return Error{ErrorCode::TooLarge, "tile " + std::to_string(tile.id) + ": cannot allocate a zstd context"};
+  }
+  std::size_t capacity = 0;
   for (const StreamToWrite& s : streams) capacity += s.native.empty() ? 0 : ZSTD_compressBound(s.native.size());
-  out.reserve(capacity);  // address space only; the blobs are appended without reallocation
+  std::byte* const blobs = compressor.blobs(capacity);
+  std::size_t cursor = 0;
   for (StreamToWrite& s : streams) {
     if (s.native.empty()) continue;  // an empty stream has no blob (compressed size 0)
     const auto failed = [&](const Error& e) {
@@ -350,21 +369,25 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
     const std::span<const std::byte> le = compressor.little_endian(s.native);
     s.filter = options.filter;
     if (options.automatic_filters) {
-      Result<TileStreamFilter> best = compressor.best_filter(le, type_words(s.type));
+      Result<TileStreamFilter> best = compressor.best_filter(le, type_words(s.type), options.zstd_level);
       if (!best.ok()) return failed(best.error());
       s.filter = best.value();
     }
-    Result<std::span<const std::byte>> blob = compressor.compress(le, s.filter, type_words(s.type));
-    if (!blob.ok()) return failed(blob.error());
-    s.compressed_bytes = blob.value().size();
-    s.crc = crc_of(blob.value());
-    out.insert(out.end(), blob.value().begin(), blob.value().end());
+    Result<std::size_t> n = compressor.compress(le, s.filter, type_words(s.type), options.zstd_level, blobs + cursor);
+    if (!n.ok()) return failed(n.error());
+    s.compressed_bytes = n.value();
+    s.crc = crc_of({blobs + cursor, n.value()});
+    cursor += n.value();
   }
+  std::vector<std::byte> out;
+  out.reserve(kHeaderBytes + directory_bytes + cursor);
+  out.resize(kHeaderBytes + directory_bytes);
+  out.insert(out.end(), blobs, blobs + cursor);
+  compressor.trim();
   write_directory(streams, out.data() + kHeaderBytes);
   const std::uint32_t directory_crc = crc_of({out.data() + kHeaderBytes, directory_bytes});
-  write_header(tile, static_cast<std::uint32_t>(streams.size()), static_cast<std::uint32_t>(directory_bytes),
-               out.size() - kHeaderBytes - directory_bytes, directory_crc, out.data());
-  out.shrink_to_fit();
+  write_header(tile, static_cast<std::uint32_t>(streams.size()), static_cast<std::uint32_t>(directory_bytes), cursor,
+               directory_crc, out.data());
   return out;
 }
 
@@ -602,7 +625,8 @@ Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view sour
 
   thread_local const std::unique_ptr<ZSTD_DCtx, DCtxDeleter> dctx(ZSTD_createDCtx());
   if (!dctx) return Error{ErrorCode::TooLarge, std::string(source_name) + ": cannot allocate a zstd context"};
-  Scratch scratch;
+  thread_local Scratch scratch;  // reused, like the context: fresh memory per tile costs page faults
+  scratch.trim(kKeepScratchBytes);
   Tile tile;
   tile.id = h.id;
   tile.bounds_min = h.bounds_min;

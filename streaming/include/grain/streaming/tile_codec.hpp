@@ -38,8 +38,9 @@ struct TileCodecOptions {
 /// single-threaded compression), so encoding the same tile twice gives the same bytes.
 /// Errors: InvalidArgument when validate(tile) fails, a level is out of range or there are more than
 /// kMaxAttributeStreams attribute streams (the tile is never written half
-/// valid); Internal when zstd fails. Memory: the output plus about twice the largest stream, and a zstd context of
-/// about 1.3 MB that each calling thread keeps for its next call. Thread-safe (no shared state).
+/// valid); Internal when zstd fails. Memory: the output, plus what each calling thread keeps for its next call (fresh
+/// memory per tile cost more in page faults than zstd took to compress): a zstd context of about 1.3 MB and scratch
+/// of about the largest stream plus the compressed tile, freed after a call when larger than 32 MiB. Thread-safe.
 Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {});
 
 /// Decodes a tile encoded by encode_tile. Safe on hostile bytes: every count and size is checked in 64-bit arithmetic
@@ -48,8 +49,8 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
 /// Errors (message "SOURCE_NAME: tile ID: what", the id once the header checksum held): Malformed for a wrong magic,
 /// a truncated or over-long input, a checksum mismatch (naming the header, the directory or the stream), a size or
 /// count that does not add up, an invalid tile; Unsupported for another format version or unknown flags.
-/// Memory: the decoded tile plus one stream's decompressed bytes, and a zstd context of about 0.1 MB that each
-/// calling thread keeps. Thread-safe.
+/// Memory: the decoded tile, plus per calling thread a zstd context of about 0.1 MB and scratch of one stream's
+/// decompressed bytes, kept for the next call (freed when larger than 32 MiB). Thread-safe.
 Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view source_name);
 
 /// Encodes `tile` and writes it to `path` through io::AtomicFile (nothing appears at `path` unless all of it was
