@@ -1,7 +1,8 @@
 # grain::streaming: the tile store and its on-disk format, the tile cache, ingest, the passes, the planner.
 add_library(grain_streaming
   src/tile.cpp
-  src/tile_codec.cpp
+  src/tile_encode.cpp
+  src/tile_decode.cpp
   src/tile_file.cpp
   src/tile_cache.cpp
 )

@@ -301,7 +301,8 @@ TEST(TileCodec, RejectsOutOfRangeTriangleRefsBehindValidChecksums) {
                                             words({0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 99}));
   const Error error = decode_error(bad4);
   EXPECT_EQ(error.code, ErrorCode::Malformed);
-  EXPECT_EQ(error.message, "t.tile: tile 12: triangle 3 corner 2 refers to vertex 99, the tile has 7 (5 owned + 2 ghosts)");
+  EXPECT_EQ(error.message,
+            "t.tile: tile 12: triangle 3 corner 2 refers to vertex 99, the tile has 7 (5 owned + 2 ghosts)");
 }
 
 TEST(TileCodec, RejectsUnsortedSparseIndicesBehindValidChecksums) {

@@ -98,7 +98,7 @@ concept AttributeValue = std::is_same_v<T, float> || std::is_same_v<T, std::int3
                          std::is_same_v<T, std::uint32_t> || std::is_same_v<T, Vec3f> ||
                          std::is_same_v<T, IndexedFloat>;
 
-/// A named, typed array of per-vertex or per-triangle values ("normal", "smoothed_normal", "region", "height_override").
+/// A named, typed array of per-vertex or per-triangle values: "normal", "smoothed_normal", "region", "height_override".
 struct AttributeStream {
   std::string name;  ///< 1..64 bytes of [a-z0-9_.], unique in its tile
   AttributeDomain domain = AttributeDomain::Vertex;
