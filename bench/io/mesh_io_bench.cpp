@@ -176,6 +176,24 @@ void BM_StlBinary_Write(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(f.triangles.size()) * state.iterations());
 }
 
+// The encode-and-write part alone, into the page cache: create and finish (fsync, rename) are not timed. Durable
+// writes are measured by BM_StlBinary_Write; their speed is the disk's.
+void BM_StlBinary_WriteToPageCache(benchmark::State& state) {
+  const Fixture& f = fixture();
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto writer = grain::io::StlWriter::create(f.dir / "written.stl");
+    if (!writer.ok()) std::abort();
+    state.ResumeTiming();
+    if (!writer.value().write(f.triangles).ok()) std::abort();
+    state.PauseTiming();
+    if (!writer.value().finish().ok()) std::abort();
+    state.ResumeTiming();
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(84 + 50 * f.triangles.size()) * state.iterations());
+  state.SetItemsProcessed(static_cast<std::int64_t>(f.triangles.size()) * state.iterations());
+}
+
 void BM_PlyBinary_Write(benchmark::State& state) {
   const Fixture& f = fixture();
   for (auto _ : state) f.write_ply_binary(f.dir / "written.ply");
@@ -189,6 +207,7 @@ BENCHMARK(BM_StlAscii_Read)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlyBinary_Read)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Obj_Read)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StlBinary_Write)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StlBinary_WriteToPageCache)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlyBinary_Write)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
