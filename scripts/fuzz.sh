@@ -12,11 +12,12 @@ corpus=$build/corpus
 rm -rf "$corpus"
 mkdir -p "$corpus"
 # The test suite can write its malformed inputs as seeds (GRAIN_WRITE_CORPUS); use them when the Release tests exist.
-if [ -x "$root/build/release/tests/io/grain_io_tests" ]; then
-  GRAIN_WRITE_CORPUS="$corpus" "$root/build/release/tests/io/grain_io_tests" --gtest_filter='*Corpus*' >/dev/null || true
-fi
+for tests in io/grain_io_tests streaming/grain_streaming_tests; do
+  exe=$root/build/release/tests/$tests
+  [ -x "$exe" ] && { GRAIN_WRITE_CORPUS="$corpus" "$exe" --gtest_filter='*Corpus*' >/dev/null || true; }
+done
 shared=$root/../shared/data
-for target in stl ply obj image; do
+for target in stl ply obj image tile; do
   mkdir -p "$corpus/$target"
 done
 if [ -d "$shared" ]; then
@@ -26,7 +27,7 @@ if [ -d "$shared" ]; then
 fi
 
 status=0
-for target in stl ply obj image; do
+for target in stl ply obj image tile; do
   exe=$build/tests/fuzz/${target}_reader_fuzz
   echo "fuzz: $target for ${seconds}s"
   mkdir -p "$build/artifacts/$target"

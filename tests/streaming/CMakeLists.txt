@@ -4,4 +4,5 @@ grain_add_test(grain_streaming_tests
     tile_test.cpp
     tile_codec_test.cpp
     tile_cache_test.cpp
+    tile_corpus_test.cpp
   LIBS grain::streaming PkgConfig::ZSTD ZLIB::ZLIB Threads::Threads)
