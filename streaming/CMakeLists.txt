@@ -5,8 +5,20 @@ add_library(grain_streaming
   src/tile_decode.cpp
   src/tile_file.cpp
   src/tile_cache.cpp
+  src/partition.cpp
+  src/manifest.cpp
+  src/tile_store.cpp
+  src/ingest.cpp
+  src/ingest_hash.cpp
+  src/ingest_files.cpp
+  src/ingest_scan.cpp
+  src/ingest_distribute.cpp
+  src/ingest_tiles.cpp
+  src/export.cpp
 )
 add_library(grain::streaming ALIAS grain_streaming)
 target_include_directories(grain_streaming PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Public headers use core's Status and geometry; io (AtomicFile), zstd and zlib (crc32) stay private.
 target_link_libraries(grain_streaming PUBLIC grain::core PRIVATE grain::io grain_options PkgConfig::ZSTD ZLIB::ZLIB)
+# Ingest and the manifest: JSON and TBB stay private too.
+target_link_libraries(grain_streaming PRIVATE nlohmann_json::nlohmann_json TBB::tbb)

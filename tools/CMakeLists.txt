@@ -4,5 +4,8 @@ add_executable(grain
   exit_codes.cpp
   gen_command.cpp
   inspect_command.cpp
+  ingest_command.cpp
+  export_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)
+target_link_libraries(grain PRIVATE grain::streaming TBB::tbb)

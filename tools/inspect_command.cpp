@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "grain/core/mesh_welder.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/mesh_reader.hpp"
+#include "grain/streaming/manifest.hpp"
 
 namespace grain::tools {
 
@@ -172,7 +174,63 @@ int inspect_height_map(const InspectArgs& args) {
   return kExitOk;
 }
 
+// A work folder (a directory with manifest.json): what its manifest says, without decoding tiles.
+int inspect_work_folder(const InspectArgs& args) {
+  auto manifest = streaming::read_manifest(args.path);
+  if (!manifest.ok()) return report_error(manifest.error());
+  const streaming::WorkManifest& m = manifest.value();
+  std::uint64_t tile_bytes = 0, ghosts = 0;
+  for (const streaming::TileRecord& t : m.tiles) {
+    tile_bytes += t.bytes;
+    ghosts += t.ghosts;
+  }
+  const double per_triangle =
+      m.counts.triangles ? static_cast<double>(tile_bytes) / static_cast<double>(m.counts.triangles) : 0.0;
+  std::vector<std::string> stages;
+  for (const auto& [name, stage] : m.stages) {
+    if (stage.done) stages.push_back(name);
+  }
+  if (args.json) {
+    const ordered_json j = {{"file", args.path},
+                            {"kind", "work_folder"},
+                            {"input", m.input.path},
+                            {"tiles", m.tiles.size()},
+                            {"triangles", m.counts.triangles},
+                            {"vertices", m.counts.vertices},
+                            {"ghosts", ghosts},
+                            {"merged_corners", m.counts.merged_corners},
+                            {"collapsed_dropped", m.counts.collapsed_dropped},
+                            {"nonfinite_dropped", m.counts.nonfinite_dropped},
+                            {"tile_bytes", tile_bytes},
+                            {"bytes_per_triangle", per_triangle},
+                            {"bbox_min", vec_json(m.bbox.min)},
+                            {"bbox_max", vec_json(m.bbox.max)},
+                            {"stages_done", stages}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return kExitOk;
+  }
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::string done;
+  for (const std::string& s : stages) done += (done.empty() ? "" : ", ") + s;
+  std::printf("%s: grain work folder of %s\n", args.path.c_str(), m.input.path.c_str());
+  std::printf("  tiles                %zu (target %u triangles each)\n", m.tiles.size(), m.parameters.tile_triangles);
+  std::printf("  triangles            %llu (%llu read, %llu collapsed and %llu non-finite dropped)\n",
+              u(m.counts.triangles), u(m.counts.input_triangles), u(m.counts.collapsed_dropped),
+              u(m.counts.nonfinite_dropped));
+  std::printf("  vertices             %llu (%llu corners merged)\n", u(m.counts.vertices), u(m.counts.merged_corners));
+  std::printf("  ghosts               %llu\n", u(ghosts));
+  std::printf("  bounding box         [%.6g, %.6g, %.6g] - [%.6g, %.6g, %.6g] mm\n", m.bbox.min.x, m.bbox.min.y,
+              m.bbox.min.z, m.bbox.max.x, m.bbox.max.y, m.bbox.max.z);
+  std::printf("  tile bytes on disk   %llu (%.2f B/triangle)\n", u(tile_bytes), per_triangle);
+  std::printf("  stages done          %s\n", done.empty() ? "none" : done.c_str());
+  return kExitOk;
+}
+
 int run_inspect(const InspectArgs& args) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(args.path, ec) && std::filesystem::exists(streaming::manifest_path(args.path), ec)) {
+    return inspect_work_folder(args);
+  }
   return looks_like_image(args.path) ? inspect_height_map(args) : inspect_mesh(args);
 }
 
@@ -180,8 +238,8 @@ int run_inspect(const InspectArgs& args) {
 
 void register_inspect(CLI::App& app, Action& action) {
   auto args = std::make_shared<InspectArgs>();
-  CLI::App* cmd = app.add_subcommand("inspect", "Describe a mesh (STL, PLY, OBJ) or a height map (EXR, PNG, JPEG, TIFF)");
-  cmd->add_option("file", args->path, "The file to inspect")->required();
+  CLI::App* cmd = app.add_subcommand("inspect", "Describe a mesh (STL, PLY, OBJ), a height map (EXR, PNG, JPEG, TIFF) or a work folder");
+  cmd->add_option("file", args->path, "The file (or work folder) to inspect")->required();
   cmd->add_option("--units", args->units, "Length unit of a mesh file: mm, in or m (scaled to mm)")
       ->check(CLI::IsMember({"mm", "in", "m"}))
       ->capture_default_str();

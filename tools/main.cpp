@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   Action action;
   register_gen(app, action);
   register_inspect(app, action);
+  register_ingest(app, action);
+  register_export(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

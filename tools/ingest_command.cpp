@@ -1,0 +1,121 @@
+// `grain ingest INPUT --work DIR`: a mesh file into a work folder of tiles (streaming/ingest.hpp).
+#include <tbb/global_control.h>
+
+#include <cctype>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "command.hpp"
+#include "grain/streaming/ingest.hpp"
+
+namespace grain::tools {
+
+namespace {
+
+struct IngestArgs {
+  std::string input;
+  std::string work;
+  std::optional<double> edge_mm;
+  std::string units = "mm";
+  double weld_tolerance_mm = 0.0;
+  std::string memory = "1G";
+  std::uint32_t tile_triangles = streaming::kDefaultTileTriangles;
+  bool drop_nonfinite = false;
+  int threads = 0;
+};
+
+// "1G", "512M", "64k", "1073741824": binary units (K = 1024).
+Result<std::uint64_t> parse_byte_size(const std::string& text) {
+  const Error bad = error_in(ErrorCode::InvalidArgument, "--memory", "must be a size like 512M or 2G, not '" + text + "'");
+  std::size_t digits = 0;
+  while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
+  if (digits == 0 || digits > 15) return bad;
+  std::uint64_t value = std::stoull(text.substr(0, digits));
+  std::string suffix = text.substr(digits);
+  if (!suffix.empty() && (suffix.back() == 'B' || suffix.back() == 'b')) suffix.pop_back();
+  if (suffix.size() > 1) return bad;
+  int shift = 0;
+  if (!suffix.empty()) {
+    switch (std::toupper(static_cast<unsigned char>(suffix[0]))) {
+      case 'K': shift = 10; break;
+      case 'M': shift = 20; break;
+      case 'G': shift = 30; break;
+      case 'T': shift = 40; break;
+      default: return bad;
+    }
+  }
+  if (value > (std::uint64_t{1} << (63 - shift))) return bad;
+  return value << shift;
+}
+
+int run_ingest(const IngestArgs& args) {
+  auto memory = parse_byte_size(args.memory);
+  if (!memory.ok()) return report_error(memory.error());
+  std::unique_ptr<tbb::global_control> threads;
+  if (args.threads > 0) {
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<std::size_t>(args.threads));
+  }
+  streaming::IngestOptions options;
+  options.input = args.input;
+  options.work_dir = args.work;
+  options.edge_length_mm = args.edge_mm;
+  options.units = args.units;
+  options.weld_tolerance_mm = args.weld_tolerance_mm;
+  options.memory_budget_bytes = memory.value();
+  options.tile_triangles = args.tile_triangles;
+  options.drop_nonfinite = args.drop_nonfinite;
+  options.on_pass_done = [](std::string_view pass, double seconds) {
+    std::fprintf(stderr, "ingest: %-10s %8.2f s\n", std::string(pass).c_str(), seconds);
+  };
+  auto report = streaming::ingest_mesh(options);
+  if (!report.ok()) return report_error(report.error());
+  const streaming::WorkManifest& m = report.value().manifest;
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  if (report.value().already_done) {
+    std::printf("work folder %s: ingest of %s already done (same input and parameters); nothing to do\n",
+                args.work.c_str(), args.input.c_str());
+    return kExitOk;
+  }
+  std::uint64_t bytes = 0;
+  for (const auto& t : m.tiles) bytes += t.bytes;
+  const double seconds = m.stages.at("ingest").seconds;
+  std::printf("ingested %s into %s: %llu triangles (%llu read, %llu collapsed and %llu non-finite dropped), %llu "
+              "vertices (%llu corners merged), %zu tiles, %llu bytes (%.2f B/triangle), %.2f s (%.0f triangles/s)\n",
+              args.input.c_str(), args.work.c_str(), u(m.counts.triangles), u(m.counts.input_triangles),
+              u(m.counts.collapsed_dropped), u(m.counts.nonfinite_dropped), u(m.counts.vertices),
+              u(m.counts.merged_corners), m.tiles.size(), u(bytes),
+              m.counts.triangles ? static_cast<double>(bytes) / static_cast<double>(m.counts.triangles) : 0.0, seconds,
+              seconds > 0 ? static_cast<double>(m.counts.triangles) / seconds : 0.0);
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_ingest(CLI::App& app, Action& action) {
+  auto args = std::make_shared<IngestArgs>();
+  CLI::App* cmd = app.add_subcommand("ingest", "Split a mesh (STL, PLY, OBJ) into a work folder of welded tiles");
+  cmd->add_option("input", args->input, "The mesh file")->required();
+  cmd->add_option("--work", args->work, "Work folder (created; resumed when it holds a finished ingest)")->required();
+  cmd->add_option("--edge", args->edge_mm, "Refine to triangle edges of at most this many mm")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--units", args->units, "Length unit of the input: mm, in or m (scaled to mm)")
+      ->check(CLI::IsMember({"mm", "in", "m"}))
+      ->capture_default_str();
+  cmd->add_option("--weld-tolerance", args->weld_tolerance_mm,
+                  "Snap corners to a lattice of this step in mm before welding (0: bitwise-equal positions only)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
+  cmd->add_option("--tile-triangles", args->tile_triangles, "Target triangles per tile")
+      ->check(CLI::Range(streaming::kMinTileTriangles, streaming::kMaxTileTriangles))
+      ->capture_default_str();
+  cmd->add_flag("--drop-nonfinite", args->drop_nonfinite,
+                "Drop and count triangles with NaN/Inf coordinates instead of rejecting the file");
+  cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  cmd->callback([args, &action] { action = [args] { return run_ingest(*args); }; });
+}
+
+}  // namespace grain::tools
