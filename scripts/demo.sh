@@ -7,7 +7,7 @@ out=${1:-$root/out/demo}
 mkdir -p "$root/build" "$out"
 
 "$root/scripts/setup.sh"
-"$root/scripts/build.sh" "$root/build/release" -DGRAIN_BUILD_TESTS=OFF -DGRAIN_BUILD_BENCH=OFF
+GRAIN_TARGET=grain "$root/scripts/build.sh" "$root/build/release"
 grain=$root/build/release/tools/grain
 
 echo "== demo inputs"
