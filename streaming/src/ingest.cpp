@@ -47,17 +47,8 @@ Status check_options(const IngestOptions& o) {
   if (o.memory_budget_bytes < kMinIngestMemoryBytes) {
     return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB");
   }
-  if (detail::tile_work_bytes(o.tile_triangles) > o.memory_budget_bytes / 2) {
-    return error_in(ErrorCode::InvalidArgument, "--memory",
-                    "a tile of " + std::to_string(o.tile_triangles) + " triangles needs about " +
-                        std::to_string(detail::tile_work_bytes(o.tile_triangles) >> 20) +
-                        " MiB, more than half the budget; raise --memory or lower --tile-triangles");
-  }
   if (o.edge_length_mm && !(std::isfinite(*o.edge_length_mm) && *o.edge_length_mm > 0.0)) {
     return error_in(ErrorCode::InvalidArgument, "--edge", "must be a positive length in mm");
-  }
-  if (o.edge_length_mm) {
-    return Error{ErrorCode::Unsupported, "--edge: refinement to a target edge length is not available in this build yet"};
   }
   return {};
 }
@@ -168,6 +159,14 @@ Result<IngestReport> run_passes(const IngestOptions& o, std::future<Result<std::
   t = Clock::now();
   const std::uint64_t count = scan.value().counts.triangles;
   const std::uint64_t leaves = std::max<std::uint64_t>(1, (count + o.tile_triangles - 1) / o.tile_triangles);
+  // One tile in flight must fit half the budget (the other half: bucket buffers, caches, the reader).
+  const std::uint64_t tile_size = std::min<std::uint64_t>(o.tile_triangles, count);
+  if (detail::tile_work_bytes(tile_size) > o.memory_budget_bytes / 2) {
+    return error_in(ErrorCode::InvalidArgument, "--memory",
+                    "tiles of " + std::to_string(tile_size) + " triangles need about " +
+                        std::to_string(detail::tile_work_bytes(tile_size) >> 20) +
+                        " MiB each, more than half the budget; raise --memory or lower --tile-triangles");
+  }
   if (leaves > kMaxPartitionLeaves) {
     return Error{ErrorCode::TooLarge, o.input.string() + ": " + std::to_string(count) +
                                           " triangles need more tiles than a work folder holds; raise --tile-triangles"};

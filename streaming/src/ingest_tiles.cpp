@@ -275,7 +275,8 @@ Result<std::vector<TileRecord>> weld_and_encode_tiles(const IngestOptions& optio
                                                      const BucketCounts& buckets,
                                                      const std::function<void(std::string_view, double)>& on_pass) {
   const std::uint32_t tiles = partition.leaf_count();
-  const std::uint64_t per_tile = tile_work_bytes(options.tile_triangles);
+  const std::uint64_t largest = *std::max_element(buckets.triangles.begin(), buckets.triangles.end());
+  const std::uint64_t per_tile = std::max<std::uint64_t>(tile_work_bytes(std::min<std::uint64_t>(options.tile_triangles, largest)), 1);
   const auto affordable = static_cast<int>(std::min<std::uint64_t>(options.memory_budget_bytes / 2 / per_tile, 1024));
   const int concurrency = std::clamp(affordable, 1, tbb::this_task_arena::max_concurrency());
 

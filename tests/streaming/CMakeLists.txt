@@ -6,3 +6,11 @@ grain_add_test(grain_streaming_tests
     tile_cache_test.cpp
     tile_corpus_test.cpp
   LIBS grain::streaming PkgConfig::ZSTD ZLIB::ZLIB Threads::Threads)
+# Ingest, the manifest, the partition, the tile store and export (TBB for the thread-count tests).
+grain_add_test(grain_ingest_tests
+  SOURCES
+    partition_test.cpp
+    manifest_test.cpp
+    ingest_test.cpp
+    export_test.cpp
+  LIBS grain::streaming grain::io TBB::tbb)
