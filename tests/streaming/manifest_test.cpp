@@ -164,7 +164,7 @@ TEST(ContentHash, FileHashEqualsByteHashAcrossBlockAndStripeBorders) {
                                  std::size_t{4} << 20, (std::size_t{4} << 20) + 5, (std::size_t{8} << 20) + 40}) {
     std::string bytes(size, '\0');
     for (std::size_t i = 0; i < size; ++i) bytes[i] = static_cast<char>((i * 2654435761u) >> 13);
-    const auto path = dir / ("f" + std::to_string(size));
+    const auto path = dir / std::to_string(size);
     write_text(path, bytes);
     auto file_hash = hash_file_contents(path);
     ASSERT_TRUE(file_hash.ok());
@@ -180,7 +180,9 @@ TEST(ContentHash, ChangesWithAnyByteAndWithLength) {
     changed[at] = 'b';
     EXPECT_NE(hash_bytes(test::byte_span(changed)), base) << at;
   }
-  EXPECT_NE(hash_bytes(test::byte_span(bytes + std::string(1, '\0'))), base);
+  std::string longer = bytes;
+  longer.push_back('\0');
+  EXPECT_NE(hash_bytes(test::byte_span(longer)), base);
   EXPECT_NE(hash_bytes(test::byte_span(std::string(1, '\0'))), hash_bytes(test::byte_span(std::string())));
 }
 
