@@ -30,21 +30,19 @@ std::uint64_t hash_position(Vec3f p) {
   return h;
 }
 
-// A tile's owned positions with an open-addressing table from position to local index.
+// Distinct positions with an open-addressing table (load <= 1/2) from position to index in `positions`.
 struct OwnedIndex {
   static constexpr std::uint32_t kEmpty = 0xFFFFFFFFu;
   std::vector<Vec3f> positions;
   std::vector<std::uint32_t> slots;
 
+  OwnedIndex() { slots.assign(1024, kEmpty); }
+  // `owned` must be distinct (a tile's owned list).
   explicit OwnedIndex(std::vector<Vec3f> owned) : positions(std::move(owned)) {
     std::size_t size = 16;
     while (size < 2 * positions.size()) size *= 2;
     slots.assign(size, kEmpty);
-    for (std::uint32_t i = 0; i < positions.size(); ++i) {
-      std::size_t s = hash_position(positions[i]) & (slots.size() - 1);
-      while (slots[s] != kEmpty) s = (s + 1) & (slots.size() - 1);
-      slots[s] = i;
-    }
+    for (std::uint32_t i = 0; i < positions.size(); ++i) slots[free_slot(positions[i])] = i;
   }
 
   std::optional<std::uint32_t> find(Vec3f p) const {
@@ -56,7 +54,29 @@ struct OwnedIndex {
     return std::nullopt;
   }
 
+  // Adds p unless present (dedupes a tile's corners before they are sorted).
+  void insert(Vec3f p) {
+    std::size_t s = hash_position(p) & (slots.size() - 1);
+    while (slots[s] != kEmpty) {
+      if (same_position(positions[slots[s]], p)) return;
+      s = (s + 1) & (slots.size() - 1);
+    }
+    slots[s] = static_cast<std::uint32_t>(positions.size());
+    positions.push_back(p);
+    if (2 * positions.size() > slots.size()) {
+      slots.assign(slots.size() * 2, kEmpty);
+      for (std::uint32_t i = 0; i < positions.size(); ++i) slots[free_slot(positions[i])] = i;
+    }
+  }
+
   std::uint64_t bytes() const { return positions.capacity() * sizeof(Vec3f) + slots.capacity() * 4 + sizeof(*this); }
+
+ private:
+  std::size_t free_slot(Vec3f p) const {
+    std::size_t s = hash_position(p) & (slots.size() - 1);
+    while (slots[s] != kEmpty) s = (s + 1) & (slots.size() - 1);
+    return s;
+  }
 };
 
 // Least-recently-used owned lists under a byte budget, shared by the threads of pass 4. Loads happen under the
@@ -125,19 +145,22 @@ Result<std::uint32_t> build_owned_list(const IngestOptions& options, const KdPar
   }
   std::vector<Vec3f> foreign(static_cast<std::size_t>(foreign_count));
   GRAIN_TRY(read_whole_file(bucket_path(options.work_dir, id, "corner"), std::as_writable_bytes(std::span(foreign))));
-  const Box3f& root = partition.root_box();
-  std::vector<PositionKey> keys;
-  keys.reserve(triangles.value().size() * 3 / 2 + foreign.size());
+  // Distinct first (a vertex is a corner of about six triangles), then sorted: the sort sees each vertex once.
+  OwnedIndex distinct;
   for (const Triangle& t : triangles.value()) {
     for (const Vec3f& p : t.v) {
-      if (partition.locate(p) == id) keys.push_back(position_key(p, root));
+      if (partition.locate(p) == id) distinct.insert(p);
     }
   }
   triangles.value() = {};
-  for (const Vec3f& p : foreign) keys.push_back(position_key(p, root));
+  for (const Vec3f& p : foreign) distinct.insert(p);
   foreign = {};
+  const Box3f& root = partition.root_box();
+  std::vector<PositionKey> keys;
+  keys.reserve(distinct.positions.size());
+  for (const Vec3f& p : distinct.positions) keys.push_back(position_key(p, root));
+  distinct = {};
   std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   if (keys.size() > kMaxTileElements) {
     return Error{ErrorCode::TooLarge, "tile " + std::to_string(id) + ": " + std::to_string(keys.size()) +
                                           " vertices, more than a tile may hold"};
@@ -265,7 +288,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 std::uint64_t tile_work_bytes(std::uint64_t tile_triangles) {
-  // Pass 3: 36 B of triangles + up to 3 x 24 B of keys per triangle; pass 4: 36 + 24 (codes) + 12 (refs) + 16
+  // Pass 3: 36 B of triangles + a table of the distinct corners and their keys (~40 B per vertex); pass 4: 36 + 24 (codes) + 12 (refs) + 16
   // (order) + 12 (tile triangles) + the tile's vertices and the encoder's scratch and output (~40 B): about 150 B per
   // triangle, with room for a tile 1.5 times the target.
   return 220 * tile_triangles;
