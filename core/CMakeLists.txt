@@ -11,6 +11,9 @@ add_library(grain_core
   src/mesh_welder.cpp
   src/mesh_analysis.cpp
   src/mesh_edge_census.cpp
+  src/refine.cpp
+  src/refine_interior.cpp
+  src/refine_mesh2d.cpp
 )
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -7,5 +7,6 @@ grain_add_test(grain_core_tests
     demo_parts_test.cpp
     mesh_welder_test.cpp
     mesh_analysis_test.cpp
+    refine_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)
