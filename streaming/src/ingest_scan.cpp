@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <string>
 
+#include "grain/core/refine.hpp"
 #include "grain/io/mesh_reader.hpp"
 #include "ingest_internal.hpp"
 
@@ -49,9 +50,15 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options,
                                       const std::function<Status(std::span<const Triangle>)>& sink) {
   const auto unit = io::parse_length_unit(options.units);
   if (!unit) return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m, not " + options.units);
+  std::optional<TriangleRefiner> refiner;
   if (options.edge_length_mm) {
-    return Error{ErrorCode::Unsupported,
-                 "--edge: refinement to a target edge length is not available in this build yet"};
+    // One input triangle's refinement is held at once (~136 B per output triangle with the refiner's scratch):
+    // a quarter of the budget bounds it.
+    const std::uint64_t max_outputs = std::max<std::uint64_t>(options.memory_budget_bytes / 4 / 136, 1);
+    auto created = TriangleRefiner::create(
+        {.max_edge_length_mm = *options.edge_length_mm, .max_output_triangles_per_input = max_outputs});
+    if (!created.ok()) return error_in(created.error().code, "--edge", created.error().message);
+    refiner.emplace(std::move(created).value());
   }
   auto reader = io::open_mesh_reader(options.input, {.unit = *unit, .drop_nonfinite = options.drop_nonfinite});
   GRAIN_TRY(reader);
@@ -59,12 +66,17 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options,
   std::vector<Triangle> chunk(kReadChunk);
   std::vector<Triangle> out;
   out.reserve(kReadChunk);
+  const auto flush = [&]() -> Status {
+    counts.triangles += out.size();
+    Status status = out.empty() ? Status() : sink(out);
+    out.clear();
+    return status;
+  };
   while (true) {
     auto n = reader.value()->read(chunk);
     GRAIN_TRY(n);
     if (n.value() == 0) break;
     counts.input_triangles += n.value();
-    out.clear();
     for (std::size_t i = 0; i < n.value(); ++i) {
       const Triangle& raw = chunk[i];
       Triangle t;
@@ -78,10 +90,32 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options,
         ++counts.collapsed_dropped;
         continue;
       }
-      out.push_back(t);
+      if (!refiner) {
+        out.push_back(t);
+        continue;
+      }  // else: batches are handed on as they fill, however much one triangle refines into
+      const std::size_t first = out.size();
+      auto refined = refiner->refine(t, out);
+      if (!refined.ok()) {
+        return Error{refined.error().code, options.input.string() + ": triangle " +
+                                               std::to_string(counts.input_triangles - n.value() + i) + ": " +
+                                               refined.error().message};
+      }
+      // Refined points are canonical too (-0 as +0); a refined triangle with two equal corners is dropped like
+      // an input one.
+      std::size_t kept = first;
+      for (std::size_t r = first; r < out.size(); ++r) {
+        for (Vec3f& p : out[r].v) p = weld_position(p, 0.0);
+        if (is_collapsed(out[r])) {
+          ++counts.collapsed_dropped;
+        } else {
+          out[kept++] = out[r];
+        }
+      }
+      out.resize(kept);
+      if (out.size() >= kReadChunk) GRAIN_TRY(flush());
     }
-    counts.triangles += out.size();
-    if (!out.empty()) GRAIN_TRY(sink(out));
+    GRAIN_TRY(flush());
   }
   counts.nonfinite_dropped = reader.value()->stats().nonfinite_dropped;
   return counts;
