@@ -25,7 +25,8 @@ inline constexpr std::uint64_t kMinIngestMemoryBytes = std::uint64_t{64} << 20;
 struct IngestOptions {
   std::filesystem::path input;     ///< STL, PLY or OBJ (io::open_mesh_reader decides by its bytes)
   std::filesystem::path work_dir;  ///< created if missing; must hold nothing but a work folder's files
-  /// Refine every triangle to edges of at most this many mm (core/refine.hpp), before partitioning. nullopt: none.
+  /// Refine every welded triangle to edges of at most this many mm (core/refine.hpp: crack-free, since an edge's
+  /// split points depend on that edge only) before partitioning: the tiles hold the refined mesh. nullopt: none.
   std::optional<double> edge_length_mm;
   std::string units = "mm";           ///< length unit of the input: "mm", "in" or "m"
   double weld_tolerance_mm = 0.0;     ///< 0, or snap corners to this lattice step (MeshWelderOptions' rule)
@@ -65,7 +66,8 @@ struct IngestReport {
 /// Threads: the passes over tiles run on the calling thread's TBB arena.
 /// Errors: InvalidArgument (options out of range, resume refused), those of the mesh reader (Malformed, Io, ...),
 /// Io naming the file (bucket, tile, manifest), TooLarge (a tile above kMaxTileElements, the buffers of too many
-/// tiles for the budget), Unsupported (--edge while refinement is not available).
+/// tiles for the budget, an input triangle refining into more than budget / 4 / 136 B triangles), the refiner's
+/// Unsupported (coordinates too large for the edge length in float), each naming the input triangle.
 Result<IngestReport> ingest_mesh(const IngestOptions& options);
 
 }  // namespace grain::streaming
