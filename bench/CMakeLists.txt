@@ -9,4 +9,5 @@ grain_add_bench(grain_height_map_bench SOURCES io/height_map_bench.cpp LIBS grai
 grain_add_bench(grain_refine_bench SOURCES core/refine_bench.cpp LIBS grain::core)
 # --- tile store (begin)
 grain_add_bench(grain_streaming_bench SOURCES streaming/tile_codec_bench.cpp LIBS grain::streaming)
+grain_add_bench(grain_ingest_bench SOURCES streaming/ingest_bench.cpp LIBS grain::streaming grain::io)
 # --- tile store (end)
