@@ -35,13 +35,13 @@ void run(benchmark::State& state, const std::vector<Triangle>& inputs, double ed
 
 /// A 5 mm equilateral triangle refined to 0.05 mm (about 11 500 triangles).
 void BM_Refine_Triangle(benchmark::State& state) {
-  run(state, {Triangle{{{0, 0, 0}, {5, 0, 0}, {2.5f, 4.3301270f, 0}}}}, 0.05);
+  run(state, {Triangle{{Vec3f{0, 0, 0}, Vec3f{5, 0, 0}, Vec3f{2.5f, 4.3301270f, 0}}}}, 0.05);
 }
 BENCHMARK(BM_Refine_Triangle)->Unit(benchmark::kMillisecond);
 
 /// A 10 mm x 0.05 mm sliver (CAD-export style) refined to 0.05 mm.
 void BM_Refine_Sliver(benchmark::State& state) {
-  run(state, {Triangle{{{0, 0, 0}, {10, 0, 0}, {3, 0.05f, 0.01f}}}}, 0.05);
+  run(state, {Triangle{{Vec3f{0, 0, 0}, Vec3f{10, 0, 0}, Vec3f{3, 0.05f, 0.01f}}}}, 0.05);
 }
 BENCHMARK(BM_Refine_Sliver)->Unit(benchmark::kMillisecond);
 

@@ -2,8 +2,6 @@
 // inside, their constrained Delaunay triangulation, and the repair of edges still longer than the target.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "refine_workspace.hpp"
 
@@ -12,11 +10,12 @@ namespace {
 
 constexpr double kHalfSqrt3 = 0.8660254037844386;
 // Spacing rules in units of the target edge E_t (chosen by measurement, see tests/core/refine_test.cpp):
-const double kLayerSideGap = std::getenv("kLayerSideGap") ? std::atof(std::getenv("kLayerSideGap")) : 0.4;       // a layer point's least distance to any side
-const double kLayerSpacing = std::getenv("kLayerSpacing") ? std::atof(std::getenv("kLayerSpacing")) : 0.6;       // least distance between layer points
-const double kLatticeSideGap = std::getenv("kLatticeSideGap") ? std::atof(std::getenv("kLatticeSideGap")) : 0.6;     // a lattice point's least distance to any side
-const double kLatticeLayerGap = std::getenv("kLatticeLayerGap") ? std::atof(std::getenv("kLatticeLayerGap")) : 0.6;    // least distance from a lattice point to a layer point
-const double kRepairSideGap = std::getenv("kRepairSideGap") ? std::atof(std::getenv("kRepairSideGap")) : 0.3;      // a repair circumcentre's least distance to any side
+constexpr double kLayerSideGap = 0.4;       // a layer point's least distance to any side
+constexpr double kLayerSpacing = 0.6;       // least distance between layer points
+constexpr double kLatticeSideGap = 0.6;     // a lattice point's least distance to any side
+constexpr double kLatticeLayerGap = 0.6;    // least distance from a lattice point to a layer point
+constexpr double kRepairSideGap = 0.3;       // a repair circumcentre's least distance to any side
+constexpr double kRepairMidpointRatio = 1.1;  // edges up to this much too long are split at their midpoint
 
 std::int64_t to_grid(double v) { return std::llround(v); }
 
@@ -136,52 +135,6 @@ void RefineWorkspace::make_layer_points(const RefinePlan& plan) {
   }
 }
 
-void RefineWorkspace::make_side_lattices(const RefinePlan& plan) {
-  const Sides sides = sides_of(plan);
-  const double et = plan.target_mm;
-  const double spacing = (std::getenv("SPACING") ? std::atof(std::getenv("SPACING")) : 0.65) * et;
-  const double side_gap = (std::getenv("SIDEGAP") ? std::atof(std::getenv("SIDEGAP")) : 0.5) * et;
-  const double slack = (std::getenv("SLACK") ? std::atof(std::getenv("SLACK")) : 0.0) * et;
-  layer_.clear();
-  lattice_.clear();
-  lattice_row_start_.clear();
-  cell_mm_ = spacing;
-  cells_x_ = static_cast<std::uint32_t>(plan.base_mm / cell_mm_) + 1;
-  cells_y_ = static_cast<std::uint32_t>(plan.ry_mm / cell_mm_) + 1;
-  cell_head_.assign(std::size_t{cells_x_} * cells_y_, Mesh2d::kNone);
-  cell_next_.clear();
-  cell_point_.clear();
-  const double cx[3] = {0.0, plan.base_mm, plan.rx_mm}, cy[3] = {0.0, 0.0, plan.ry_mm};
-  const double inradius = 2.0 * (0.5 * plan.base_mm * plan.ry_mm) /
-                          (plan.side_length_mm[0] + plan.side_length_mm[1] + plan.side_length_mm[2]);
-  // Row r of side s: parallel to the side at r * sqrt(3)/2 * h, points h apart, shifted by h/2 every other row;
-  // kept in the part of the triangle nearest to side s (seams on the angle bisectors), rows interleaved.
-  for (std::uint32_t r = 1;; ++r) {
-    bool any_row = false;
-    for (int s = 0; s < 3; ++s) {
-      const double rise = kHalfSqrt3 * sides.h[s] * double(r);
-      if (rise > inradius + slack) continue;
-      any_row = true;
-      const int e = (s + 1) % 3;
-      const std::uint32_t n = plan.segments[s];
-      const double shift = (r % 2 == 1) ? 0.5 : 0.0;
-      for (std::uint32_t i = 0; i <= n; ++i) {
-        const double t = (double(i) + shift) / double(n);
-        if (t > 1.0) break;
-        const double x = cx[s] + (cx[e] - cx[s]) * t + sides.nx[s] * rise;
-        const double y = cy[s] + (cy[e] - cy[s]) * t + sides.ny[s] * rise;
-        const double d1 = sides.distance(e, x, y), d2 = sides.distance((s + 2) % 3, x, y);
-        if (d1 < side_gap || d2 < side_gap || d1 + slack < rise || d2 + slack < rise) continue;
-        if (conflicts(x, y, spacing)) continue;
-        add_to_grid(x, y);
-        layer_.push_back({to_grid(x * plan.scale), to_grid(y * plan.scale)});
-      }
-    }
-    if (!any_row) break;
-  }
-  lattice_row_start_.push_back(0);
-}
-
 void RefineWorkspace::make_lattice_points(const RefinePlan& plan) {
   const Sides sides = sides_of(plan);
   const double et = plan.target_mm, pitch = plan.lattice_mm, row_pitch = kHalfSqrt3 * pitch;
@@ -209,37 +162,6 @@ void RefineWorkspace::make_lattice_points(const RefinePlan& plan) {
   lattice_row_start_.push_back(static_cast<std::uint32_t>(lattice_.size()));
 }
 
-void RefineWorkspace::smooth(const RefinePlan& plan) {
-  const Sides sides = sides_of(plan);
-  const int iterations = std::getenv("SMOOTH_IT") ? std::atoi(std::getenv("SMOOTH_IT")) : 0;
-  const double band_e = std::getenv("SMOOTH_BAND") ? std::atof(std::getenv("SMOOTH_BAND")) : 2.0;
-  double band[3];
-  for (int s = 0; s < 3; ++s) band[s] = kHalfSqrt3 * sides.h[s] + band_e * plan.target_mm;
-  movable_.clear();
-  for (std::uint32_t v = first_interior_; v < mesh_.vertex_count(); ++v) {
-    const GridPoint p = mesh_.point(v);
-    const double x = double(p.x) / plan.scale, y = double(p.y) / plan.scale;
-    if (sides.distance(0, x, y) < band[0] || sides.distance(1, x, y) < band[1] || sides.distance(2, x, y) < band[2]) {
-      movable_.push_back(v);
-    }
-  }
-  int rings = 0, moves = 0;
-  for (int k = 0; k < iterations; ++k) {
-    for (std::uint32_t v : movable_) {
-      if (!mesh_.ring(v, ring_)) continue;
-      ++rings;
-      double sx = 0, sy = 0;
-      for (std::uint32_t w : ring_) {
-        sx += double(mesh_.point(w).x);
-        sy += double(mesh_.point(w).y);
-      }
-      const double inv = 1.0 / double(ring_.size());
-      moves += mesh_.move_vertex(v, GridPoint{to_grid(sx * inv), to_grid(sy * inv)});
-    }
-  }
-  if (std::getenv("REFINE_DEBUG")) std::fprintf(stderr, "movable %zu rings %d moves %d\n", movable_.size(), rings, moves);
-}
-
 Result<std::uint64_t> RefineWorkspace::repair(const RefinePlan& plan) {
   const Sides sides = sides_of(plan);
   const double side_gap = kRepairSideGap * plan.target_mm;
@@ -250,11 +172,6 @@ Result<std::uint64_t> RefineWorkspace::repair(const RefinePlan& plan) {
     if (is_long(tris[t])) queue_.push_back(t);
   }
   std::uint64_t added = 0;
-  if (std::getenv("REFINE_DEBUG")) {
-    double worst = 0; 
-    for (std::uint32_t t : queue_) { const auto& tri = tris[t]; for (int e = 0; e < 3; ++e) { if (tri.nb[e]==Mesh2d::kNone) continue; auto a = mesh_.point(tri.v[e]), b = mesh_.point(tri.v[(e+1)%3]); double l = std::hypot(double(b.x-a.x), double(b.y-a.y)); worst = std::max(worst, l / std::sqrt(double(target_squared_))); } }
-    std::fprintf(stderr, "initial long triangles %zu worst ratio %.3f\n", queue_.size(), worst);
-  }
   for (std::size_t head = 0; head < queue_.size(); ++head) {
     const std::uint32_t t = queue_[head];
     const Mesh2d::Tri tri = mesh_.triangles()[t];
@@ -263,17 +180,15 @@ Result<std::uint64_t> RefineWorkspace::repair(const RefinePlan& plan) {
       return error_in(ErrorCode::Internal, "refine", "edge-length repair did not converge");
     }
     const GridPoint a = mesh_.point(tri.v[0]), b = mesh_.point(tri.v[1]), c = mesh_.point(tri.v[2]);
-    // First choice: the circumcentre (empty circle: at least half the long edge from every vertex).
+    // The circumcentre: its empty circle keeps it at least half the long edge from every vertex.
     const double bx = double(b.x - a.x), by = double(b.y - a.y), cx = double(c.x - a.x), cy = double(c.y - a.y);
     const double d = 2.0 * (bx * cy - by * cx);
     const double b2 = bx * bx + by * by, c2 = cx * cx + cy * cy;
     const double ux = double(a.x) + (cy * b2 - by * c2) / d, uy = double(a.y) + (bx * c2 - cx * b2) / d;
     GridPoint candidates[2];
     int candidate_count = 0;
-    if (sides.min_distance(ux / plan.scale, uy / plan.scale) >= side_gap) {
-      candidates[candidate_count++] = {to_grid(ux), to_grid(uy)};
-    }
-    // Fallback: the midpoint of the longest interior edge.
+    // The midpoint of the longest interior edge: first choice for an edge just over the target (it fixes the
+    // edge with two short ones), the fallback when the circumcentre is too near a side.
     int longest = -1;
     std::int64_t longest2 = 0;
     for (int e = 0; e < 3; ++e) {
@@ -284,6 +199,10 @@ Result<std::uint64_t> RefineWorkspace::repair(const RefinePlan& plan) {
         longest2 = dx * dx + dy * dy;
         longest = e;
       }
+    }
+    const bool mid_first = double(longest2) < kRepairMidpointRatio * kRepairMidpointRatio * double(target_squared_);
+    if (!mid_first && sides.min_distance(ux / plan.scale, uy / plan.scale) >= side_gap) {
+      candidates[candidate_count++] = {to_grid(ux), to_grid(uy)};
     }
     const GridPoint p = mesh_.point(tri.v[longest]), q = mesh_.point(tri.v[(longest + 1) % 3]);
     candidates[candidate_count++] = {(p.x + q.x) / 2, (p.y + q.y) / 2};
@@ -318,17 +237,15 @@ Result<bool> RefineWorkspace::triangulate(const RefinePlan& plan, std::vector<Tr
   if (!insert_boundary(plan)) return false;
   first_interior_ = mesh_.vertex_count();
 
-  if (std::getenv("SIDELAT")) {
-    make_side_lattices(plan);
-  } else {
-    make_layer_points(plan);
-    make_lattice_points(plan);
-    GRAIN_ASSERT(layer_.size() <= plan.layer_bound && lattice_.size() <= plan.lattice_bound);
-  }
+  make_layer_points(plan);
+  make_lattice_points(plan);
+  GRAIN_ASSERT(layer_.size() <= plan.layer_bound && lattice_.size() <= plan.lattice_bound);
   std::uint32_t hint = 0;
   auto insert = [&](GridPoint p) {
     const std::uint32_t w = mesh_.add_vertex(p);
-    if (mesh_.insert_interior(w, hint) == Mesh2d::InsertOutcome::Inserted) {
+    const bool inserted = mesh_.insert_interior(w, hint) == Mesh2d::InsertOutcome::Inserted;
+    mesh_.clear_touched();  // only the repair reads it
+    if (inserted) {
       hint = mesh_.triangle_of(w);
       return true;
     }
@@ -349,8 +266,6 @@ Result<bool> RefineWorkspace::triangulate(const RefinePlan& plan, std::vector<Tr
     }
   }
 
-  smooth(plan);
-  if (std::getenv("REFINE_DEBUG")) std::fprintf(stderr, "layer %zu lattice %zu vertices %u tris %zu\n", layer_.size(), lattice_.size(), mesh_.vertex_count(), mesh_.triangles().size());
   Result<std::uint64_t> repaired = repair(plan);
   GRAIN_TRY(repaired);
   steiner_count = repaired.value();

@@ -73,14 +73,6 @@ class Mesh2d {
   /// nothing changes and w stays unused.
   InsertOutcome insert_interior(std::uint32_t w, std::uint32_t hint);
 
-  /// The vertices around the interior vertex v in counter-clockwise order; false (ring unspecified) when v is on
-  /// the boundary or unused.
-  bool ring(std::uint32_t v, std::vector<std::uint32_t>& neighbours) const;
-
-  /// Moves the interior vertex v to p when every triangle around it stays counter-clockwise, then restores the
-  /// Delaunay property; returns whether it moved.
-  bool move_vertex(std::uint32_t v, GridPoint p);
-
   /// Triangles created or changed since the last clear_touched() (may repeat), for the edge-length repair.
   const std::vector<std::uint32_t>& touched() const { return touched_; }
   void clear_touched() { touched_.clear(); }
@@ -97,16 +89,12 @@ class Mesh2d {
   void split_interior_edge(std::uint32_t t, int edge, std::uint32_t w);
   /// Lawson flips from the stacked triangles, each with the new vertex at v[0] and edge 1 to test.
   void legalize();
-  /// Lawson flips from the stacked (triangle, edge) pairs in edge_stack_.
-  void legalize_edges();
-  void flip(std::uint32_t t, int edge);
 
   std::vector<GridPoint> points_;
   std::vector<std::uint32_t> vertex_tri_;
   std::vector<Tri> tris_;
   std::vector<std::uint32_t> stack_;
-  std::vector<std::array<std::uint32_t, 2>> edge_stack_;
-  std::vector<std::uint32_t> star_;
+
   std::vector<std::uint32_t> touched_;
 };
 

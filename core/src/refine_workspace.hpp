@@ -54,10 +54,8 @@ class RefineWorkspace {
   bool insert_boundary(const RefinePlan& plan);
   void make_layer_points(const RefinePlan& plan);
   void make_lattice_points(const RefinePlan& plan);
-  void make_side_lattices(const RefinePlan& plan);
   bool conflicts(double x, double y, double radius) const;
   void add_to_grid(double x, double y);
-  void smooth(const RefinePlan& plan);
   Result<std::uint64_t> repair(const RefinePlan& plan);
   bool is_long(const Mesh2d::Tri& t) const;
   Vec3f to_3d(const RefinePlan& plan, GridPoint p) const;
@@ -73,7 +71,6 @@ class RefineWorkspace {
   double cell_mm_ = 1;
   std::int64_t target_squared_ = 0;  // (E_t in grid units)^2, floor
   std::vector<std::uint32_t> queue_;
-  std::vector<std::uint32_t> movable_, ring_;
   std::uint32_t first_interior_ = 0;  // vertices below are corners and edge points
   std::vector<ChainPoint> lower_, upper_;
 };

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <map>
 #include <set>
 #include <vector>
 
@@ -101,7 +102,13 @@ void expect_valid_refinement(const Triangle& t, const std::vector<Triangle>& out
     ASSERT_GT(signed_area, 0.0) << "inverted or zero-area output triangle";
     area += signed_area;
   }
-  EXPECT_NEAR(area, triangle_area(t), 1e-5 * triangle_area(t));
+  // Within rounding: the new float points move by up to an ulp of the coordinates, across the perimeter.
+  double perimeter = 0, coordinate = 0;
+  for (int k = 0; k < 3; ++k) {
+    perimeter += edge_length(t.v[k], t.v[(k + 1) % 3]);
+    for (int c = 0; c < 3; ++c) coordinate = std::max(coordinate, std::fabs(double(t.v[k][c])));
+  }
+  EXPECT_NEAR(area, triangle_area(t), 1e-9 * triangle_area(t) + perimeter * coordinate * 2.4e-7);
 
   const WeldedMesh mesh = weld(out);
   Result<MeshStatistics> stats = analyze_mesh(mesh.positions, mesh.triangles);
@@ -134,7 +141,6 @@ void expect_valid_refinement(const Triangle& t, const std::vector<Triangle>& out
   std::set<std::array<float, 3>> boundary;
   {
     // Boundary vertices: ends of edges used once.
-    std::vector<std::pair<std::uint64_t, int>> uses;
     std::set<std::pair<std::uint32_t, std::uint32_t>> once, twice;
     for (TriangleIds ids : mesh.triangles) {
       for (int k = 0; k < 3; ++k) {
@@ -297,6 +303,218 @@ TEST(TriangleRefiner, WellShapedInputsGiveAnglesOfAtLeast20Degrees) {
   RecordProperty("smallest_angle_deg", std::to_string(worst));
   std::printf("smallest output angle over %zu well-shaped inputs: %.2f deg\n", inputs.size(), worst);
   EXPECT_GE(worst, 20.0);
+}
+
+std::vector<Triangle> demo_part(DemoShape shape, double edge) {
+  Result<DemoPartGenerator> generator = DemoPartGenerator::create(DemoPartOptions{shape, edge});
+  EXPECT_TRUE(generator.ok());
+  std::vector<Triangle> soup(generator.value().triangle_count());
+  generator.value().generate(soup);
+  return soup;
+}
+
+double total_area(const std::vector<Triangle>& soup) {
+  double area = 0;
+  for (const Triangle& t : soup) area += triangle_area(t);
+  return area;
+}
+
+TEST(TriangleRefiner, SharedEdgeGivesIdenticalPointsInAnyCornerOrder) {
+  const Vec3f a{0.1f, 0.2f, 0.3f}, b{3.7f, 0.9f, -0.4f}, c{1.5f, 2.8f, 0.2f}, d{2.2f, -2.1f, 1.1f};
+  const double e = 0.23;
+  std::uint64_t outer = 0;
+  for (auto [p, q] : {std::pair{b, c}, std::pair{c, a}, std::pair{a, d}, std::pair{d, b}}) {
+    outer += edge_segment_count(p, q, e);
+  }
+  for (int r1 = 0; r1 < 3; ++r1) {
+    for (int r2 = 0; r2 < 3; ++r2) {
+      std::array<Vec3f, 3> t1{a, b, c}, t2{b, a, d};
+      std::rotate(t1.begin(), t1.begin() + r1, t1.end());
+      std::rotate(t2.begin(), t2.begin() + r2, t2.end());
+      TriangleRefiner first = make_refiner(e), second = make_refiner(e);  // independent callers
+      std::vector<Triangle> out;
+      ASSERT_TRUE(first.refine(Triangle{t1}, out).ok());
+      ASSERT_TRUE(second.refine(Triangle{t2}, out).ok());
+      const MeshStatistics s = analyze(out);
+      EXPECT_EQ(s.non_manifold_edge_count, 0u);
+      EXPECT_EQ(s.orientation_inconsistent_edge_count, 0u);
+      EXPECT_EQ(s.boundary_edge_count, outer);
+      EXPECT_EQ(s.boundary_loop_count, 1u);
+      EXPECT_EQ(s.euler_characteristic(), 1);
+    }
+  }
+}
+
+TEST(TriangleRefiner, ClosedMeshesStayClosedWithTheSameEulerCharacteristic) {
+  struct Case {
+    std::vector<Triangle> soup;
+    double edge;
+  };
+  const Case cases[] = {{test::unit_cube(), 0.13}, {test::tetrahedron(), 0.21}, {demo_part(DemoShape::Box, 10.0), 1.7}};
+  for (const Case& c : cases) {
+    TriangleRefiner refiner = make_refiner(c.edge);
+    const std::vector<Triangle> out = refine_all(refiner, c.soup);
+    const MeshStatistics before = analyze(c.soup), after = analyze(out);
+    ASSERT_TRUE(before.is_closed_manifold());
+    EXPECT_TRUE(after.is_closed_manifold());
+    EXPECT_EQ(after.euler_characteristic(), before.euler_characteristic());
+    EXPECT_EQ(after.degenerate_triangle_count, 0u);
+    EXPECT_LE(after.edge_length_max_mm, c.edge);
+    EXPECT_NEAR(total_area(out), total_area(c.soup), 1e-5 * total_area(c.soup));
+    EXPECT_GT(out.size(), 4 * c.soup.size());
+  }
+}
+
+/// Distance from p to the segment (a, b).
+double distance_to_segment(Vec3f p, Vec3f a, Vec3f b) {
+  const Vec3d pd = vec_cast<double>(p), ad = vec_cast<double>(a), bd = vec_cast<double>(b);
+  const Vec3d ab = bd - ad;
+  const double t = std::clamp(dot(pd - ad, ab) / dot(ab, ab), 0.0, 1.0);
+  return norm(pd - (ad + ab * t));
+}
+
+TEST(TriangleRefiner, OpenMeshesKeepTheirBoundaryLoops) {
+  struct Case {
+    std::vector<Triangle> soup;
+    double edge;
+  };
+  const Case cases[] = {{test::open_square(), 0.09}, {test::open_cone(8), 0.15}, {demo_part(DemoShape::Octant, 6.0), 1.1}};
+  for (const Case& c : cases) {
+    TriangleRefiner refiner = make_refiner(c.edge);
+    const std::vector<Triangle> out = refine_all(refiner, c.soup);
+    const MeshStatistics before = analyze(c.soup), after = analyze(out);
+    EXPECT_EQ(after.boundary_loop_count, before.boundary_loop_count);
+    EXPECT_EQ(after.non_manifold_edge_count, 0u);
+    EXPECT_EQ(after.orientation_inconsistent_edge_count, 0u);
+    EXPECT_EQ(after.euler_characteristic(), before.euler_characteristic());
+    // Every boundary vertex of the output lies on a boundary edge of the input.
+    const WeldedMesh in = weld(c.soup), refined = weld(out);
+    auto boundary_edges = [](const WeldedMesh& m) {
+      std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+      for (TriangleIds ids : m.triangles) {
+        for (int k = 0; k < 3; ++k) ++uses[{std::min(ids[k], ids[(k + 1) % 3]), std::max(ids[k], ids[(k + 1) % 3])}];
+      }
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> once;
+      for (auto [edge, n] : uses) {
+        if (n == 1) once.push_back(edge);
+      }
+      return once;
+    };
+    const auto in_boundary = boundary_edges(in);
+    for (auto [u, v] : boundary_edges(refined)) {
+      for (std::uint32_t w : {u, v}) {
+        double nearest = 1e30;
+        for (auto [p, q] : in_boundary) {
+          nearest = std::min(nearest, distance_to_segment(refined.positions[w], in.positions[p], in.positions[q]));
+        }
+        ASSERT_LT(nearest, 1e-5);
+      }
+    }
+  }
+}
+
+TEST(TriangleRefiner, SliversAndNeedlesGiveValidOutput) {
+  Lcg rng(5);
+  TriangleRefiner refiner = make_refiner(0.5);
+  int checked = 0;
+  for (double aspect : {1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6}) {
+    for (int k = 0; k < 20; ++k) {
+      // A long edge of 2..10 mm and an apex at aspect * length from it: caps (apex over the edge), needles
+      // (apex beyond an end) and right-angled slivers.
+      const double length = rng.uniform(2.0, 10.0), along = rng.uniform(-0.3, 1.3);
+      const Vec3d o{rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3)};
+      const Vec3d ex = normalized(Vec3d{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+      const Vec3d ey = normalized(cross(ex, Vec3d{0.3, -0.7, 0.64}));
+      const Triangle t = tri(vec_cast<float>(o), vec_cast<float>(o + ex * length),
+                             vec_cast<float>(o + ex * (along * length) + ey * (aspect * length)));
+      if (triangle_area(t) == 0) continue;
+      std::vector<Triangle> out;
+      Result<std::size_t> n = refiner.refine(t, out);
+      ASSERT_TRUE(n.ok()) << n.error().message;
+      SCOPED_TRACE(testing::Message() << "aspect " << aspect << " case " << k);
+      expect_valid_refinement(t, out, 0.5);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST(TriangleRefiner, DegenerateInputsKeepTheirEdgeSplits) {
+  TriangleRefiner refiner = make_refiner(0.3);
+  // Collinear corners: a zero-area strip whose boundary is the three split edges.
+  const Triangle flat = tri({0, 0, 0}, {2.9f, 0, 0}, {1.1f, 0, 0});
+  std::vector<Triangle> out;
+  ASSERT_TRUE(refiner.refine(flat, out).ok());
+  std::uint64_t segments = 0;
+  for (int k = 0; k < 3; ++k) segments += edge_segment_count(flat.v[k], flat.v[(k + 1) % 3], 0.3);
+  for (const Triangle& o : out) {
+    EXPECT_EQ(triangle_area(o), 0.0);
+    EXPECT_LE(longest_edge(o), 0.3);
+  }
+  EXPECT_EQ(out.size(), segments - 2);  // a triangulated polygon without interior points
+  const MeshStatistics s = analyze(out);
+  EXPECT_EQ(s.boundary_edge_count + 2 * (s.edge_count - s.boundary_edge_count), 3 * out.size());
+  EXPECT_EQ(s.boundary_edge_count, segments);
+  EXPECT_EQ(refiner.statistics().degenerate_count, 1u);
+  // Two equal corners: dropped.
+  out.clear();
+  Result<std::size_t> n = refiner.refine(tri({0, 0, 0}, {2, 1, 0}, {0, 0, 0}), out);
+  ASSERT_TRUE(n.ok());
+  EXPECT_EQ(n.value(), 0u);
+  EXPECT_TRUE(out.empty());
+  EXPECT_EQ(refiner.statistics().collapsed_count, 1u);
+}
+
+/// Output count over 4 area / (sqrt(3) E^2).
+double count_ratio(const std::vector<Triangle>& soup, double e) {
+  TriangleRefiner refiner = make_refiner(e);
+  const std::vector<Triangle> out = refine_all(refiner, soup);
+  return double(out.size()) / (4.0 * total_area(soup) / (std::sqrt(3.0) * e * e));
+}
+
+TEST(TriangleRefiner, CountIsNearTheEquilateralCountForLargeTriangles) {
+  Lcg rng(6);
+  std::vector<Triangle> soup;
+  for (int k = 0; k < 40; ++k) soup.push_back(random_well_shaped(rng, rng.uniform(1.0, 10.0)));
+  const double ratio = count_ratio(soup, 0.1);  // triangles 10-100 E across
+  std::printf("count ratio, random triangles 10-100 E: %.3f\n", ratio);
+  EXPECT_GT(ratio, 0.95);
+  EXPECT_LT(ratio, 1.15);
+}
+
+TEST(TriangleRefiner, CountOfGridsAndDemoPartsStaysBelowTheMeasuredBound) {
+  // Inputs of 10-30 E lose more to the boundary: measured 1.32 for a unit-square grid at 0.05 and 1.57 for the
+  // demo box at 5 mm refined to 0.5 mm (the 15 % target is met only for larger inputs, see above).
+  std::vector<Triangle> grid;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      const Vec3f a{float(i), float(j), 0}, b{float(i + 1), float(j), 0}, c{float(i + 1), float(j + 1), 0},
+          d{float(i), float(j + 1), 0};
+      grid.push_back(tri(a, b, c));
+      grid.push_back(tri(a, c, d));
+    }
+  }
+  const double grid_ratio = count_ratio(grid, 0.05), box_ratio = count_ratio(demo_part(DemoShape::Box, 5.0), 0.5);
+  std::printf("count ratio, unit-square grid at 0.05: %.3f, demo box 5 -> 0.5 mm: %.3f\n", grid_ratio, box_ratio);
+  EXPECT_LT(grid_ratio, 1.4);
+  EXPECT_LT(box_ratio, 1.65);
+}
+
+TEST(TriangleRefiner, IsDeterministicAndIndependentOfTheOrder) {
+  const std::vector<Triangle> soup = demo_part(DemoShape::Octant, 5.0);
+  TriangleRefiner one = make_refiner(0.7), two = make_refiner(0.7);
+  const std::vector<Triangle> first = refine_all(one, soup), second = refine_all(two, soup);
+  ASSERT_EQ(first.size(), second.size());
+  EXPECT_EQ(std::memcmp(first.data(), second.data(), first.size() * sizeof(Triangle)), 0);
+  std::vector<Triangle> reversed_soup(soup.rbegin(), soup.rend());
+  std::vector<Triangle> reversed = refine_all(one, reversed_soup);
+  auto bytes = [](const std::vector<Triangle>& v) {
+    std::vector<std::array<unsigned char, sizeof(Triangle)>> b(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) std::memcpy(b[i].data(), &v[i], sizeof(Triangle));
+    std::sort(b.begin(), b.end());
+    return b;
+  };
+  EXPECT_EQ(bytes(first), bytes(reversed));
 }
 
 }  // namespace
