@@ -15,6 +15,12 @@ add_library(grain_streaming
   src/ingest_distribute.cpp
   src/ingest_tiles.cpp
   src/export.cpp
+  src/normals.cpp
+  src/normals_files.cpp
+  src/normals_gather.cpp
+  src/normals_kernels.cpp
+  src/normals_record.cpp
+  src/normals_smooth.cpp
 )
 add_library(grain::streaming ALIAS grain_streaming)
 target_include_directories(grain_streaming PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
