@@ -27,6 +27,7 @@ void register_gen(CLI::App& app, Action& action);
 void register_inspect(CLI::App& app, Action& action);
 void register_ingest(CLI::App& app, Action& action);
 void register_export(CLI::App& app, Action& action);
+void register_normals(CLI::App& app, Action& action);
 
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);

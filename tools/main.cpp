@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   register_inspect(app, action);
   register_ingest(app, action);
   register_export(app, action);
+  register_normals(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

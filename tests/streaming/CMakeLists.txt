@@ -14,3 +14,5 @@ grain_add_test(grain_ingest_tests
     ingest_test.cpp
     export_test.cpp
   LIBS grain::streaming grain::io TBB::tbb)
+# The normals stage against an in-memory reference (TBB for the thread-count runs; the command test runs grain).
+grain_add_test(grain_normals_tests SOURCES normals_test.cpp LIBS grain::streaming grain::io TBB::tbb)

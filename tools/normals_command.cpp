@@ -1,0 +1,94 @@
+// `grain normals --work DIR`: area-weighted vertex normals and K smoothing passes into the tiles
+// (streaming/normals.hpp).
+#include <tbb/global_control.h>
+
+#include <cctype>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "command.hpp"
+#include "grain/streaming/normals.hpp"
+
+namespace grain::tools {
+
+namespace {
+
+struct NormalsArgs {
+  std::string work;
+  std::uint32_t smoothing_passes = streaming::kDefaultSmoothingPasses;
+  std::string memory = "1G";
+  int threads = 0;
+};
+
+// "1G", "512M", "64k", "1073741824": binary units (K = 1024), as grain ingest reads --memory.
+Result<std::uint64_t> parse_memory(const std::string& text) {
+  const Error bad = error_in(ErrorCode::InvalidArgument, "--memory", "must be a size like 512M or 2G, not '" + text + "'");
+  std::size_t digits = 0;
+  while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
+  if (digits == 0 || digits > 15) return bad;
+  const std::uint64_t value = std::stoull(text.substr(0, digits));
+  std::string suffix = text.substr(digits);
+  if (!suffix.empty() && (suffix.back() == 'B' || suffix.back() == 'b')) suffix.pop_back();
+  if (suffix.size() > 1) return bad;
+  int shift = 0;
+  if (!suffix.empty()) {
+    switch (std::toupper(static_cast<unsigned char>(suffix[0]))) {
+      case 'K': shift = 10; break;
+      case 'M': shift = 20; break;
+      case 'G': shift = 30; break;
+      case 'T': shift = 40; break;
+      default: return bad;
+    }
+  }
+  if (value > (std::uint64_t{1} << (63 - shift))) return bad;
+  return value << shift;
+}
+
+int run_normals(const NormalsArgs& args) {
+  auto memory = parse_memory(args.memory);
+  if (!memory.ok()) return report_error(memory.error());
+  std::unique_ptr<tbb::global_control> threads;
+  if (args.threads > 0) {
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<std::size_t>(args.threads));
+  }
+  streaming::NormalsOptions options;
+  options.work_dir = args.work;
+  options.smoothing_passes = args.smoothing_passes;
+  options.memory_budget_bytes = memory.value();
+  options.on_phase_done = [](std::string_view phase, double seconds) {
+    std::fprintf(stderr, "normals: %-10s %8.2f s\n", std::string(phase).c_str(), seconds);
+  };
+  auto report = streaming::compute_normals(options);
+  if (!report.ok()) return report_error(report.error());
+  const streaming::NormalsRecord& r = report.value().record;
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  if (report.value().already_done) {
+    std::printf("work folder %s: normals with %u smoothing passes already done; nothing to do\n", args.work.c_str(),
+                r.smoothing_passes);
+    return kExitOk;
+  }
+  std::printf("normals of %s: %llu vertices, %llu triangles (%llu degenerate), %llu isolated and %llu cancelled "
+              "vertices with zero normals, smoothing passes %u, %.2f s, peak RSS %.1f MB\n",
+              args.work.c_str(), u(r.counts.vertices), u(r.counts.triangles), u(r.counts.degenerate_triangles),
+              u(r.counts.isolated_vertices), u(r.counts.cancelled_vertices), r.smoothing_passes, r.seconds,
+              static_cast<double>(r.peak_rss_bytes) / 1e6);
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_normals(CLI::App& app, Action& action) {
+  auto args = std::make_shared<NormalsArgs>();
+  CLI::App* cmd = app.add_subcommand("normals", "Compute area-weighted and smoothed vertex normals of a work folder");
+  cmd->add_option("--work", args->work, "The work folder (made by grain ingest)")->required();
+  cmd->add_option("--smoothing-passes", args->smoothing_passes, "Laplacian smoothing passes of the normal field")
+      ->check(CLI::Range(std::uint32_t{0}, streaming::kMaxSmoothingPasses))
+      ->capture_default_str();
+  cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  cmd->callback([args, &action] { action = [args] { return run_normals(*args); }; });
+}
+
+}  // namespace grain::tools
