@@ -11,3 +11,4 @@ grain_add_bench(grain_refine_bench SOURCES core/refine_bench.cpp LIBS grain::cor
 grain_add_bench(grain_streaming_bench SOURCES streaming/tile_codec_bench.cpp LIBS grain::streaming)
 grain_add_bench(grain_ingest_bench SOURCES streaming/ingest_bench.cpp LIBS grain::streaming grain::io)
 # --- tile store (end)
+grain_add_bench(grain_normals_bench SOURCES streaming/normals_bench.cpp LIBS grain::streaming)
