@@ -155,7 +155,7 @@ Result<NormalsReport> run_stage(TileStore& store, const NormalsOptions& o, Clock
 
   std::vector<std::vector<TileId>> owners_of(tiles);
   const auto spill = [&](TileId id) -> Status {
-    auto owners = spill_tile(store, id, counts[id]);
+    auto owners = spill_tile(store, id);
     GRAIN_TRY(owners);
     owners_of[id] = std::move(owners).value();
     return {};

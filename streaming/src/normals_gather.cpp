@@ -91,8 +91,9 @@ struct Incidences {
   std::vector<Incidence> items;
 };
 
+// Counts the tile's degenerate triangles (each triangle is in exactly one tile) into `degenerate_triangles`.
 Result<Incidences> gather_incidences(const Tile& tile, std::span<const SpillRecord> spills, VertexTable& table,
-                                     const std::filesystem::path& work_dir) {
+                                     const std::filesystem::path& work_dir, std::uint64_t& degenerate_triangles) {
   const std::uint32_t owned = tile.owned_count();
   Incidences inc;
   inc.offsets.assign(owned + 1, 0);
@@ -112,8 +113,8 @@ Result<Incidences> gather_incidences(const Tile& tile, std::span<const SpillReco
   std::vector<std::uint32_t> cursor(inc.offsets.begin(), inc.offsets.end() - 1);
 
   for (const auto& t : tile.triangles) {
-    if (t[0] >= owned && t[1] >= owned && t[2] >= owned) continue;
     const auto area = triangle_area_vector(tile.position(t[0]), tile.position(t[1]), tile.position(t[2]));
+    if (!area) ++degenerate_triangles;
     for (int i = 0; i < 3; ++i) {
       if (t[i] >= owned) continue;
       inc.items[cursor[t[i]]++] = {area.value_or(Vec3d{}), {t[(i + 1) % 3], t[(i + 2) % 3]}, area ? 1u : 0u};
@@ -156,15 +157,16 @@ std::vector<GhostVertex> compact_foreign(NormalRing& ring, const VertexTable& ta
 
 }  // namespace
 
-Result<std::vector<TileId>> spill_tile(TileStore& store, TileId id, TileCounts& counts) {
+Result<std::vector<TileId>> spill_tile(TileStore& store, TileId id) {
   auto loaded = store.tile(id);
   GRAIN_TRY(loaded);
   const Tile& tile = *loaded.value();
   std::map<TileId, std::vector<SpillRecord>> by_owner;
+  const std::uint32_t owned = tile.owned_count();
   for (const auto& t : tile.triangles) {
+    if (t[0] < owned && t[1] < owned && t[2] < owned) continue;
     const std::array<Vec3f, 3> p{tile.position(t[0]), tile.position(t[1]), tile.position(t[2])};
     const auto area = triangle_area_vector(p[0], p[1], p[2]);
-    if (!area) ++counts.degenerate_triangles;
     for (int i = 0; i < 3; ++i) {
       if (!tile.is_ghost(t[i])) continue;
       const GhostVertex owner = tile.ghosts[t[i] - tile.owned_count()];
@@ -196,7 +198,7 @@ Status area_tile(TileStore& store, TileId id, std::span<const TileId> senders, T
   auto spills = read_spills(store.work_dir(), id, senders);
   GRAIN_TRY(spills);
   VertexTable table(tile);
-  auto gathered = gather_incidences(tile, spills.value(), table, store.work_dir());
+  auto gathered = gather_incidences(tile, spills.value(), table, store.work_dir(), counts.degenerate_triangles);
   GRAIN_TRY(gathered);
   const Incidences& inc = gathered.value();
   std::vector<PositionKey> keys(table.size());
@@ -226,7 +228,8 @@ Status area_tile(TileStore& store, TileId id, std::span<const TileId> senders, T
     // The 1-ring in ascending position key; distinct vertices have distinct positions after welding, so the
     // index only breaks ties between copies of one vertex, which unique() then drops.
     std::sort(ring.begin(), ring.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return keys[a] != keys[b] ? keys[a] < keys[b] : a < b;
+      if (position_key_less(keys[a], keys[b])) return true;
+      return !position_key_less(keys[b], keys[a]) && a < b;
     });
     ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
     for (const std::uint32_t n : ring) {

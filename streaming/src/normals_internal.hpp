@@ -74,11 +74,12 @@ struct TileCounts {
 };
 
 /// Phase "spill" of one tile: writes DIR/tmp/normals/spill/OWNER.from.TILE for every tile owning a ghost corner
-/// of the tile's triangles. Returns those owners (sorted, each once); counts the tile's degenerate triangles.
-Result<std::vector<TileId>> spill_tile(TileStore& store, TileId tile, TileCounts& counts);
+/// of the tile's triangles. Returns those owners (sorted, each once).
+Result<std::vector<TileId>> spill_tile(TileStore& store, TileId tile);
 
 /// Phase "area" of one tile: its own triangles plus the spill records from `senders` give every owned vertex its
-/// area vectors and 1-ring; writes the area-weighted normals (Buffer::Area) and the ring file.
+/// area vectors and 1-ring; writes the area-weighted normals (Buffer::Area) and the ring file. Counts the tile's
+/// degenerate triangles and its isolated and cancelled vertices.
 Status area_tile(TileStore& store, TileId tile, std::span<const TileId> senders, TileCounts& counts);
 
 /// Scratch bytes of phase "area" per triangle of the tile (the largest phase), for the in-flight bound.

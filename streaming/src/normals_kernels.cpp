@@ -38,9 +38,9 @@ std::optional<Vec3d> triangle_area_vector(Vec3f a, Vec3f b, Vec3f c) {
   const PositionKey ka = position_key(a), kb = position_key(b), kc = position_key(c);
   // Rotate so the smallest key leads; ties (coincident corners) keep the earlier corner, and give a zero vector.
   std::array<Vec3f, 3> q{a, b, c};
-  if (kb < ka && kb <= kc) {
+  if (position_key_less(kb, ka) && !position_key_less(kc, kb)) {
     q = {b, c, a};
-  } else if (kc < ka && kc < kb) {
+  } else if (position_key_less(kc, ka) && position_key_less(kc, kb)) {
     q = {c, a, b};
   }
   const Vec3d q0 = vec_cast<double>(q[0]);

@@ -40,6 +40,12 @@ inline constexpr std::string_view kNormalsStage = "normals";
 /// depends only on the position, never on tiles or ids, so orders by it are the same at any tiling.
 using PositionKey = std::array<std::uint32_t, 3>;
 PositionKey position_key(Vec3f p);
+/// a < b in that order (the same as the array's operator<, written out: it is the hot comparison of the stage).
+inline bool position_key_less(const PositionKey& a, const PositionKey& b) {
+  if (a[0] != b[0]) return a[0] < b[0];
+  if (a[1] != b[1]) return a[1] < b[1];
+  return a[2] < b[2];
+}
 
 /// The area vector of triangle (a, b, c): the corners are rotated cyclically (orientation kept) so that the corner
 /// with the smallest position_key() comes first, q0 q1 q2, then cross(q1 - q0, q2 - q0) is computed in double from
