@@ -98,7 +98,9 @@ Result<Incidences> gather_incidences(const Tile& tile, std::span<const SpillReco
   Incidences inc;
   inc.offsets.assign(owned + 1, 0);
   for (const auto& t : tile.triangles) {
-    for (const std::uint32_t r : t) inc.offsets[r + 1] += r < owned ? 1 : 0;
+    for (const std::uint32_t r : t) {
+      if (r < owned) ++inc.offsets[r + 1];
+    }
   }
   for (const SpillRecord& s : spills) {
     if (s.owner_local >= owned) {
