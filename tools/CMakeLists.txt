@@ -1,7 +1,7 @@
 # The grain command: one file per subcommand, thin over the libraries.
 add_executable(grain
   main.cpp
-  exit_codes.cpp
+  command.cpp
   gen_command.cpp
   inspect_command.cpp
   ingest_command.cpp

@@ -3,7 +3,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <functional>
+#include <string>
 
 #include "grain/core/status.hpp"
 
@@ -28,6 +30,10 @@ void register_inspect(CLI::App& app, Action& action);
 void register_ingest(CLI::App& app, Action& action);
 void register_export(CLI::App& app, Action& action);
 void register_normals(CLI::App& app, Action& action);
+
+/// A byte size as users write it for --memory: "1G", "512M", "64k", "2048" (binary units, K = 1024; an optional
+/// trailing B). Errors: InvalidArgument naming --memory and the text.
+Result<std::uint64_t> parse_byte_size(const std::string& text);
 
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);

@@ -21,32 +21,9 @@ struct NormalsArgs {
   int threads = 0;
 };
 
-// "1G", "512M", "64k", "1073741824": binary units (K = 1024), as grain ingest reads --memory.
-Result<std::uint64_t> parse_memory(const std::string& text) {
-  const Error bad = error_in(ErrorCode::InvalidArgument, "--memory", "must be a size like 512M or 2G, not '" + text + "'");
-  std::size_t digits = 0;
-  while (digits < text.size() && std::isdigit(static_cast<unsigned char>(text[digits]))) ++digits;
-  if (digits == 0 || digits > 15) return bad;
-  const std::uint64_t value = std::stoull(text.substr(0, digits));
-  std::string suffix = text.substr(digits);
-  if (!suffix.empty() && (suffix.back() == 'B' || suffix.back() == 'b')) suffix.pop_back();
-  if (suffix.size() > 1) return bad;
-  int shift = 0;
-  if (!suffix.empty()) {
-    switch (std::toupper(static_cast<unsigned char>(suffix[0]))) {
-      case 'K': shift = 10; break;
-      case 'M': shift = 20; break;
-      case 'G': shift = 30; break;
-      case 'T': shift = 40; break;
-      default: return bad;
-    }
-  }
-  if (value > (std::uint64_t{1} << (63 - shift))) return bad;
-  return value << shift;
-}
 
 int run_normals(const NormalsArgs& args) {
-  auto memory = parse_memory(args.memory);
+  auto memory = parse_byte_size(args.memory);
   if (!memory.ok()) return report_error(memory.error());
   std::unique_ptr<tbb::global_control> threads;
   if (args.threads > 0) {
