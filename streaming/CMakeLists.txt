@@ -1,5 +1,6 @@
 # grain::streaming: the tile store and its on-disk format, the tile cache, ingest, the passes, the planner.
 add_library(grain_streaming
+  src/stage_support.cpp
   src/tile.cpp
   src/tile_encode.cpp
   src/tile_decode.cpp

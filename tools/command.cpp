@@ -49,4 +49,10 @@ Result<std::uint64_t> parse_byte_size(const std::string& text) {
   return value << shift;
 }
 
+std::unique_ptr<tbb::global_control> limit_threads(int threads) {
+  if (threads <= 0) return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               static_cast<std::size_t>(threads));
+}
+
 }  // namespace grain::tools

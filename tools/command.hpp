@@ -2,9 +2,11 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "grain/core/status.hpp"
@@ -34,6 +36,9 @@ void register_normals(CLI::App& app, Action& action);
 /// A byte size as users write it for --memory: "1G", "512M", "64k", "2048" (binary units, K = 1024; an optional
 /// trailing B). Errors: InvalidArgument naming --memory and the text.
 Result<std::uint64_t> parse_byte_size(const std::string& text);
+
+/// For --threads N: caps TBB's worker threads at N while the returned object lives; N <= 0 leaves all cores.
+std::unique_ptr<tbb::global_control> limit_threads(int threads);
 
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);

@@ -1,5 +1,4 @@
 // `grain ingest INPUT --work DIR`: a mesh file into a work folder of tiles (streaming/ingest.hpp).
-#include <tbb/global_control.h>
 
 #include <cctype>
 #include <cstdio>
@@ -30,11 +29,7 @@ struct IngestArgs {
 int run_ingest(const IngestArgs& args) {
   auto memory = parse_byte_size(args.memory);
   if (!memory.ok()) return report_error(memory.error());
-  std::unique_ptr<tbb::global_control> threads;
-  if (args.threads > 0) {
-    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                    static_cast<std::size_t>(args.threads));
-  }
+  const auto threads = limit_threads(args.threads);
   streaming::IngestOptions options;
   options.input = args.input;
   options.work_dir = args.work;

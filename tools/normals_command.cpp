@@ -1,6 +1,5 @@
 // `grain normals --work DIR`: area-weighted vertex normals and K smoothing passes into the tiles
 // (streaming/normals.hpp).
-#include <tbb/global_control.h>
 
 #include <cctype>
 #include <cstdio>
@@ -25,11 +24,7 @@ struct NormalsArgs {
 int run_normals(const NormalsArgs& args) {
   auto memory = parse_byte_size(args.memory);
   if (!memory.ok()) return report_error(memory.error());
-  std::unique_ptr<tbb::global_control> threads;
-  if (args.threads > 0) {
-    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                    static_cast<std::size_t>(args.threads));
-  }
+  const auto threads = limit_threads(args.threads);
   streaming::NormalsOptions options;
   options.work_dir = args.work;
   options.smoothing_passes = args.smoothing_passes;

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "ingest_internal.hpp"
+#include "stage_support.hpp"
 
 namespace grain::streaming {
 
@@ -16,17 +17,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-// VmHWM of /proc/self/status: the peak resident set of the process so far (0 where unavailable).
-std::uint64_t peak_rss_bytes() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
-  }
-  return 0;
-}
+using detail::peak_rss_bytes;
+using detail::seconds_since;
 
 IngestParameters parameters_of(const IngestOptions& o) {
   return {o.edge_length_mm, o.units, o.weld_tolerance_mm, o.tile_triangles, o.drop_nonfinite};

@@ -16,6 +16,7 @@
 
 #include "grain/streaming/tile_codec.hpp"
 #include "ingest_internal.hpp"
+#include "stage_support.hpp"
 
 namespace grain::streaming::detail {
 
@@ -257,33 +258,11 @@ Result<TileRecord> build_tile(const IngestOptions& options, const KdPartition& p
 
 // Runs body(id) for every tile on `concurrency` threads; the error of the lowest failing tile id (deterministic).
 Status for_each_tile(std::uint32_t tiles, int concurrency, const std::function<Status(TileId)>& body) {
-  std::mutex mutex;
-  std::optional<std::pair<TileId, Error>> first_error;
-  std::atomic<bool> failed{false};
   tbb::task_arena arena(concurrency);
-  arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<std::uint32_t>(0, tiles, 1),
-        [&](const tbb::blocked_range<std::uint32_t>& range) {
-          for (TileId id = range.begin(); id != range.end(); ++id) {
-            if (failed.load(std::memory_order_relaxed)) return;
-            Status status = body(id);
-            if (!status.ok()) {
-              const std::lock_guard lock(mutex);
-              if (!first_error || id < first_error->first) first_error.emplace(id, status.error());
-              failed = true;
-            }
-          }
-        },
-        tbb::simple_partitioner());
-  });
-  if (first_error) return first_error->second;
-  return {};
+  return detail::for_each_tile(arena, tiles, body);
 }
 
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using detail::seconds_since;
 
 }  // namespace
 

@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "normals_internal.hpp"
+#include "stage_support.hpp"
 
 namespace grain::streaming {
 
@@ -22,17 +23,8 @@ namespace {
 using namespace normals_detail;
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-// VmHWM of /proc/self/status: the peak resident set of the process so far (0 where unavailable).
-std::uint64_t peak_rss_bytes() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
-  }
-  return 0;
-}
+using detail::peak_rss_bytes;
+using detail::seconds_since;
 
 Status check_options(const NormalsOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
@@ -54,29 +46,10 @@ class TileRunner {
       : tiles_(tiles), arena_(concurrency), options_(options) {}
 
   Status run(const std::function<Status(TileId)>& body) {
-    std::mutex mutex;
-    std::optional<std::pair<TileId, Error>> first_error;
-    std::atomic<bool> failed{false};
-    arena_.execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<std::uint32_t>(0, tiles_, 1),
-          [&](const tbb::blocked_range<std::uint32_t>& range) {
-            for (TileId id = range.begin(); id != range.end(); ++id) {
-              if (failed.load(std::memory_order_relaxed)) return;
-              Status status = is_cancelled() ? Status(error_in(ErrorCode::Cancelled, options_.work_dir.string(),
-                                                               "normals stage cancelled"))
-                                             : body(id);
-              if (!status.ok()) {
-                const std::lock_guard lock(mutex);
-                if (!first_error || id < first_error->first) first_error.emplace(id, status.error());
-                failed = true;
-              }
-            }
-          },
-          tbb::simple_partitioner());
+    return detail::for_each_tile(arena_, tiles_, [&](TileId id) -> Status {
+      if (is_cancelled()) return error_in(ErrorCode::Cancelled, options_.work_dir.string(), "normals stage cancelled");
+      return body(id);
     });
-    if (first_error) return first_error->second;
-    return {};
   }
 
  private:

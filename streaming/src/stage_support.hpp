@@ -1,0 +1,26 @@
+// What the stages (ingest, normals, ...) share: timing, the process's peak memory, and the parallel loop over tiles.
+#pragma once
+
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+
+#include "grain/core/status.hpp"
+#include "grain/streaming/tile.hpp"
+
+namespace grain::streaming::detail {
+
+/// Seconds of wall time since `start`.
+double seconds_since(std::chrono::steady_clock::time_point start);
+
+/// VmHWM of /proc/self/status: the peak resident set of the process so far (0 where unavailable).
+std::uint64_t peak_rss_bytes();
+
+/// Runs body(id) for every tile id in [0, tiles) inside `arena` (which bounds how many run at once). Stops starting
+/// tiles after the first failure and returns the error of the lowest failing tile id, so the message does not depend
+/// on scheduling.
+Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::function<Status(TileId)>& body);
+
+}  // namespace grain::streaming::detail
