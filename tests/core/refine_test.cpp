@@ -19,6 +19,8 @@ namespace grain {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// The analysis's edge buffer: small meshes here, and a 256 MiB default would dominate the run time under ASan.
+const MeshAnalysisOptions kSmallBudget{std::uint64_t{1} << 20};
 
 /// A small deterministic generator (no std::uniform_real_distribution: its output differs between libraries).
 class Lcg {
@@ -60,7 +62,7 @@ WeldedMesh weld(const std::vector<Triangle>& soup) {
 
 MeshStatistics analyze(const std::vector<Triangle>& soup) {
   const WeldedMesh mesh = weld(soup);
-  Result<MeshStatistics> stats = analyze_mesh(mesh.positions, mesh.triangles);
+  Result<MeshStatistics> stats = analyze_mesh(mesh.positions, mesh.triangles, kSmallBudget);
   EXPECT_TRUE(stats.ok());
   return stats.ok() ? stats.value() : MeshStatistics{};
 }
@@ -111,7 +113,7 @@ void expect_valid_refinement(const Triangle& t, const std::vector<Triangle>& out
   EXPECT_NEAR(area, triangle_area(t), 1e-9 * triangle_area(t) + perimeter * coordinate * 2.4e-7);
 
   const WeldedMesh mesh = weld(out);
-  Result<MeshStatistics> stats = analyze_mesh(mesh.positions, mesh.triangles);
+  Result<MeshStatistics> stats = analyze_mesh(mesh.positions, mesh.triangles, kSmallBudget);
   ASSERT_TRUE(stats.ok());
   const MeshStatistics& s = stats.value();
   EXPECT_EQ(s.non_manifold_edge_count, 0u);
