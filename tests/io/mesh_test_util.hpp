@@ -31,4 +31,17 @@ inline void expect_failure(std::string_view bytes, const std::string& name, std:
   }
 }
 
+/// Expects that, with drop_nonfinite, the mesh reads as exactly one triangle with one non-finite triangle dropped.
+inline void expect_one_kept_one_nonfinite_dropped(std::string_view bytes, const std::string& name) {
+  MeshReadOptions options;
+  options.drop_nonfinite = true;
+  auto reader = open_mesh_reader(test::byte_span(bytes), name, options);
+  ASSERT_TRUE(reader.ok()) << reader.error().message;
+  std::vector<Triangle> out(10);
+  auto n = reader.value()->read(out);
+  ASSERT_TRUE(n.ok()) << n.error().message;
+  EXPECT_EQ(n.value(), 1u);
+  EXPECT_EQ(reader.value()->stats().nonfinite_dropped, 1u);
+}
+
 }  // namespace grain::io

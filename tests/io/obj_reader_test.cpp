@@ -74,15 +74,7 @@ TEST(ObjReader, RejectsUnknownStatementsAndFreeFormGeometry) {
 TEST(ObjReader, RejectsNonfiniteVertexUnlessDropping) {
   const std::string text = kSquare + "v nan 0 0\nf 1 2 3\nf 1 2 5\n";
   expect_failure(text, "nan.obj", {"nan.obj: line 5: ", "not finite"});
-  MeshReadOptions options;
-  options.drop_nonfinite = true;
-  auto reader = open_mesh_reader(test::byte_span(text), "nan.obj", options);
-  ASSERT_TRUE(reader.ok());
-  std::vector<Triangle> out(10);
-  auto n = reader.value()->read(out);
-  ASSERT_TRUE(n.ok()) << n.error().message;
-  EXPECT_EQ(n.value(), 1u);
-  EXPECT_EQ(reader.value()->stats().nonfinite_dropped, 1u);
+  expect_one_kept_one_nonfinite_dropped(text, "nan.obj");
 }
 
 TEST(ObjReader, ReadsEmptyFileWithOnlyComments) { EXPECT_TRUE(read_ok("# nothing\n\n", "empty.obj").empty()); }

@@ -183,15 +183,7 @@ TEST(PlyReader, RejectsNonfiniteVertexUnlessDropping) {
   const std::string text = ascii_header(kQuadVertices + "element face 2\nproperty list uchar int vertex_indices\n") +
                            "0 0 0\n1 0 0\n1 inf 0\n0 1 0\n3 0 1 2\n3 0 1 3\n";
   expect_failure(text, "inf.ply", {"inf.ply: line 12: ", "vertex 2 has a non-finite coordinate"});
-  MeshReadOptions options;
-  options.drop_nonfinite = true;
-  auto reader = open_mesh_reader(test::byte_span(text), "inf.ply", options);
-  ASSERT_TRUE(reader.ok());
-  std::vector<Triangle> out(10);
-  auto n = reader.value()->read(out);
-  ASSERT_TRUE(n.ok()) << n.error().message;
-  EXPECT_EQ(n.value(), 1u);
-  EXPECT_EQ(reader.value()->stats().nonfinite_dropped, 1u);
+  expect_one_kept_one_nonfinite_dropped(text, "inf.ply");
 }
 
 TEST(PlyReader, RejectsFileWithoutPlyMagic) {

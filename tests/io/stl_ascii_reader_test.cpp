@@ -74,15 +74,7 @@ TEST(StlAsciiReader, RejectsNanVertexUnlessDropping) {
   const std::string text = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 nan 0\nvertex 1 0 0\nvertex 0 1 0\n"
                            "endloop\nendfacet\n" + kFacet + "endsolid s\n";
   expect_failure(text, "nan.stl", {"nan.stl: line 4: ", "not finite"});
-  MeshReadOptions options;
-  options.drop_nonfinite = true;
-  auto reader = open_mesh_reader(test::byte_span(text), "nan.stl", options);
-  ASSERT_TRUE(reader.ok());
-  std::vector<Triangle> out(10);
-  auto n = reader.value()->read(out);
-  ASSERT_TRUE(n.ok()) << n.error().message;
-  EXPECT_EQ(n.value(), 1u);
-  EXPECT_EQ(reader.value()->stats().nonfinite_dropped, 1u);
+  expect_one_kept_one_nonfinite_dropped(text, "nan.stl");
 }
 
 TEST(StlAsciiReader, AcceptsNonfiniteNormal) {
