@@ -10,6 +10,8 @@ find_package(JPEG REQUIRED)
 find_package(TIFF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Eigen (libeigen3-dev): its unsupported FFT module computes the quilting search's correlations.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # OpenMesh (Debian's libopenmesh-dev) ships no CMake package; its headers and libraries are found directly.
 find_path(OPENMESH_INCLUDE_DIR OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh REQUIRED)

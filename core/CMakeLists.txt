@@ -11,6 +11,11 @@ add_library(grain_core
   src/mesh_welder.cpp
   src/mesh_analysis.cpp
   src/mesh_edge_census.cpp
+  src/quilting.cpp
+  src/quilting_grid_cut.cpp
+  src/quilting_graph_cut.cpp
+  src/overlap_search.cpp
+  src/image_quilting.cpp
   src/refine.cpp
   src/refine_interior.cpp
   src/refine_mesh2d.cpp
@@ -18,3 +23,5 @@ add_library(grain_core
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grain_core PRIVATE grain_options TBB::tbb)
+# Eigen's FFT module (header-only, MPL2) for the quilting search.
+target_link_libraries(grain_core PRIVATE Eigen3::Eigen)

@@ -1,0 +1,456 @@
+// Efros & Freeman 2001 image quilting of a height-map sample: the block layout (plain or wrapping), the per-block
+// search, choice and cut, the parallel waves of independent blocks, and the seam statistics.
+#include "grain/core/image_quilting.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "grain/core/quilting.hpp"
+#include "overlap_search.hpp"
+
+namespace grain {
+
+namespace {
+
+using detail::OverlapSearch;
+using detail::OverlapShape;
+
+std::size_t to_size(std::int64_t v) { return static_cast<std::size_t>(v); }
+
+Error invalid(const char* option, const std::string& reason) {
+  return error_in(ErrorCode::InvalidArgument, option, reason);
+}
+
+// Block origins along one axis and the canvas length they cover. Plain: a fixed step, the canvas as long as the
+// blocks reach (cropped later). Tileable: n blocks spread evenly over exactly `size` pixels, the last wrapping.
+struct AxisLayout {
+  std::vector<std::int32_t> origins;
+  std::int32_t canvas = 0;
+};
+
+AxisLayout plain_axis(std::int32_t size, std::int32_t block, std::int32_t step) {
+  AxisLayout axis;
+  const std::int32_t count = size <= block ? 1 : 1 + (size - block + step - 1) / step;
+  for (std::int32_t i = 0; i < count; ++i) axis.origins.push_back(i * step);
+  axis.canvas = (count - 1) * step + block;
+  return axis;
+}
+
+Result<AxisLayout> tileable_axis(std::int32_t size, std::int32_t block, std::int32_t step, const char* which) {
+  AxisLayout axis;
+  axis.canvas = size;
+  const std::int32_t count = (size + step - 1) / step;
+  for (std::int32_t i = 0; i < count; ++i) {
+    axis.origins.push_back(static_cast<std::int32_t>(std::int64_t{i} * size / count));
+  }
+  // Each gap between origins is floor or ceil of size / count, at most step; it must stay >= block / 2 so every
+  // pixel lies in at most two blocks along the axis.
+  const std::int32_t smallest_gap = size / count;
+  if (count < 2 || 2 * smallest_gap < block) {
+    return invalid("--tileable", std::string("the ") + which + " " + std::to_string(size) +
+                                     " px does not hold at least two evenly spread blocks with overlaps of at most "
+                                     "block / 2; use a size that is a multiple of block - overlap (" +
+                                     std::to_string(step) + ") and at least twice it");
+  }
+  return axis;
+}
+
+Status validate(const HeightMap& sample, const ImageQuiltingOptions& o) {
+  if (o.width < 1 || o.height < 1) return invalid("--size", "width and height must be at least 1 px");
+  if (static_cast<std::uint64_t>(o.width) * static_cast<std::uint64_t>(o.height) > ImageQuiltingOptions::kMaxOutputPixels) {
+    return error_in(ErrorCode::TooLarge, "--size",
+                    std::to_string(o.width) + " x " + std::to_string(o.height) + " px is above the limit of " +
+                        std::to_string(ImageQuiltingOptions::kMaxOutputPixels) + " pixels (8192 x 8192)");
+  }
+  if (o.block_px < 2) return invalid("--block", "must be at least 2 px");
+  if (o.overlap_px < 1 || 2 * o.overlap_px > o.block_px) {
+    return invalid("--overlap", "must be between 1 and block / 2 (" + std::to_string(o.block_px / 2) + " px), not " +
+                                    std::to_string(o.overlap_px));
+  }
+  if (!std::isfinite(o.tolerance) || o.tolerance < 0.0) return invalid("--tolerance", "must be finite and >= 0");
+  if (!std::isfinite(o.blend_px) || o.blend_px < 0.0 || o.blend_px > o.overlap_px) {
+    return invalid("--blend", "must be between 0 and the overlap");
+  }
+  if (sample.is_empty()) return invalid("sample", "is empty");
+  if (sample.pixel_count() > ImageQuiltingOptions::kMaxSamplePixels) {
+    return error_in(ErrorCode::TooLarge, "sample",
+                    std::to_string(sample.width()) + " x " + std::to_string(sample.height()) +
+                        " px is above the limit of " + std::to_string(ImageQuiltingOptions::kMaxSamplePixels) +
+                        " pixels (2048 x 2048)");
+  }
+  if (o.block_px > sample.width() || o.block_px > sample.height()) {
+    return invalid("--block", std::to_string(o.block_px) + " px is larger than the sample (" +
+                                  std::to_string(sample.width()) + " x " + std::to_string(sample.height()) + " px)");
+  }
+  for (const float v : sample.samples()) {
+    if (!std::isfinite(v)) return invalid("sample", "holds a NaN or infinite value");
+  }
+  return {};
+}
+
+// The 4-neighbour graph of a block's pixels, shared by the graph cut and the seam distances.
+quilting::SeamAdjacency block_grid_adjacency(std::int32_t block) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  const auto id = [block](std::int32_t x, std::int32_t y) { return static_cast<std::uint32_t>(y * block + x); };
+  for (std::int32_t y = 0; y < block; ++y) {
+    for (std::int32_t x = 0; x < block; ++x) {
+      if (x + 1 < block) edges.emplace_back(id(x, y), id(x + 1, y));
+      if (y + 1 < block) edges.emplace_back(id(x, y), id(x, y + 1));
+    }
+  }
+  return quilting::make_seam_adjacency(to_size(block) * to_size(block), edges);
+}
+
+struct BlockSite {
+  std::int32_t x0 = 0;  // canvas origin
+  std::int32_t y0 = 0;
+  OverlapShape shape;
+};
+
+// What one block's placement contributes to the statistics.
+struct BlockOutcome {
+  bool has_overlap = false;
+  double overlap_error = 0.0;  // mean squared difference per overlap pixel
+  std::size_t candidates = 0;
+};
+
+class Quilter {
+ public:
+  Quilter(const HeightMap& sample, const ImageQuiltingOptions& options, AxisLayout xs, AxisLayout ys)
+      : sample_(sample),
+        o_(options),
+        xs_(std::move(xs)),
+        ys_(std::move(ys)),
+        block_(options.block_px),
+        canvas_(to_size(xs_.canvas) * to_size(ys_.canvas), 0.0f),
+        owner_(canvas_.size(), -1),
+        search_(sample, options.block_px),
+        grid_(block_grid_adjacency(options.block_px)) {
+    make_sites();
+  }
+
+  ImageQuiltingResult run() {
+    if (o_.mode != QuiltMode::Random) {
+      std::vector<OverlapShape> shapes;
+      for (const BlockSite& s : sites_) shapes.push_back(s.shape);
+      search_.prepare(shapes);
+    }
+    std::vector<BlockOutcome> outcomes(sites_.size());
+    for (const std::vector<std::size_t>& wave : waves()) {
+      tbb::parallel_for(std::size_t{0}, wave.size(), [&](std::size_t k) {
+        outcomes[wave[k]] = place(wave[k]);
+      });
+    }
+    return finish(outcomes);
+  }
+
+ private:
+  std::int32_t nx() const { return static_cast<std::int32_t>(xs_.origins.size()); }
+  std::int32_t ny() const { return static_cast<std::int32_t>(ys_.origins.size()); }
+
+  std::size_t canvas_index(std::int32_t x0, std::int32_t y0, std::int32_t x, std::int32_t y) const {
+    // Wrapping only ever moves a coordinate back by one canvas length (blocks are shorter than the canvas).
+    std::int32_t cx = x0 + x;
+    std::int32_t cy = y0 + y;
+    if (cx >= xs_.canvas) cx -= xs_.canvas;
+    if (cy >= ys_.canvas) cy -= ys_.canvas;
+    return to_size(cy) * to_size(xs_.canvas) + to_size(cx);
+  }
+
+  void make_sites() {
+    const std::int32_t b = block_;
+    for (std::int32_t j = 0; j < ny(); ++j) {
+      for (std::int32_t i = 0; i < nx(); ++i) {
+        BlockSite s;
+        s.x0 = xs_.origins[to_size(i)];
+        s.y0 = ys_.origins[to_size(j)];
+        if (i > 0) s.shape.left = xs_.origins[to_size(i - 1)] + b - s.x0;
+        if (j > 0) s.shape.top = ys_.origins[to_size(j - 1)] + b - s.y0;
+        if (o_.tileable && i == nx() - 1) s.shape.right = s.x0 + b - xs_.canvas;
+        if (o_.tileable && j == ny() - 1) s.shape.bottom = s.y0 + b - ys_.canvas;
+        sites_.push_back(s);
+      }
+    }
+  }
+
+  // Blocks grouped so that no two blocks of a wave overlap and every block comes after all earlier (raster order)
+  // blocks it overlaps: running a wave in parallel gives exactly the raster-order result.
+  std::vector<std::vector<std::size_t>> waves() const {
+    std::vector<std::int32_t> wave_of(sites_.size(), 0);
+    std::int32_t last = 0;
+    for (std::int32_t j = 0; j < ny(); ++j) {
+      for (std::int32_t i = 0; i < nx(); ++i) {
+        const std::size_t me = to_size(j) * to_size(nx()) + to_size(i);
+        for (std::int32_t dj = -1; dj <= 1; ++dj) {
+          for (std::int32_t di = -1; di <= 1; ++di) {
+            std::int32_t ni = i + di;
+            std::int32_t nj = j + dj;
+            if (o_.tileable) {
+              ni = (ni + nx()) % nx();
+              nj = (nj + ny()) % ny();
+            }
+            if (ni < 0 || nj < 0 || ni >= nx() || nj >= ny()) continue;
+            const std::size_t other = to_size(nj) * to_size(nx()) + to_size(ni);
+            if (other < me) wave_of[me] = std::max(wave_of[me], wave_of[other] + 1);
+          }
+        }
+        last = std::max(last, wave_of[me]);
+      }
+    }
+    std::vector<std::vector<std::size_t>> groups(to_size(last) + 1);
+    for (std::size_t k = 0; k < sites_.size(); ++k) groups[to_size(wave_of[k])].push_back(k);
+    return groups;
+  }
+
+  BlockOutcome place(std::size_t index) {
+    const BlockSite& site = sites_[index];
+    const std::size_t pixels = to_size(block_) * to_size(block_);
+    quilting::QuiltRng rng = quilting::QuiltRng::for_stream(o_.seed, index);
+    std::vector<double> old_values(pixels, 0.0);
+    for (std::int32_t y = 0; y < block_; ++y) {
+      for (std::int32_t x = 0; x < block_; ++x) {
+        const std::size_t c = canvas_index(site.x0, site.y0, x, y);
+        GRAIN_ASSERT((owner_[c] >= 0) == site.shape.contains(x, y, block_));
+        old_values[to_size(y) * to_size(block_) + to_size(x)] = canvas_[c];
+      }
+    }
+    BlockOutcome outcome;
+    std::size_t chosen = 0;
+    if (o_.mode == QuiltMode::Random || site.shape.is_empty()) {
+      chosen = rng.uniform_below(search_.position_count());
+    } else {
+      std::vector<double> errors;
+      search_.search(old_values, site.shape, o_.tolerance, errors);
+      const auto choice = quilting::select_within_tolerance(errors, o_.tolerance, rng);
+      GRAIN_ASSERT(choice.has_value());
+      chosen = choice->index;
+      outcome.candidates = choice->candidate_count;
+    }
+    const auto u = static_cast<std::int32_t>(chosen % to_size(search_.positions_x()));
+    const auto v = static_cast<std::int32_t>(chosen / to_size(search_.positions_x()));
+    std::vector<double> new_values;
+    search_.window(u, v, new_values);
+    if (!site.shape.is_empty()) {
+      outcome.has_overlap = true;
+      outcome.overlap_error = search_.exact_ssd(old_values, site.shape, u, v) / overlap_pixels(site.shape);
+    }
+    write_block(index, site, old_values, new_values);
+    return outcome;
+  }
+
+  double overlap_pixels(const OverlapShape& shape) const {
+    double count = 0.0;
+    for (std::int32_t y = 0; y < block_; ++y) {
+      for (std::int32_t x = 0; x < block_; ++x) count += shape.contains(x, y, block_) ? 1.0 : 0.0;
+    }
+    return count;
+  }
+
+  // Which pixels take the new block (1) and with what weight of the new value.
+  void cut_block(const BlockSite& site, const std::vector<double>& old_values, const std::vector<double>& new_values,
+                 std::vector<std::uint8_t>& is_new, std::vector<double>& weight) const {
+    const std::size_t pixels = old_values.size();
+    is_new.assign(pixels, 1);
+    weight.assign(pixels, 1.0);
+    if (o_.mode != QuiltMode::Cut || site.shape.is_empty()) return;
+    std::vector<double> errors(pixels, 0.0);
+    for (std::int32_t y = 0; y < block_; ++y) {
+      for (std::int32_t x = 0; x < block_; ++x) {
+        const std::size_t p = to_size(y) * to_size(block_) + to_size(x);
+        if (site.shape.contains(x, y, block_)) errors[p] = (old_values[p] - new_values[p]) * (old_values[p] - new_values[p]);
+      }
+    }
+    const quilting::SeamGraph graph{errors, grid_.offsets, grid_.neighbours};
+    if (site.shape.right == 0 && site.shape.bottom == 0) {
+      is_new = quilting::min_error_boundary_cut({errors, block_, block_}, site.shape.left, site.shape.top).is_new;
+    } else {
+      is_new = wrap_cut(site.shape, graph);
+    }
+    if (o_.blend_px > 0.0) {
+      const std::vector<double> distance = quilting::seam_distances(graph, is_new);
+      for (std::int32_t y = 0; y < block_; ++y) {
+        for (std::int32_t x = 0; x < block_; ++x) {
+          const std::size_t p = to_size(y) * to_size(block_) + to_size(x);
+          weight[p] = site.shape.contains(x, y, block_) ? quilting::blend_weight(distance[p], o_.blend_px) : 1.0;
+        }
+      }
+    } else {
+      for (std::size_t p = 0; p < pixels; ++p) weight[p] = is_new[p] ? 1.0 : 0.0;
+    }
+  }
+
+  // A block of the wrapping last column or row has overlaps on three or four sides, which the L-shaped DP does not
+  // cover: the general graph cut, with the border pixels of the overlapped sides kept old and the pixels outside the
+  // overlap forced new.
+  std::vector<std::uint8_t> wrap_cut(const OverlapShape& shape, const quilting::SeamGraph& graph) const {
+    std::vector<std::uint32_t> old_nodes;
+    std::vector<std::uint32_t> new_nodes;
+    for (std::int32_t y = 0; y < block_; ++y) {
+      for (std::int32_t x = 0; x < block_; ++x) {
+        const auto p = static_cast<std::uint32_t>(y * block_ + x);
+        if (!shape.contains(x, y, block_)) {
+          new_nodes.push_back(p);
+        } else if ((shape.left > 0 && x == 0) || (shape.top > 0 && y == 0) ||
+                   (shape.right > 0 && x == block_ - 1) || (shape.bottom > 0 && y == block_ - 1)) {
+          old_nodes.push_back(p);
+        }
+      }
+    }
+    auto cut = quilting::minimum_error_cut(graph, old_nodes, new_nodes);
+    GRAIN_ASSERT(cut.ok());
+    return std::move(cut).value().is_new;
+  }
+
+  void write_block(std::size_t index, const BlockSite& site, const std::vector<double>& old_values,
+                   const std::vector<double>& new_values) {
+    std::vector<std::uint8_t> is_new;
+    std::vector<double> weight;
+    cut_block(site, old_values, new_values, is_new, weight);
+    for (std::int32_t y = 0; y < block_; ++y) {
+      for (std::int32_t x = 0; x < block_; ++x) {
+        const std::size_t p = to_size(y) * to_size(block_) + to_size(x);
+        const std::size_t c = canvas_index(site.x0, site.y0, x, y);
+        const double w = weight[p];
+        if (w >= 1.0) {
+          canvas_[c] = static_cast<float>(new_values[p]);
+        } else if (w > 0.0) {
+          canvas_[c] = static_cast<float>(old_values[p] + w * (new_values[p] - old_values[p]));
+        }
+        if (is_new[p]) owner_[c] = static_cast<std::int32_t>(index);
+      }
+    }
+  }
+
+  ImageQuiltingResult finish(const std::vector<BlockOutcome>& outcomes) {
+    ImageQuiltingStats stats;
+    stats.blocks_x = nx();
+    stats.blocks_y = ny();
+    double error_sum = 0.0;
+    double candidate_sum = 0.0;
+    for (const BlockOutcome& b : outcomes) {
+      if (!b.has_overlap) continue;
+      ++stats.blocks_with_overlap;
+      error_sum += b.overlap_error;
+      candidate_sum += static_cast<double>(b.candidates);
+    }
+    if (stats.blocks_with_overlap > 0) {
+      stats.mean_overlap_error = error_sum / static_cast<double>(stats.blocks_with_overlap);
+      if (o_.mode != QuiltMode::Random) {
+        stats.mean_candidates = candidate_sum / static_cast<double>(stats.blocks_with_overlap);
+      }
+    }
+    auto map = HeightMap::create(o_.width, o_.height, sample_.pixel_pitch_mm());
+    GRAIN_ASSERT(map.ok());
+    std::vector<std::int32_t> owners(map.value().pixel_count());
+    for (std::int32_t y = 0; y < o_.height; ++y) {
+      const std::size_t from = to_size(y) * to_size(xs_.canvas);
+      std::copy_n(canvas_.begin() + static_cast<std::ptrdiff_t>(from), o_.width, map.value().row(y).begin());
+      std::copy_n(owner_.begin() + static_cast<std::ptrdiff_t>(from), o_.width,
+                  owners.begin() + static_cast<std::ptrdiff_t>(to_size(y) * to_size(o_.width)));
+    }
+    stats.seams = measure_seams(map.value(), owners);
+    return {std::move(map).value(), stats};
+  }
+
+  const HeightMap& sample_;
+  const ImageQuiltingOptions& o_;
+  AxisLayout xs_;
+  AxisLayout ys_;
+  std::int32_t block_;
+  std::vector<float> canvas_;
+  std::vector<std::int32_t> owner_;
+  OverlapSearch search_;
+  quilting::SeamAdjacency grid_;
+  std::vector<BlockSite> sites_;
+};
+
+// Sum of squared differences and count, for one class of pixel pairs.
+struct PairSum {
+  double squares = 0.0;
+  std::uint64_t count = 0;
+  void add(float a, float b) {
+    const double d = static_cast<double>(a) - static_cast<double>(b);
+    squares += d * d;
+    ++count;
+  }
+  double rms() const { return count > 0 ? std::sqrt(squares / static_cast<double>(count)) : 0.0; }
+};
+
+}  // namespace
+
+std::string_view quilt_mode_name(QuiltMode mode) {
+  switch (mode) {
+    case QuiltMode::Random: return "random";
+    case QuiltMode::Overlap: return "overlap";
+    case QuiltMode::Cut: return "cut";
+  }
+  return "unknown";
+}
+
+std::optional<QuiltMode> parse_quilt_mode(std::string_view name) {
+  if (name == "random") return QuiltMode::Random;
+  if (name == "overlap") return QuiltMode::Overlap;
+  if (name == "cut") return QuiltMode::Cut;
+  return std::nullopt;
+}
+
+SeamStatistics measure_seams(const HeightMap& map, std::span<const std::int32_t> owners) {
+  GRAIN_ASSERT(owners.size() == map.pixel_count());
+  const std::int32_t w = map.width();
+  const std::int32_t h = map.height();
+  const auto owner = [&](std::int32_t x, std::int32_t y) { return owners[to_size(y) * to_size(w) + to_size(x)]; };
+  PairSum seam;
+  PairSum wrap_seam;
+  PairSum all;
+  PairSum wrap_all;
+  const auto pair = [&](std::int32_t x0, std::int32_t y0, std::int32_t x1, std::int32_t y1, PairSum& seams,
+                        PairSum& every) {
+    every.add(map.at(x0, y0), map.at(x1, y1));
+    if (owner(x0, y0) != owner(x1, y1)) seams.add(map.at(x0, y0), map.at(x1, y1));
+  };
+  for (std::int32_t y = 0; y < h; ++y) {
+    for (std::int32_t x = 0; x < w; ++x) {
+      if (x + 1 < w) pair(x, y, x + 1, y, seam, all);
+      if (y + 1 < h) pair(x, y, x, y + 1, seam, all);
+    }
+  }
+  if (w > 1) {
+    for (std::int32_t y = 0; y < h; ++y) pair(w - 1, y, 0, y, wrap_seam, wrap_all);
+  }
+  if (h > 1) {
+    for (std::int32_t x = 0; x < w; ++x) pair(x, h - 1, x, 0, wrap_seam, wrap_all);
+  }
+  SeamStatistics s;
+  s.seam_pairs = seam.count;
+  s.seam_rms = seam.rms();
+  s.wrap_seam_pairs = wrap_seam.count;
+  s.wrap_seam_rms = wrap_seam.rms();
+  s.neighbour_rms = all.rms();
+  s.wrap_rms = wrap_all.rms();
+  return s;
+}
+
+Result<ImageQuiltingResult> quilt_image(const HeightMap& sample, const ImageQuiltingOptions& options) {
+  GRAIN_TRY(validate(sample, options));
+  const std::int32_t step = options.block_px - options.overlap_px;
+  AxisLayout xs;
+  AxisLayout ys;
+  if (options.tileable) {
+    auto tx = tileable_axis(options.width, options.block_px, step, "width");
+    GRAIN_TRY(tx);
+    auto ty = tileable_axis(options.height, options.block_px, step, "height");
+    GRAIN_TRY(ty);
+    xs = std::move(tx).value();
+    ys = std::move(ty).value();
+  } else {
+    xs = plain_axis(options.width, options.block_px, step);
+    ys = plain_axis(options.height, options.block_px, step);
+  }
+  Quilter quilter(sample, options, std::move(xs), std::move(ys));
+  return quilter.run();
+}
+
+}  // namespace grain

@@ -1,0 +1,292 @@
+// The general (graph) form of the seam: a minimum s-t cut with Kwatra et al. 2003's costs (Dinic's max flow on
+// integer-scaled capacities, exact and deterministic) and a node-weighted shortest path (Dijkstra).
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <string>
+
+#include "grain/core/quilting.hpp"
+
+namespace grain::quilting {
+
+namespace {
+
+Error bad_graph(const std::string& what) { return error_in(ErrorCode::InvalidArgument, "seam graph", what); }
+
+Status check_graph(const SeamGraph& graph) {
+  const std::size_t n = graph.node_count();
+  if (n >= std::numeric_limits<std::uint32_t>::max()) return bad_graph("more than 2^32 - 2 nodes");
+  if (graph.adjacency_offsets.size() != n + 1 || graph.adjacency_offsets[0] != 0 ||
+      graph.adjacency_offsets[n] != graph.adjacency.size()) {
+    return bad_graph("adjacency offsets do not match the node count and adjacency size");
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (graph.adjacency_offsets[v] > graph.adjacency_offsets[v + 1]) return bad_graph("adjacency offsets decrease");
+    if (!std::isfinite(graph.node_error[v]) || graph.node_error[v] < 0.0) {
+      return bad_graph("node " + std::to_string(v) + " has a negative or non-finite error");
+    }
+  }
+  for (const std::uint32_t w : graph.adjacency) {
+    if (w >= n) return bad_graph("neighbour index " + std::to_string(w) + " out of range");
+  }
+  return {};
+}
+
+Status check_nodes(std::span<const std::uint32_t> nodes, std::size_t n, const char* which) {
+  for (const std::uint32_t v : nodes) {
+    if (v >= n) return bad_graph(std::string(which) + " node " + std::to_string(v) + " out of range");
+  }
+  return {};
+}
+
+// Each undirected edge once as (smaller, larger), checking that it is listed from both ends.
+Result<std::vector<std::pair<std::uint32_t, std::uint32_t>>> undirected_edges(const SeamGraph& graph) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> forward;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> backward;
+  for (std::uint32_t v = 0; v < graph.node_count(); ++v) {
+    for (std::uint64_t k = graph.adjacency_offsets[v]; k < graph.adjacency_offsets[v + 1]; ++k) {
+      const std::uint32_t w = graph.adjacency[k];
+      if (v < w) forward.emplace_back(v, w);
+      if (w < v) backward.emplace_back(w, v);
+    }
+  }
+  std::sort(forward.begin(), forward.end());
+  std::sort(backward.begin(), backward.end());
+  if (forward != backward) return bad_graph("an edge is listed from one end only (the graph must be undirected)");
+  forward.erase(std::unique(forward.begin(), forward.end()), forward.end());
+  return forward;
+}
+
+// Dinic's max flow on integer capacities. Arcs 2k and 2k + 1 are each other's reverse.
+class FlowNetwork {
+ public:
+  explicit FlowNetwork(std::size_t node_count) : node_count_(node_count) {}
+
+  void add_edge(std::uint32_t from, std::uint32_t to, std::int64_t cap_forward, std::int64_t cap_backward) {
+    from_.push_back(from);
+    to_.push_back(to);
+    cap_.push_back(cap_forward);
+    from_.push_back(to);
+    to_.push_back(from);
+    cap_.push_back(cap_backward);
+  }
+
+  void max_flow(std::uint32_t source, std::uint32_t sink) {
+    build_arc_lists();
+    while (build_levels(source, sink)) {
+      next_arc_.assign(arc_offsets_.begin(), arc_offsets_.end() - 1);
+      while (augment_once(source, sink) > 0) {
+      }
+    }
+  }
+
+  // Nodes reachable from `source` in the residual network: the source side of the minimum cut.
+  std::vector<std::uint8_t> source_side(std::uint32_t source) const {
+    std::vector<std::uint8_t> seen(node_count_, 0);
+    std::deque<std::uint32_t> queue{source};
+    seen[source] = 1;
+    while (!queue.empty()) {
+      const std::uint32_t v = queue.front();
+      queue.pop_front();
+      for (std::uint64_t k = arc_offsets_[v]; k < arc_offsets_[v + 1]; ++k) {
+        const std::uint64_t a = arcs_[k];
+        if (cap_[a] > 0 && !seen[to_[a]]) {
+          seen[to_[a]] = 1;
+          queue.push_back(to_[a]);
+        }
+      }
+    }
+    return seen;
+  }
+
+ private:
+  void build_arc_lists() {
+    arc_offsets_.assign(node_count_ + 1, 0);
+    for (const std::uint32_t f : from_) ++arc_offsets_[f + 1];
+    for (std::size_t v = 0; v < node_count_; ++v) arc_offsets_[v + 1] += arc_offsets_[v];
+    arcs_.resize(from_.size());
+    std::vector<std::uint64_t> fill(arc_offsets_.begin(), arc_offsets_.end() - 1);
+    for (std::uint64_t a = 0; a < from_.size(); ++a) arcs_[fill[from_[a]]++] = a;
+  }
+
+  bool build_levels(std::uint32_t source, std::uint32_t sink) {
+    level_.assign(node_count_, -1);
+    std::deque<std::uint32_t> queue{source};
+    level_[source] = 0;
+    while (!queue.empty()) {
+      const std::uint32_t v = queue.front();
+      queue.pop_front();
+      for (std::uint64_t k = arc_offsets_[v]; k < arc_offsets_[v + 1]; ++k) {
+        const std::uint64_t a = arcs_[k];
+        if (cap_[a] > 0 && level_[to_[a]] < 0) {
+          level_[to_[a]] = level_[v] + 1;
+          queue.push_back(to_[a]);
+        }
+      }
+    }
+    return level_[sink] >= 0;
+  }
+
+  // One augmenting path in the level graph (iterative DFS, so long band paths cannot overflow the stack).
+  std::int64_t augment_once(std::uint32_t source, std::uint32_t sink) {
+    path_.clear();
+    std::uint32_t v = source;
+    for (;;) {
+      if (v == sink) {
+        std::int64_t push = std::numeric_limits<std::int64_t>::max();
+        for (const std::uint64_t a : path_) push = std::min(push, cap_[a]);
+        for (const std::uint64_t a : path_) {
+          cap_[a] -= push;
+          cap_[a ^ 1] += push;
+        }
+        return push;
+      }
+      bool advanced = false;
+      for (; next_arc_[v] < arc_offsets_[v + 1]; ++next_arc_[v]) {
+        const std::uint64_t a = arcs_[next_arc_[v]];
+        if (cap_[a] > 0 && level_[to_[a]] == level_[v] + 1) {
+          path_.push_back(a);
+          v = to_[a];
+          advanced = true;
+          break;
+        }
+      }
+      if (advanced) continue;
+      level_[v] = -1;  // dead end: no augmenting path passes through v in this phase
+      if (path_.empty()) return 0;
+      v = from_[path_.back()];
+      path_.pop_back();
+      ++next_arc_[v];
+    }
+  }
+
+  std::size_t node_count_;
+  std::vector<std::uint32_t> from_;
+  std::vector<std::uint32_t> to_;
+  std::vector<std::int64_t> cap_;
+  std::vector<std::uint64_t> arc_offsets_;
+  std::vector<std::uint64_t> arcs_;
+  std::vector<std::uint64_t> next_arc_;
+  std::vector<std::int32_t> level_;
+  std::vector<std::uint64_t> path_;
+};
+
+}  // namespace
+
+SeamAdjacency make_seam_adjacency(std::size_t node_count,
+                                  std::span<const std::pair<std::uint32_t, std::uint32_t>> edges) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> directed;
+  directed.reserve(2 * edges.size());
+  for (const auto& [a, b] : edges) {
+    GRAIN_ASSERT(a < node_count && b < node_count);
+    if (a == b) continue;
+    directed.emplace_back(a, b);
+    directed.emplace_back(b, a);
+  }
+  std::sort(directed.begin(), directed.end());
+  directed.erase(std::unique(directed.begin(), directed.end()), directed.end());
+  SeamAdjacency adjacency;
+  adjacency.offsets.assign(node_count + 1, 0);
+  adjacency.neighbours.reserve(directed.size());
+  for (const auto& [a, b] : directed) {
+    ++adjacency.offsets[a + 1];
+    adjacency.neighbours.push_back(b);
+  }
+  for (std::size_t v = 0; v < node_count; ++v) adjacency.offsets[v + 1] += adjacency.offsets[v];
+  return adjacency;
+}
+
+Result<GraphCut> minimum_error_cut(const SeamGraph& graph, std::span<const std::uint32_t> old_nodes,
+                                   std::span<const std::uint32_t> new_nodes) {
+  GRAIN_TRY(check_graph(graph));
+  const std::size_t n = graph.node_count();
+  GRAIN_TRY(check_nodes(old_nodes, n, "old"));
+  GRAIN_TRY(check_nodes(new_nodes, n, "new"));
+  std::vector<std::uint8_t> forced(n, 0);  // 1 old, 2 new
+  for (const std::uint32_t v : old_nodes) forced[v] = 1;
+  for (const std::uint32_t v : new_nodes) {
+    if (forced[v] == 1) return bad_graph("node " + std::to_string(v) + " is in both the old and the new set");
+    forced[v] = 2;
+  }
+  auto edges = undirected_edges(graph);
+  GRAIN_TRY(edges);
+
+  // Integer capacities: the total cost maps to 2^50, so sums never overflow and ties are exact.
+  double total = 0.0;
+  for (const auto& [a, b] : edges.value()) total += graph.node_error[a] + graph.node_error[b];
+  const double scale = total > 0.0 ? std::ldexp(1.0, 50) / total : 1.0;
+  constexpr std::int64_t kForced = std::int64_t{1} << 60;
+  const auto source = static_cast<std::uint32_t>(n);
+  const auto sink = static_cast<std::uint32_t>(n + 1);
+  FlowNetwork network(n + 2);
+  for (const auto& [a, b] : edges.value()) {
+    const auto cap = static_cast<std::int64_t>(std::llround((graph.node_error[a] + graph.node_error[b]) * scale));
+    network.add_edge(a, b, cap, cap);
+  }
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (forced[v] == 1) network.add_edge(source, v, kForced, 0);
+    if (forced[v] == 2) network.add_edge(v, sink, kForced, 0);
+  }
+  network.max_flow(source, sink);
+  const std::vector<std::uint8_t> old_side = network.source_side(source);
+
+  GraphCut cut;
+  cut.is_new.resize(n);
+  for (std::size_t v = 0; v < n; ++v) cut.is_new[v] = old_side[v] ? 0 : 1;
+  for (const auto& [a, b] : edges.value()) {
+    if (cut.is_new[a] != cut.is_new[b]) {
+      cut.cut_error += graph.node_error[a] + graph.node_error[b];
+      ++cut.cut_edge_count;
+    }
+  }
+  return cut;
+}
+
+Result<SeamPath> minimum_error_path(const SeamGraph& graph, std::span<const std::uint32_t> start,
+                                    std::span<const std::uint32_t> end) {
+  GRAIN_TRY(check_graph(graph));
+  const std::size_t n = graph.node_count();
+  GRAIN_TRY(check_nodes(start, n, "start"));
+  GRAIN_TRY(check_nodes(end, n, "end"));
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+  std::vector<double> cost(n, kInf);
+  std::vector<std::uint32_t> previous(n, kNone);
+  std::vector<std::uint8_t> is_end(n, 0);
+  std::vector<std::uint8_t> done(n, 0);
+  for (const std::uint32_t v : end) is_end[v] = 1;
+  using Entry = std::pair<double, std::uint32_t>;  // (cost, node): ties pop the smaller node first
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+  for (const std::uint32_t v : start) {
+    cost[v] = graph.node_error[v];
+    queue.emplace(cost[v], v);
+  }
+  while (!queue.empty()) {
+    const auto [c, v] = queue.top();
+    queue.pop();
+    if (done[v] || c > cost[v]) continue;
+    done[v] = 1;
+    if (is_end[v]) {
+      SeamPath path;
+      path.error = c;
+      for (std::uint32_t u = v; u != kNone; u = previous[u]) path.nodes.push_back(u);
+      std::reverse(path.nodes.begin(), path.nodes.end());
+      return path;
+    }
+    for (std::uint64_t k = graph.adjacency_offsets[v]; k < graph.adjacency_offsets[v + 1]; ++k) {
+      const std::uint32_t w = graph.adjacency[k];
+      const double candidate = c + graph.node_error[w];
+      if (!done[w] && candidate < cost[w]) {
+        cost[w] = candidate;
+        previous[w] = v;
+        queue.emplace(candidate, w);
+      }
+    }
+  }
+  return error_in(ErrorCode::Malformed, "seam graph", "no path from the start nodes to the end nodes");
+}
+
+}  // namespace grain::quilting
