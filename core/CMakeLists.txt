@@ -8,6 +8,9 @@ add_library(grain_core
   src/demo_part_octant.cpp
   src/demo_part_panel.cpp
   src/demo_part_box.cpp
+  src/normal_bins.cpp
+  src/direction_cone.cpp
+  src/region_merge.cpp
   src/mesh_welder.cpp
   src/mesh_analysis.cpp
   src/mesh_edge_census.cpp

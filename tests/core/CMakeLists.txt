@@ -10,3 +10,10 @@ grain_add_test(grain_core_tests
     refine_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)
+# The Gaussian-sphere bins, the smallest enclosing cone and the small-region merge of the label stage.
+grain_add_test(grain_regions_core_tests
+  SOURCES
+    normal_bins_test.cpp
+    direction_cone_test.cpp
+    region_merge_test.cpp
+  LIBS grain::core)

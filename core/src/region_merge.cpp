@@ -1,0 +1,129 @@
+// merge_small_regions: smallest first, into the neighbour with the longest shared boundary, on integer measures.
+#include "grain/core/region_merge.hpp"
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <queue>
+#include <tuple>
+
+#include "grain/core/assert.hpp"
+
+namespace grain {
+
+namespace {
+
+class Merger {
+ public:
+  Merger(std::span<const std::int64_t> area, std::span<const RegionBoundary> boundaries, std::int64_t min_area,
+         std::span<const std::uint8_t> must_merge, const MergeHooks& hooks)
+      : area_(area.begin(), area.end()),
+        must_(area.size(), 0),
+        alive_(area.size(), 1),
+        stuck_(area.size(), 0),
+        representative_(area.size()),
+        neighbours_(area.size()),
+        min_area_(min_area),
+        hooks_(hooks) {
+    GRAIN_ASSERT(must_merge.empty() || must_merge.size() == area.size());
+    for (std::size_t i = 0; i < must_merge.size(); ++i) must_[i] = must_merge[i] != 0 ? 1 : 0;
+    for (const RegionBoundary& b : boundaries) {
+      GRAIN_ASSERT(b.a < area.size() && b.b < area.size() && b.a != b.b);
+      neighbours_[b.a][b.b] += b.length;
+      neighbours_[b.b][b.a] += b.length;
+    }
+    for (std::uint32_t i = 0; i < area_.size(); ++i) {
+      representative_[i] = i;
+      push_if_candidate(i);
+    }
+  }
+
+  std::vector<std::uint32_t> run() {
+    while (!queue_.empty()) {
+      const auto [region_area, region] = queue_.top();
+      queue_.pop();
+      if (!alive_[region] || stuck_[region] || region_area != area_[region] || !is_candidate(region)) continue;
+      const std::optional<std::uint32_t> host = best_host(region);
+      if (!host) {
+        stuck_[region] = 1;
+        continue;
+      }
+      merge(region, *host);
+    }
+    std::vector<std::uint32_t> out(area_.size());
+    for (std::uint32_t i = 0; i < out.size(); ++i) out[i] = find(i);
+    return out;
+  }
+
+ private:
+  bool is_candidate(std::uint32_t i) const { return must_[i] != 0 || area_[i] < min_area_; }
+
+  void push_if_candidate(std::uint32_t i) {
+    if (alive_[i] && is_candidate(i)) queue_.emplace(area_[i], i);
+  }
+
+  // The neighbour with the longest boundary (ties: larger area, then lower index) that the hook allows.
+  std::optional<std::uint32_t> best_host(std::uint32_t region) const {
+    std::optional<std::uint32_t> best;
+    std::int64_t best_length = 0;
+    for (const auto& [other, length] : neighbours_[region]) {
+      if (best) {
+        const auto key = [&](std::uint32_t r, std::int64_t l) { return std::tuple(l, area_[r], -std::int64_t{r}); };
+        if (key(other, length) <= key(*best, best_length)) continue;
+      }
+      if (hooks_.can_merge && !hooks_.can_merge(region, other)) continue;
+      best = other;
+      best_length = length;
+    }
+    return best;
+  }
+
+  void merge(std::uint32_t small, std::uint32_t host) {
+    alive_[small] = 0;
+    representative_[small] = host;
+    area_[host] += area_[small];
+    std::map<std::uint32_t, std::int64_t> moved;
+    moved.swap(neighbours_[small]);
+    for (const auto& [other, length] : moved) {
+      neighbours_[other].erase(small);
+      if (other == host) continue;
+      neighbours_[host][other] += length;
+      neighbours_[other][host] += length;
+      stuck_[other] = 0;  // its choice of hosts changed
+      push_if_candidate(other);
+    }
+    stuck_[host] = 0;
+    if (hooks_.merged) hooks_.merged(small, host);
+    push_if_candidate(host);
+  }
+
+  std::uint32_t find(std::uint32_t i) {
+    std::uint32_t root = i;
+    while (representative_[root] != root) root = representative_[root];
+    while (representative_[i] != root) {
+      const std::uint32_t next = representative_[i];
+      representative_[i] = root;
+      i = next;
+    }
+    return root;
+  }
+
+  using Entry = std::pair<std::int64_t, std::uint32_t>;  // (area, index): smallest first
+  std::vector<std::int64_t> area_;
+  std::vector<std::uint8_t> must_, alive_, stuck_;
+  std::vector<std::uint32_t> representative_;
+  std::vector<std::map<std::uint32_t, std::int64_t>> neighbours_;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue_;
+  const std::int64_t min_area_;
+  const MergeHooks& hooks_;
+};
+
+}  // namespace
+
+std::vector<std::uint32_t> merge_small_regions(std::span<const std::int64_t> area,
+                                               std::span<const RegionBoundary> boundaries, std::int64_t min_area,
+                                               std::span<const std::uint8_t> must_merge, const MergeHooks& hooks) {
+  return Merger(area, boundaries, min_area, must_merge, hooks).run();
+}
+
+}  // namespace grain

@@ -1,0 +1,116 @@
+// The smallest enclosing cone: known answers, order independence, optimality against a brute-force search, and the
+// hull reduction keeping the cone unchanged.
+#include "grain/core/direction_cone.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "grain/core/normal_bins.hpp"
+
+namespace grain {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+Vec3d dir(double theta_deg, double phi_deg) {
+  const double t = theta_deg * kPi / 180, p = phi_deg * kPi / 180;
+  return {std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)};
+}
+
+// Directions scattered in a cap of `radius_deg` around `axis_dir` (not uniformly: enough for the tests).
+std::vector<Vec3d> scattered(std::size_t n, double radius_deg, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> t(0, radius_deg), p(0, 360);
+  std::vector<Vec3d> out;
+  for (std::size_t i = 0; i < n; ++i) out.push_back(dir(t(rng), p(rng)));
+  return out;
+}
+
+double largest_angle(const Vec3d& axis, const std::vector<Vec3d>& points) {
+  double worst = 0;
+  for (const Vec3d& p : points) worst = std::max(worst, angle_between(axis, p));
+  return worst;
+}
+
+TEST(DirectionCone, KnownAnswers) {
+  const std::vector<Vec3d> one{dir(10, 20)};
+  auto c1 = smallest_enclosing_cone(one);
+  ASSERT_TRUE(c1);
+  EXPECT_NEAR(c1->half_angle_rad, 0, 1e-15);
+  // Two directions 40° apart: axis halfway, half-angle 20°.
+  const std::vector<Vec3d> two{dir(20, 0), dir(20, 180)};
+  auto c2 = smallest_enclosing_cone(two);
+  ASSERT_TRUE(c2);
+  EXPECT_NEAR(c2->half_angle_rad, 20 * kPi / 180, 1e-12);
+  EXPECT_NEAR(c2->axis.z, 1, 1e-12);
+  // A ring at 15° around the pole plus points inside it: the pole, 15°.
+  std::vector<Vec3d> ring;
+  for (int k = 0; k < 12; ++k) ring.push_back(dir(15, 30.0 * k));
+  for (int k = 0; k < 5; ++k) ring.push_back(dir(5, 70.0 * k));
+  auto c3 = smallest_enclosing_cone(ring);
+  ASSERT_TRUE(c3);
+  EXPECT_NEAR(c3->half_angle_rad, 15 * kPi / 180, 1e-12);
+  EXPECT_NEAR(c3->axis.z, 1, 1e-12);
+  // Nothing, only zero vectors, or directions spanning more than a hemisphere: no cone.
+  EXPECT_FALSE(smallest_enclosing_cone(std::vector<Vec3d>{}));
+  EXPECT_FALSE(smallest_enclosing_cone(std::vector<Vec3d>{Vec3d{}}));
+  EXPECT_FALSE(smallest_enclosing_cone(std::vector<Vec3d>{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}}));
+}
+
+TEST(DirectionCone, IsMinimalAndDoesNotDependOnTheOrder) {
+  for (std::uint32_t seed = 1; seed <= 5; ++seed) {
+    std::vector<Vec3d> points = scattered(300, 30, seed);
+    // Tilt the set so the answer is not the pole.
+    for (Vec3d& p : points) p = normalized(Vec3d{p.x + 0.3, p.y - 0.2 * seed, p.z});
+    auto cone = smallest_enclosing_cone(points);
+    ASSERT_TRUE(cone);
+    EXPECT_NEAR(largest_angle(cone->axis, points), cone->half_angle_rad, 1e-12);
+    // No axis on a fine grid around it does better.
+    double best_grid = 10;
+    const PlaneAxes t = plane_axes(SphereFrame{}, cone->axis);
+    for (int i = -20; i <= 20; ++i) {
+      for (int j = -20; j <= 20; ++j) {
+        const Vec3d a = normalized(cone->axis + t.u * (i * 0.002) + t.v * (j * 0.002));
+        best_grid = std::min(best_grid, largest_angle(a, points));
+      }
+    }
+    EXPECT_LE(cone->half_angle_rad, best_grid + 1e-12);
+    std::mt19937 rng(seed);
+    for (int k = 0; k < 5; ++k) {
+      std::shuffle(points.begin(), points.end(), rng);
+      auto again = smallest_enclosing_cone(points);
+      ASSERT_TRUE(again);
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(again->axis.x), std::bit_cast<std::uint64_t>(cone->axis.x));
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(again->axis.z), std::bit_cast<std::uint64_t>(cone->axis.z));
+      EXPECT_EQ(again->half_angle_rad, cone->half_angle_rad);
+    }
+  }
+}
+
+TEST(DirectionCone, SupportCandidatesKeepTheConeAndAreFew) {
+  const std::vector<Vec3d> points = scattered(20000, 22.5, 17);
+  const std::vector<Vec3d> hull = cone_support_candidates(points, {0, 0, 1});
+  EXPECT_LT(hull.size(), 400u);
+  EXPECT_GE(hull.size(), 3u);
+  auto full = smallest_enclosing_cone(points);
+  auto reduced = smallest_enclosing_cone(hull);
+  ASSERT_TRUE(full && reduced);
+  EXPECT_NEAR(full->half_angle_rad, reduced->half_angle_rad, 1e-14);
+  EXPECT_NEAR(angle_between(full->axis, reduced->axis), 0, 1e-12);
+  // Every candidate is one of the inputs.
+  for (const Vec3d& h : hull) {
+    EXPECT_TRUE(std::any_of(points.begin(), points.end(), [&](const Vec3d& p) { return angle_between(p, h) < 1e-15; }));
+  }
+  // Directions too far from the centre are kept as they are.
+  const std::vector<Vec3d> far{dir(89, 0), dir(10, 0), dir(10, 120), dir(10, 240), dir(2, 0)};
+  const std::vector<Vec3d> kept = cone_support_candidates(far, {0, 0, 1});
+  EXPECT_EQ(kept.size(), 4u);
+}
+
+}  // namespace
+}  // namespace grain
