@@ -12,3 +12,4 @@ grain_add_bench(grain_streaming_bench SOURCES streaming/tile_codec_bench.cpp LIB
 grain_add_bench(grain_ingest_bench SOURCES streaming/ingest_bench.cpp LIBS grain::streaming grain::io)
 # --- tile store (end)
 grain_add_bench(grain_normals_bench SOURCES streaming/normals_bench.cpp LIBS grain::streaming)
+grain_add_bench(grain_synth_bench SOURCES core/image_quilting_bench.cpp LIBS grain::core)

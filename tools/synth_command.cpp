@@ -84,10 +84,12 @@ ordered_json run_json(QuiltMode mode, const ImageQuiltingStats& s, bool written,
                     {"mean_candidates", s.mean_candidates},
                     {"seam_pairs", s.seams.seam_pairs},
                     {"seam_rms", s.seams.seam_rms},
-                    {"neighbour_rms", s.seams.neighbour_rms}};
+                    {"neighbour_rms", s.seams.neighbour_rms},
+                    {"line_rms_max", s.seams.line_rms_max}};
   ordered_json wrap = {{"seam_pairs", s.seams.wrap_seam_pairs},
                        {"seam_rms", s.seams.wrap_seam_rms},
-                       {"rms", s.seams.wrap_rms}};
+                       {"rms", s.seams.wrap_rms},
+                       {"line_rms_max", s.seams.wrap_line_rms_max}};
   if (tileable) j["wrap"] = wrap;
   return j;
 }
@@ -97,8 +99,9 @@ void print_run(QuiltMode mode, const ImageQuiltingStats& s, bool tileable) {
               std::string(quilt_mode_name(mode)).c_str(), s.mean_overlap_error, s.seams.seam_rms,
               static_cast<unsigned long long>(s.seams.seam_pairs), s.seams.neighbour_rms);
   if (tileable) {
-    std::printf(", wrap seam RMS %.6g over %llu pairs (all wrap pairs %.6g)", s.seams.wrap_seam_rms,
-                static_cast<unsigned long long>(s.seams.wrap_seam_pairs), s.seams.wrap_rms);
+    std::printf(", wrap seam RMS %.6g over %llu pairs (all wrap pairs %.6g; roughest wrap line %.6g, inside %.6g)",
+                s.seams.wrap_seam_rms, static_cast<unsigned long long>(s.seams.wrap_seam_pairs), s.seams.wrap_rms,
+                s.seams.wrap_line_rms_max, s.seams.line_rms_max);
   }
   std::printf("\n");
 }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "grain/core/quilting.hpp"
@@ -267,7 +268,7 @@ class Quilter {
     if (site.shape.right == 0 && site.shape.bottom == 0) {
       is_new = quilting::min_error_boundary_cut({errors, block_, block_}, site.shape.left, site.shape.top).is_new;
     } else {
-      is_new = wrap_cut(site.shape, graph);
+      is_new = wrap_cut(site.shape, errors);
     }
     if (o_.blend_px > 0.0) {
       const std::vector<double> distance = quilting::seam_distances(graph, is_new);
@@ -283,25 +284,49 @@ class Quilter {
   }
 
   // A block of the wrapping last column or row has overlaps on three or four sides, which the L-shaped DP does not
-  // cover: the general graph cut, with the border pixels of the overlapped sides kept old and the pixels outside the
-  // overlap forced new.
-  std::vector<std::uint8_t> wrap_cut(const OverlapShape& shape, const quilting::SeamGraph& graph) const {
-    std::vector<std::uint32_t> old_nodes;
-    std::vector<std::uint32_t> new_nodes;
+  // cover: the general graph cut over the overlap's pixels (the band), its outer border on the overlapped sides kept
+  // old and its inner border (next to the pixels only the new block covers) forced new. The band holds only pixels
+  // with both an old and a new value, so every cut edge costs what a seam there would.
+  std::vector<std::uint8_t> wrap_cut(const OverlapShape& shape, const std::vector<double>& errors) const {
+    const auto in_band = [&](std::int32_t x, std::int32_t y) {
+      return x >= 0 && y >= 0 && x < block_ && y < block_ && shape.contains(x, y, block_);
+    };
+    constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> node_of(errors.size(), kNone);
+    std::vector<std::size_t> pixel_of;
     for (std::int32_t y = 0; y < block_; ++y) {
       for (std::int32_t x = 0; x < block_; ++x) {
-        const auto p = static_cast<std::uint32_t>(y * block_ + x);
-        if (!shape.contains(x, y, block_)) {
-          new_nodes.push_back(p);
-        } else if ((shape.left > 0 && x == 0) || (shape.top > 0 && y == 0) ||
-                   (shape.right > 0 && x == block_ - 1) || (shape.bottom > 0 && y == block_ - 1)) {
-          old_nodes.push_back(p);
-        }
+        if (!in_band(x, y)) continue;
+        node_of[to_size(y) * to_size(block_) + to_size(x)] = static_cast<std::uint32_t>(pixel_of.size());
+        pixel_of.push_back(to_size(y) * to_size(block_) + to_size(x));
       }
     }
-    auto cut = quilting::minimum_error_cut(graph, old_nodes, new_nodes);
+    std::vector<double> node_error(pixel_of.size());
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+    std::vector<std::uint32_t> old_nodes;
+    std::vector<std::uint32_t> new_nodes;
+    for (std::uint32_t n = 0; n < pixel_of.size(); ++n) {
+      const auto x = static_cast<std::int32_t>(pixel_of[n] % to_size(block_));
+      const auto y = static_cast<std::int32_t>(pixel_of[n] / to_size(block_));
+      node_error[n] = errors[pixel_of[n]];
+      if (in_band(x + 1, y)) edges.emplace_back(n, node_of[pixel_of[n] + 1]);
+      if (in_band(x, y + 1)) edges.emplace_back(n, node_of[pixel_of[n] + to_size(block_)]);
+      const bool outer = (shape.left > 0 && x == 0) || (shape.top > 0 && y == 0) ||
+                         (shape.right > 0 && x == block_ - 1) || (shape.bottom > 0 && y == block_ - 1);
+      const bool inner = (x + 1 < block_ && !in_band(x + 1, y)) || (x > 0 && !in_band(x - 1, y)) ||
+                         (y + 1 < block_ && !in_band(x, y + 1)) || (y > 0 && !in_band(x, y - 1));
+      if (outer) {
+        old_nodes.push_back(n);
+      } else if (inner) {
+        new_nodes.push_back(n);
+      }
+    }
+    const quilting::SeamAdjacency adjacency = quilting::make_seam_adjacency(pixel_of.size(), edges);
+    auto cut = quilting::minimum_error_cut({node_error, adjacency.offsets, adjacency.neighbours}, old_nodes, new_nodes);
     GRAIN_ASSERT(cut.ok());
-    return std::move(cut).value().is_new;
+    std::vector<std::uint8_t> is_new(errors.size(), 1);
+    for (std::uint32_t n = 0; n < pixel_of.size(); ++n) is_new[pixel_of[n]] = cut.value().is_new[n];
+    return is_new;
   }
 
   void write_block(std::size_t index, const BlockSite& site, const std::vector<double>& old_values,
@@ -322,6 +347,15 @@ class Quilter {
         if (is_new[p]) owner_[c] = static_cast<std::int32_t>(index);
       }
     }
+  }
+
+  // Where the output starts on the canvas. A wrapping canvas is periodic, so any origin tiles; the middle of the
+  // first block's own part (past the wrapped strip of the last block, before the next block) puts the output's
+  // edge away from every block boundary. A plain canvas is cropped from its origin.
+  std::int32_t crop_origin(const AxisLayout& axis) const {
+    if (!o_.tileable) return 0;
+    const std::int32_t wrapped = axis.origins.back() + block_ - axis.canvas;
+    return (wrapped + axis.origins[1]) / 2;
   }
 
   ImageQuiltingResult finish(const std::vector<BlockOutcome>& outcomes) {
@@ -345,11 +379,14 @@ class Quilter {
     auto map = HeightMap::create(o_.width, o_.height, sample_.pixel_pitch_mm());
     GRAIN_ASSERT(map.ok());
     std::vector<std::int32_t> owners(map.value().pixel_count());
+    const std::int32_t sx = crop_origin(xs_);
+    const std::int32_t sy = crop_origin(ys_);
     for (std::int32_t y = 0; y < o_.height; ++y) {
-      const std::size_t from = to_size(y) * to_size(xs_.canvas);
-      std::copy_n(canvas_.begin() + static_cast<std::ptrdiff_t>(from), o_.width, map.value().row(y).begin());
-      std::copy_n(owner_.begin() + static_cast<std::ptrdiff_t>(from), o_.width,
-                  owners.begin() + static_cast<std::ptrdiff_t>(to_size(y) * to_size(o_.width)));
+      for (std::int32_t x = 0; x < o_.width; ++x) {
+        const std::size_t c = canvas_index(sx, sy, x, y);
+        map.value().at(x, y) = canvas_[c];
+        owners[to_size(y) * to_size(o_.width) + to_size(x)] = owner_[c];
+      }
     }
     stats.seams = measure_seams(map.value(), owners);
     return {std::move(map).value(), stats};
@@ -406,23 +443,29 @@ SeamStatistics measure_seams(const HeightMap& map, std::span<const std::int32_t>
   PairSum wrap_seam;
   PairSum all;
   PairSum wrap_all;
+  std::vector<PairSum> column_lines(to_size(w));  // line x: pairs (x, y)-(x + 1, y), the last one wrapping
+  std::vector<PairSum> row_lines(to_size(h));     // line y: pairs (x, y)-(x, y + 1), the last one wrapping
   const auto pair = [&](std::int32_t x0, std::int32_t y0, std::int32_t x1, std::int32_t y1, PairSum& seams,
-                        PairSum& every) {
+                        PairSum& every, PairSum& line) {
     every.add(map.at(x0, y0), map.at(x1, y1));
+    line.add(map.at(x0, y0), map.at(x1, y1));
     if (owner(x0, y0) != owner(x1, y1)) seams.add(map.at(x0, y0), map.at(x1, y1));
   };
   for (std::int32_t y = 0; y < h; ++y) {
     for (std::int32_t x = 0; x < w; ++x) {
-      if (x + 1 < w) pair(x, y, x + 1, y, seam, all);
-      if (y + 1 < h) pair(x, y, x, y + 1, seam, all);
+      if (x + 1 < w) pair(x, y, x + 1, y, seam, all, column_lines[to_size(x)]);
+      if (y + 1 < h) pair(x, y, x, y + 1, seam, all, row_lines[to_size(y)]);
     }
   }
   if (w > 1) {
-    for (std::int32_t y = 0; y < h; ++y) pair(w - 1, y, 0, y, wrap_seam, wrap_all);
+    for (std::int32_t y = 0; y < h; ++y) pair(w - 1, y, 0, y, wrap_seam, wrap_all, column_lines[to_size(w - 1)]);
   }
   if (h > 1) {
-    for (std::int32_t x = 0; x < w; ++x) pair(x, h - 1, x, 0, wrap_seam, wrap_all);
+    for (std::int32_t x = 0; x < w; ++x) pair(x, h - 1, x, 0, wrap_seam, wrap_all, row_lines[to_size(h - 1)]);
   }
+  double line_max = 0.0;
+  for (std::int32_t x = 0; x + 1 < w; ++x) line_max = std::max(line_max, column_lines[to_size(x)].rms());
+  for (std::int32_t y = 0; y + 1 < h; ++y) line_max = std::max(line_max, row_lines[to_size(y)].rms());
   SeamStatistics s;
   s.seam_pairs = seam.count;
   s.seam_rms = seam.rms();
@@ -430,6 +473,8 @@ SeamStatistics measure_seams(const HeightMap& map, std::span<const std::int32_t>
   s.wrap_seam_rms = wrap_seam.rms();
   s.neighbour_rms = all.rms();
   s.wrap_rms = wrap_all.rms();
+  s.line_rms_max = line_max;
+  s.wrap_line_rms_max = std::max(column_lines.back().rms(), row_lines.back().rms());
   return s;
 }
 

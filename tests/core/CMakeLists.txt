@@ -10,6 +10,12 @@ grain_add_test(grain_core_tests
     refine_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)
+# The quilting core and 2D image quilting (grain synth); the FFT search is tested through its private header.
+grain_add_test(grain_quilting_core_tests
+  SOURCES
+    quilting_test.cpp
+    image_quilting_test.cpp
+  LIBS grain::core TBB::tbb)
 # The Gaussian-sphere bins, the smallest enclosing cone and the small-region merge of the label stage.
 grain_add_test(grain_regions_core_tests
   SOURCES

@@ -52,6 +52,11 @@ struct SeamStatistics {
   double wrap_seam_rms = 0.0;         ///< ... owned by different blocks, and the RMS of their differences
   double neighbour_rms = 0.0;         ///< RMS difference over all adjacent pairs not across the wrap
   double wrap_rms = 0.0;              ///< RMS difference over all wrap-around pairs
+  /// Per line of pairs (the pairs between columns x and x + 1, or rows y and y + 1): the largest RMS difference over
+  /// the lines inside the map, and over the two wrap-around lines (last/first column, last/first row). A map that
+  /// tiles has a wrap line no rougher than the lines inside it.
+  double line_rms_max = 0.0;
+  double wrap_line_rms_max = 0.0;
 };
 
 /// What a quilting run did.
