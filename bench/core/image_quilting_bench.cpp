@@ -8,7 +8,7 @@
 namespace {
 
 grain::HeightMap leather(std::int32_t size) {
-  return std::move(make_procedural_grain({.kind = grain::ProceduralGrainKind::Leather, .size_px = size, .seed = 3}))
+  return std::move(grain::make_procedural_grain({.kind = grain::ProceduralGrainKind::Leather, .size_px = size, .seed = 3}))
       .value();
 }
 

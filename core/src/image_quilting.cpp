@@ -109,6 +109,7 @@ struct BlockSite {
   std::int32_t x0 = 0;  // canvas origin
   std::int32_t y0 = 0;
   OverlapShape shape;
+  std::vector<std::size_t> earlier_neighbours;  // blocks before it in raster order that it overlaps
 };
 
 // What one block's placement contributes to the statistics.
@@ -131,6 +132,9 @@ class Quilter {
         search_(sample, options.block_px),
         grid_(block_grid_adjacency(options.block_px)) {
     make_sites();
+    find_earlier_neighbours();
+    source_u_.assign(sites_.size(), 0);
+    source_v_.assign(sites_.size(), 0);
   }
 
   ImageQuiltingResult run() {
@@ -182,6 +186,19 @@ class Quilter {
   std::vector<std::vector<std::size_t>> waves() const {
     std::vector<std::int32_t> wave_of(sites_.size(), 0);
     std::int32_t last = 0;
+    for (std::size_t me = 0; me < sites_.size(); ++me) {
+      for (const std::size_t other : sites_[me].earlier_neighbours) {
+        wave_of[me] = std::max(wave_of[me], wave_of[other] + 1);
+      }
+      last = std::max(last, wave_of[me]);
+    }
+    std::vector<std::vector<std::size_t>> groups(to_size(last) + 1);
+    for (std::size_t k = 0; k < sites_.size(); ++k) groups[to_size(wave_of[k])].push_back(k);
+    return groups;
+  }
+
+  // Blocks overlap only their 8 grid neighbours (overlaps are at most block / 2), with wrap for tileable output.
+  void find_earlier_neighbours() {
     for (std::int32_t j = 0; j < ny(); ++j) {
       for (std::int32_t i = 0; i < nx(); ++i) {
         const std::size_t me = to_size(j) * to_size(nx()) + to_size(i);
@@ -195,15 +212,40 @@ class Quilter {
             }
             if (ni < 0 || nj < 0 || ni >= nx() || nj >= ny()) continue;
             const std::size_t other = to_size(nj) * to_size(nx()) + to_size(ni);
-            if (other < me) wave_of[me] = std::max(wave_of[me], wave_of[other] + 1);
+            std::vector<std::size_t>& list = sites_[me].earlier_neighbours;
+            if (other < me && std::find(list.begin(), list.end(), other) == list.end()) list.push_back(other);
           }
         }
-        last = std::max(last, wave_of[me]);
       }
     }
-    std::vector<std::vector<std::size_t>> groups(to_size(last) + 1);
-    for (std::size_t k = 0; k < sites_.size(); ++k) groups[to_size(wave_of[k])].push_back(k);
-    return groups;
+  }
+
+  // Canvas offset from block `from` to block `to` along one axis, the short way round on a wrapping canvas.
+  std::int32_t offset(std::int32_t from, std::int32_t to, std::int32_t canvas) const {
+    std::int32_t d = to - from;
+    if (o_.tileable && 2 * d > canvas) d -= canvas;
+    if (o_.tileable && 2 * d < -canvas) d += canvas;
+    return d;
+  }
+
+  // Rules out the windows that would continue an overlapping neighbour's window verbatim (within half an overlap
+  // of the sample position that lies at the same offset from it as the blocks do on the canvas). Whenever the sample
+  // is larger than the block grid needs, that continuation matches with error exactly 0, (1 + tolerance) * 0 admits
+  // nothing else, and the output would be a copy of the sample with no seams at all.
+  void exclude_continuations(std::size_t index, std::vector<double>& errors) const {
+    const BlockSite& site = sites_[index];
+    const std::int32_t radius = std::max(1, o_.overlap_px / 2);
+    const std::int32_t px = search_.positions_x();
+    const std::int32_t py = search_.positions_y();
+    for (const std::size_t n : site.earlier_neighbours) {
+      const std::int32_t cu = source_u_[n] + offset(sites_[n].x0, site.x0, xs_.canvas);
+      const std::int32_t cv = source_v_[n] + offset(sites_[n].y0, site.y0, ys_.canvas);
+      for (std::int32_t v = std::max(0, cv - radius + 1); v < std::min(py, cv + radius); ++v) {
+        for (std::int32_t u = std::max(0, cu - radius + 1); u < std::min(px, cu + radius); ++u) {
+          errors[to_size(v) * to_size(px) + to_size(u)] = std::numeric_limits<double>::infinity();
+        }
+      }
+    }
   }
 
   BlockOutcome place(std::size_t index) {
@@ -225,13 +267,18 @@ class Quilter {
     } else {
       std::vector<double> errors;
       search_.search(old_values, site.shape, o_.tolerance, errors);
-      const auto choice = quilting::select_within_tolerance(errors, o_.tolerance, rng);
+      std::vector<double> allowed = errors;
+      exclude_continuations(index, allowed);
+      auto choice = quilting::select_within_tolerance(allowed, o_.tolerance, rng);
+      if (!choice) choice = quilting::select_within_tolerance(errors, o_.tolerance, rng);  // a tiny sample
       GRAIN_ASSERT(choice.has_value());
       chosen = choice->index;
       outcome.candidates = choice->candidate_count;
     }
     const auto u = static_cast<std::int32_t>(chosen % to_size(search_.positions_x()));
     const auto v = static_cast<std::int32_t>(chosen / to_size(search_.positions_x()));
+    source_u_[index] = u;
+    source_v_[index] = v;
     std::vector<double> new_values;
     search_.window(u, v, new_values);
     if (!site.shape.is_empty()) {
@@ -402,6 +449,8 @@ class Quilter {
   OverlapSearch search_;
   quilting::SeamAdjacency grid_;
   std::vector<BlockSite> sites_;
+  std::vector<std::int32_t> source_u_;  // the sample window each placed block was taken from
+  std::vector<std::int32_t> source_v_;
 };
 
 // Sum of squared differences and count, for one class of pixel pairs.

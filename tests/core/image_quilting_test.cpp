@@ -57,6 +57,20 @@ INSTANTIATE_TEST_SUITE_P(BuiltInGrains, QuiltModes,
                          ::testing::Values(ProceduralGrainKind::Leather, ProceduralGrainKind::Cells),
                          [](const auto& kind) { return std::string(procedural_grain_kind_name(kind.param)); });
 
+TEST(QuiltImage, DoesNotCopyTheSampleVerbatimWhenItIsLargerThanTheOutput) {
+  // Each block's exact continuation of its neighbour matches with error 0; were it allowed, a sample larger than
+  // the output would be copied whole, and the overlap and cut modes would give the same seamless copy.
+  const HeightMap sample = grain_sample(ProceduralGrainKind::Leather, 160, 7);
+  ImageQuiltingOptions o = small_options(QuiltMode::Overlap);
+  o.width = 80;
+  o.height = 80;
+  const auto overlap = quilt(sample, o).stats;
+  o.mode = QuiltMode::Cut;
+  const auto cut = quilt(sample, o).stats;
+  EXPECT_GT(overlap.mean_overlap_error, 0.0);
+  EXPECT_GT(overlap.seams.seam_rms, cut.seams.seam_rms);
+}
+
 TEST(QuiltImage, OutputHasTheRequestedSizeThePitchAndTheSampleRange) {
   const HeightMap sample = grain_sample(ProceduralGrainKind::Leather, 64, 2);
   for (const QuiltMode mode : {QuiltMode::Random, QuiltMode::Overlap, QuiltMode::Cut}) {

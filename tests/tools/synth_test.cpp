@@ -17,7 +17,13 @@
 namespace grain::test {
 namespace {
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+// Appended piecewise: GCC 12's -Wrestrict misfires on "'" + string + "'".
+std::string quoted(const std::filesystem::path& p) {
+  std::string q(1, '\'');
+  q.append(p.string());
+  q.push_back('\'');
+  return q;
+}
 
 std::filesystem::path gen_texture(const ScratchDir& dir, const std::string& kind, int size, const std::string& ext) {
   const auto path = dir / (kind + std::to_string(size) + ext);
@@ -45,7 +51,8 @@ std::map<std::string, nlohmann::json> compare_modes(const ScratchDir& dir, const
                              " --compare --report " + quoted(report) + " " + extra);
   EXPECT_EQ(out.exit_code, 0) << out.output;
   std::map<std::string, nlohmann::json> runs;
-  for (const auto& run : read_json(report)["runs"]) runs[run["mode"].get<std::string>()] = run;
+  const nlohmann::json j = read_json(report);
+  for (const auto& run : j["runs"]) runs[run["mode"].get<std::string>()] = run;
   EXPECT_EQ(runs.size(), 3u) << out.output;
   return runs;
 }
