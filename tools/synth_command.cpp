@@ -28,6 +28,7 @@ struct SynthArgs {
   bool tileable = false;
   double blend = 0.0;
   bool compare = false;
+  bool exhaustive = false;
   std::string channel;
   std::string report;
   int threads = 0;
@@ -142,6 +143,7 @@ int run_synth(const SynthArgs& args) {
   options.seed = args.seed;
   options.tileable = args.tileable;
   options.blend_px = args.blend;
+  options.exhaustive_search = args.exhaustive;
 
   std::vector<QuiltMode> modes{*mode};
   if (args.compare) {
@@ -180,7 +182,8 @@ int run_synth(const SynthArgs& args) {
                                                  {"tolerance", options.tolerance},
                                                  {"seed", options.seed},
                                                  {"tileable", options.tileable},
-                                                 {"blend", options.blend_px}}},
+                                                 {"blend", options.blend_px},
+                                                 {"exhaustive", options.exhaustive_search}}},
                                  {"runs", runs},
                                  {"seconds", seconds}};
     if (Status s = write_report(args.report, report); !s.ok()) return report_error(s.error());
@@ -222,6 +225,8 @@ void register_synth(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_flag("--compare", args->compare,
                 "Also run the other two modes with the same seed and report their figures (only --mode is written)");
+  cmd->add_flag("--exhaustive", args->exhaustive,
+                "Search every window of a sample above 256 px at full resolution (default: coarse to fine)");
   cmd->add_option("--channel", args->channel, "EXR channel to read (default Y, else R, else Z, else the only one)");
   cmd->add_option("--report", args->report, "Write a JSON report (per mode: overlap error, seam RMS) to this file");
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));

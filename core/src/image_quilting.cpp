@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include "grain/core/quilting.hpp"
@@ -105,6 +106,119 @@ quilting::SeamAdjacency block_grid_adjacency(std::int32_t block) {
   return quilting::make_seam_adjacency(to_size(block) * to_size(block), edges);
 }
 
+// How many 2x reductions the coarse-to-fine search uses: halve while the sample is larger than 256 px and the
+// coarse block keeps at least 8 px. 0 = exhaustive search at full resolution.
+std::int32_t pyramid_levels(const HeightMap& sample, std::int32_t block, bool exhaustive) {
+  std::int32_t levels = 0;
+  if (exhaustive) return 0;
+  while ((std::max(sample.width(), sample.height()) >> levels) > 256 && (block >> (levels + 1)) >= 8) ++levels;
+  return levels;
+}
+
+// Coarse-to-fine search for large samples: the masked SSD of every window of a box-downsampled sample (FFT), then
+// the exact full-resolution SSD at every window near the best coarse ones. Windows it does not reach get +inf.
+class PyramidSearch {
+ public:
+  PyramidSearch(const HeightMap& sample, std::int32_t block, std::int32_t levels)
+      : factor_(1 << levels), block_(block), coarse_(downsample(sample, factor_)),
+        coarse_search_(coarse_, block / factor_) {}
+
+  void prepare(std::span<const OverlapShape> shapes) {
+    std::vector<OverlapShape> coarse;
+    for (const OverlapShape& s : shapes) {
+      if (!s.is_empty()) coarse.push_back(coarse_shape(s));
+    }
+    coarse_search_.prepare(coarse);
+  }
+
+  void search(const OverlapSearch& fine, std::span<const double> target, const OverlapShape& shape, double tolerance,
+              std::vector<double>& errors) const {
+    const OverlapShape cshape = coarse_shape(shape);
+    std::vector<double> coarse_errors;
+    coarse_search_.search(coarse_target(target, shape), cshape, tolerance, coarse_errors);
+    errors.assign(fine.position_count(), std::numeric_limits<double>::infinity());
+    const std::int32_t cpx = coarse_search_.positions_x();
+    for (const std::size_t c : best_coarse(coarse_errors, tolerance)) {
+      const std::int32_t cu = static_cast<std::int32_t>(c % to_size(cpx)) * factor_;
+      const std::int32_t cv = static_cast<std::int32_t>(c / to_size(cpx)) * factor_;
+      const std::int32_t reach = factor_ / 2;
+      for (std::int32_t v = std::max(0, cv - reach); v <= std::min(fine.positions_y() - 1, cv + reach); ++v) {
+        for (std::int32_t u = std::max(0, cu - reach); u <= std::min(fine.positions_x() - 1, cu + reach); ++u) {
+          double& e = errors[to_size(v) * to_size(fine.positions_x()) + to_size(u)];
+          if (std::isinf(e)) e = fine.exact_ssd(target, shape, u, v);
+        }
+      }
+    }
+  }
+
+ private:
+  static HeightMap downsample(const HeightMap& sample, std::int32_t factor) {
+    auto coarse = HeightMap::create(sample.width() / factor, sample.height() / factor, sample.pixel_pitch_mm() * factor);
+    GRAIN_ASSERT(coarse.ok());
+    HeightMap& c = coarse.value();
+    for (std::int32_t y = 0; y < c.height(); ++y) {
+      for (std::int32_t x = 0; x < c.width(); ++x) {
+        double sum = 0.0;
+        for (std::int32_t dy = 0; dy < factor; ++dy) {
+          for (std::int32_t dx = 0; dx < factor; ++dx) sum += sample.at(x * factor + dx, y * factor + dy);
+        }
+        c.at(x, y) = static_cast<float>(sum / (factor * factor));
+      }
+    }
+    return std::move(coarse).value();
+  }
+
+  OverlapShape coarse_shape(const OverlapShape& s) const {
+    const auto reduce = [this](std::int32_t w) { return w > 0 ? std::max(1, (w + factor_ / 2) / factor_) : 0; };
+    return {reduce(s.left), reduce(s.top), reduce(s.right), reduce(s.bottom)};
+  }
+
+  // The mean of the overlap's pixels in each coarse cell (cells without one stay 0: outside the coarse mask).
+  std::vector<double> coarse_target(std::span<const double> target, const OverlapShape& shape) const {
+    const std::int32_t cb = block_ / factor_;
+    std::vector<double> out(to_size(cb) * to_size(cb), 0.0);
+    for (std::int32_t cy = 0; cy < cb; ++cy) {
+      for (std::int32_t cx = 0; cx < cb; ++cx) {
+        double sum = 0.0;
+        std::int32_t count = 0;
+        for (std::int32_t dy = 0; dy < factor_; ++dy) {
+          for (std::int32_t dx = 0; dx < factor_; ++dx) {
+            const std::int32_t x = cx * factor_ + dx;
+            const std::int32_t y = cy * factor_ + dy;
+            if (!shape.contains(x, y, block_)) continue;
+            sum += target[to_size(y) * to_size(block_) + to_size(x)];
+            ++count;
+          }
+        }
+        if (count > 0) out[to_size(cy) * to_size(cb) + to_size(cx)] = sum / count;
+      }
+    }
+    return out;
+  }
+
+  // The coarse windows worth refining: every one within twice the tolerance of the best coarse error, and at least
+  // the kMinCandidates best (ties by position); at most kMaxCandidates.
+  static std::vector<std::size_t> best_coarse(const std::vector<double>& errors, double tolerance) {
+    constexpr std::size_t kMinCandidates = 48;
+    constexpr std::size_t kMaxCandidates = 2048;
+    std::vector<std::size_t> order(errors.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    const std::size_t first = std::min(kMaxCandidates, order.size());
+    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(first), order.end(),
+                      [&](std::size_t a, std::size_t b) { return errors[a] < errors[b] || (errors[a] == errors[b] && a < b); });
+    const double limit = (1.0 + 2.0 * tolerance) * errors[order[0]];
+    std::size_t keep = std::min(kMinCandidates, first);
+    while (keep < first && errors[order[keep]] <= limit) ++keep;
+    order.resize(keep);
+    return order;
+  }
+
+  std::int32_t factor_;
+  std::int32_t block_;
+  HeightMap coarse_;
+  OverlapSearch coarse_search_;
+};
+
 struct BlockSite {
   std::int32_t x0 = 0;  // canvas origin
   std::int32_t y0 = 0;
@@ -130,6 +244,7 @@ class Quilter {
         canvas_(to_size(xs_.canvas) * to_size(ys_.canvas), 0.0f),
         owner_(canvas_.size(), -1),
         search_(sample, options.block_px),
+        levels_(pyramid_levels(sample, options.block_px, options.exhaustive_search)),
         grid_(block_grid_adjacency(options.block_px)) {
     make_sites();
     find_earlier_neighbours();
@@ -141,7 +256,12 @@ class Quilter {
     if (o_.mode != QuiltMode::Random) {
       std::vector<OverlapShape> shapes;
       for (const BlockSite& s : sites_) shapes.push_back(s.shape);
-      search_.prepare(shapes);
+      if (levels_ > 0) {
+        pyramid_ = std::make_unique<PyramidSearch>(sample_, block_, levels_);
+        pyramid_->prepare(shapes);
+      } else {
+        search_.prepare(shapes);
+      }
     }
     std::vector<BlockOutcome> outcomes(sites_.size());
     for (const std::vector<std::size_t>& wave : waves()) {
@@ -266,7 +386,11 @@ class Quilter {
       chosen = rng.uniform_below(search_.position_count());
     } else {
       std::vector<double> errors;
-      search_.search(old_values, site.shape, o_.tolerance, errors);
+      if (pyramid_) {
+        pyramid_->search(search_, old_values, site.shape, o_.tolerance, errors);
+      } else {
+        search_.search(old_values, site.shape, o_.tolerance, errors);
+      }
       std::vector<double> allowed = errors;
       exclude_continuations(index, allowed);
       auto choice = quilting::select_within_tolerance(allowed, o_.tolerance, rng);
@@ -447,6 +571,8 @@ class Quilter {
   std::vector<float> canvas_;
   std::vector<std::int32_t> owner_;
   OverlapSearch search_;
+  std::int32_t levels_;
+  std::unique_ptr<PyramidSearch> pyramid_;
   quilting::SeamAdjacency grid_;
   std::vector<BlockSite> sites_;
   std::vector<std::int32_t> source_u_;  // the sample window each placed block was taken from

@@ -39,6 +39,10 @@ struct ImageQuiltingOptions {
   /// Cut mode: blend old and new over this many pixels on either side of the seam (quilting::blend_weight) inside
   /// the overlap; 0 = the paper's hard cut. <= overlap_px.
   double blend_px = 0.0;
+  /// Search every window of the sample at full resolution even for a large sample. By default a sample larger than
+  /// 256 px is searched coarse to fine: every window of a 2^L-downsampled copy (L halvings to at most 256 px, the
+  /// coarse block at least 8 px), then the exact SSD of the full-resolution windows near the best coarse ones.
+  bool exhaustive_search = false;
 
   static constexpr std::uint64_t kMaxOutputPixels = std::uint64_t{1} << 26;  ///< 8192 x 8192
   static constexpr std::uint64_t kMaxSamplePixels = std::uint64_t{1} << 22;  ///< 2048 x 2048
@@ -81,9 +85,11 @@ struct ImageQuiltingResult {
 /// Layout: blocks of block_px on a grid of step block_px - overlap_px, in raster order (left to right, top to
 /// bottom); without `tileable` the grid covers the output and is cropped to it. A block's overlap is the part of it
 /// already filled (strips along its left and top, plus right and bottom for the wrapping last column and row).
-/// Search: the sum of squared differences over the overlap against every block position of the sample (exhaustive,
-/// by FFT, exact near the decisions); the choice is quilting::select_within_tolerance over the positions in raster
-/// order of the sample, with a generator seeded by (seed, block index). The cut is quilting::min_error_boundary_cut
+/// Search: the sum of squared differences over the overlap against every block position of the sample (by FFT,
+/// exact near the decisions; coarse to fine for samples above 256 px, see exhaustive_search); windows that would
+/// continue an overlapping neighbour's window verbatim are ruled out; the choice is
+/// quilting::select_within_tolerance over the positions in raster order of the sample, with a generator seeded by
+/// (seed, block index). The cut is quilting::min_error_boundary_cut
 /// for left/top overlaps and quilting::minimum_error_cut over the block's pixel graph for the wrapping blocks.
 /// Seams: a pixel is owned by the block whose cut side it ended on; seam_rms is the RMS over every pair of 4-adjacent
 /// output pixels owned by different blocks of the difference of their final values; the wrap-around pairs (for
