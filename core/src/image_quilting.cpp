@@ -131,23 +131,29 @@ class PyramidSearch {
     coarse_search_.prepare(coarse);
   }
 
+  // The windows reached (ascending candidate index) and their exact errors.
   void search(const OverlapSearch& fine, std::span<const double> target, const OverlapShape& shape, double tolerance,
-              std::vector<double>& errors) const {
-    const OverlapShape cshape = coarse_shape(shape);
+              std::vector<std::size_t>& positions, std::vector<double>& errors) const {
     std::vector<double> coarse_errors;
-    coarse_search_.search(coarse_target(target, shape), cshape, tolerance, coarse_errors);
-    errors.assign(fine.position_count(), std::numeric_limits<double>::infinity());
+    coarse_search_.search(coarse_target(target, shape), coarse_shape(shape), tolerance, coarse_errors);
     const std::int32_t cpx = coarse_search_.positions_x();
+    const std::int32_t reach = factor_ / 2;
+    positions.clear();
     for (const std::size_t c : best_coarse(coarse_errors, tolerance)) {
       const std::int32_t cu = static_cast<std::int32_t>(c % to_size(cpx)) * factor_;
       const std::int32_t cv = static_cast<std::int32_t>(c / to_size(cpx)) * factor_;
-      const std::int32_t reach = factor_ / 2;
       for (std::int32_t v = std::max(0, cv - reach); v <= std::min(fine.positions_y() - 1, cv + reach); ++v) {
         for (std::int32_t u = std::max(0, cu - reach); u <= std::min(fine.positions_x() - 1, cu + reach); ++u) {
-          double& e = errors[to_size(v) * to_size(fine.positions_x()) + to_size(u)];
-          if (std::isinf(e)) e = fine.exact_ssd(target, shape, u, v);
+          positions.push_back(to_size(v) * to_size(fine.positions_x()) + to_size(u));
         }
       }
+    }
+    std::sort(positions.begin(), positions.end());
+    positions.erase(std::unique(positions.begin(), positions.end()), positions.end());
+    errors.resize(positions.size());
+    for (std::size_t k = 0; k < positions.size(); ++k) {
+      errors[k] = fine.exact_ssd(target, shape, static_cast<std::int32_t>(positions[k] % to_size(fine.positions_x())),
+                                 static_cast<std::int32_t>(positions[k] / to_size(fine.positions_x())));
     }
   }
 
@@ -197,10 +203,10 @@ class PyramidSearch {
   }
 
   // The coarse windows worth refining: every one within twice the tolerance of the best coarse error, and at least
-  // the kMinCandidates best (ties by position); at most kMaxCandidates.
+  // the kMinCandidates best (ties by position); at most kMaxCandidates (each costs up to 9 exact sums).
   static std::vector<std::size_t> best_coarse(const std::vector<double>& errors, double tolerance) {
-    constexpr std::size_t kMinCandidates = 48;
-    constexpr std::size_t kMaxCandidates = 2048;
+    constexpr std::size_t kMinCandidates = 32;
+    constexpr std::size_t kMaxCandidates = 256;
     std::vector<std::size_t> order(errors.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     const std::size_t first = std::min(kMaxCandidates, order.size());
@@ -352,18 +358,18 @@ class Quilter {
   // of the sample position that lies at the same offset from it as the blocks do on the canvas). Whenever the sample
   // is larger than the block grid needs, that continuation matches with error exactly 0, (1 + tolerance) * 0 admits
   // nothing else, and the output would be a copy of the sample with no seams at all.
-  void exclude_continuations(std::size_t index, std::vector<double>& errors) const {
+  void exclude_continuations(std::size_t index, std::span<const std::size_t> positions,
+                             std::vector<double>& errors) const {
     const BlockSite& site = sites_[index];
     const std::int32_t radius = std::max(1, o_.overlap_px / 2);
-    const std::int32_t px = search_.positions_x();
-    const std::int32_t py = search_.positions_y();
+    const auto px = to_size(search_.positions_x());
     for (const std::size_t n : site.earlier_neighbours) {
       const std::int32_t cu = source_u_[n] + offset(sites_[n].x0, site.x0, xs_.canvas);
       const std::int32_t cv = source_v_[n] + offset(sites_[n].y0, site.y0, ys_.canvas);
-      for (std::int32_t v = std::max(0, cv - radius + 1); v < std::min(py, cv + radius); ++v) {
-        for (std::int32_t u = std::max(0, cu - radius + 1); u < std::min(px, cu + radius); ++u) {
-          errors[to_size(v) * to_size(px) + to_size(u)] = std::numeric_limits<double>::infinity();
-        }
+      for (std::size_t k = 0; k < positions.size(); ++k) {
+        const auto u = static_cast<std::int32_t>(positions[k] % px);
+        const auto v = static_cast<std::int32_t>(positions[k] / px);
+        if (std::abs(u - cu) < radius && std::abs(v - cv) < radius) errors[k] = std::numeric_limits<double>::infinity();
       }
     }
   }
@@ -385,18 +391,21 @@ class Quilter {
     if (o_.mode == QuiltMode::Random || site.shape.is_empty()) {
       chosen = rng.uniform_below(search_.position_count());
     } else {
+      std::vector<std::size_t> positions;
       std::vector<double> errors;
       if (pyramid_) {
-        pyramid_->search(search_, old_values, site.shape, o_.tolerance, errors);
+        pyramid_->search(search_, old_values, site.shape, o_.tolerance, positions, errors);
       } else {
         search_.search(old_values, site.shape, o_.tolerance, errors);
+        positions.resize(errors.size());
+        for (std::size_t k = 0; k < positions.size(); ++k) positions[k] = k;
       }
       std::vector<double> allowed = errors;
-      exclude_continuations(index, allowed);
+      exclude_continuations(index, positions, allowed);
       auto choice = quilting::select_within_tolerance(allowed, o_.tolerance, rng);
       if (!choice) choice = quilting::select_within_tolerance(errors, o_.tolerance, rng);  // a tiny sample
       GRAIN_ASSERT(choice.has_value());
-      chosen = choice->index;
+      chosen = positions[choice->index];
       outcome.candidates = choice->candidate_count;
     }
     const auto u = static_cast<std::int32_t>(chosen % to_size(search_.positions_x()));

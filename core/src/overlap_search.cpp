@@ -198,13 +198,22 @@ void OverlapSearch::prepare(std::span<const OverlapShape> shapes) {
 
 double OverlapSearch::exact_ssd(std::span<const double> target, const OverlapShape& shape, std::int32_t u,
                                 std::int32_t v) const {
+  // Row-major over the shape's pixels: whole rows in the top and bottom strips, the two side strips elsewhere.
   double sum = 0.0;
-  for (std::int32_t y = 0; y < block_; ++y) {
-    const std::span<const float> row = sample_.row(v + y);
-    for (std::int32_t x = 0; x < block_; ++x) {
-      if (!shape.contains(x, y, block_)) continue;
-      const double d = target[to_size(y) * to_size(block_) + to_size(x)] - static_cast<double>(row[to_size(u + x)]);
+  const auto add_span = [&](std::int32_t y, const float* row, std::int32_t x0, std::int32_t x1) {
+    const double* t = target.data() + to_size(y) * to_size(block_);
+    for (std::int32_t x = x0; x < x1; ++x) {
+      const double d = t[x] - static_cast<double>(row[x]);
       sum += d * d;
+    }
+  };
+  for (std::int32_t y = 0; y < block_; ++y) {
+    const float* row = sample_.row(v + y).data() + u;
+    if (y < shape.top || y >= block_ - shape.bottom) {
+      add_span(y, row, 0, block_);
+    } else {
+      add_span(y, row, 0, std::min(shape.left, block_));
+      add_span(y, row, std::max(shape.left, block_ - shape.right), block_);
     }
   }
   return sum;
