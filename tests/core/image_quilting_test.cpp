@@ -39,6 +39,12 @@ ImageQuiltingResult quilt(const HeightMap& sample, const ImageQuiltingOptions& o
   return std::move(r).value();
 }
 
+std::vector<float> bytes_at_threads(const HeightMap& sample, const ImageQuiltingOptions& o, std::size_t threads) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  const auto r = quilt(sample, o);
+  return {r.map.samples().begin(), r.map.samples().end()};
+}
+
 class QuiltModes : public ::testing::TestWithParam<ProceduralGrainKind> {};
 
 TEST_P(QuiltModes, SeamJumpShrinksFromRandomToOverlapToCut) {
@@ -71,6 +77,27 @@ TEST(QuiltImage, DoesNotCopyTheSampleVerbatimWhenItIsLargerThanTheOutput) {
   EXPECT_GT(overlap.seams.seam_rms, cut.seams.seam_rms);
 }
 
+TEST(QuiltImage, CoarseToFineSearchFindsBlocksAsGoodAsTheExhaustiveOne) {
+  // A 300 px sample is searched coarse to fine by default (one halving); the blocks it finds fit about as well.
+  const HeightMap sample = grain_sample(ProceduralGrainKind::Leather, 300, 12);
+  ImageQuiltingOptions o = small_options(QuiltMode::Cut);
+  o.block_px = 32;
+  o.overlap_px = 6;
+  o.width = 110;
+  o.height = 110;
+  const auto pyramid = quilt(sample, o);
+  o.exhaustive_search = true;
+  const auto exhaustive = quilt(sample, o);
+  EXPECT_LT(pyramid.stats.mean_overlap_error, 1.5 * exhaustive.stats.mean_overlap_error);
+  EXPECT_LT(pyramid.stats.seams.seam_rms, 1.25 * exhaustive.stats.seams.seam_rms);
+  o.exhaustive_search = false;
+  o.mode = QuiltMode::Random;
+  EXPECT_GT(quilt(sample, o).stats.seams.seam_rms, pyramid.stats.seams.seam_rms);
+  o.mode = QuiltMode::Cut;
+  const std::vector<float> one = bytes_at_threads(sample, o, 1);
+  EXPECT_TRUE(std::equal(one.begin(), one.end(), pyramid.map.samples().begin()));
+}
+
 TEST(QuiltImage, OutputHasTheRequestedSizeThePitchAndTheSampleRange) {
   const HeightMap sample = grain_sample(ProceduralGrainKind::Leather, 64, 2);
   for (const QuiltMode mode : {QuiltMode::Random, QuiltMode::Overlap, QuiltMode::Cut}) {
@@ -94,12 +121,6 @@ TEST(QuiltImage, EveryOutputPixelComesFromTheSampleWithoutBlending) {
   std::sort(values.begin(), values.end());
   const auto r = quilt(sample, small_options(QuiltMode::Cut));
   for (const float v : r.map.samples()) ASSERT_TRUE(std::binary_search(values.begin(), values.end(), v));
-}
-
-std::vector<float> bytes_at_threads(const HeightMap& sample, const ImageQuiltingOptions& o, std::size_t threads) {
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  const auto r = quilt(sample, o);
-  return {r.map.samples().begin(), r.map.samples().end()};
 }
 
 TEST(QuiltImage, SameBitsAtOneAndTwoThreads) {
