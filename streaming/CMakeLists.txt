@@ -22,6 +22,12 @@ add_library(grain_streaming
   src/normals_kernels.cpp
   src/normals_record.cpp
   src/normals_smooth.cpp
+  src/regions.cpp
+  src/regions_tile.cpp
+  src/regions_label.cpp
+  src/regions_frames.cpp
+  src/regions_write.cpp
+  src/regions_record.cpp
 )
 add_library(grain::streaming ALIAS grain_streaming)
 target_include_directories(grain_streaming PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

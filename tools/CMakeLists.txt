@@ -7,6 +7,7 @@ add_executable(grain
   ingest_command.cpp
   export_command.cpp
   normals_command.cpp
+  label_command.cpp
   synth_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

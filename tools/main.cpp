@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   register_ingest(app, action);
   register_export(app, action);
   register_normals(app, action);
+  register_label(app, action);
   register_synth(app, action);
   try {
     app.parse(argc, argv);
