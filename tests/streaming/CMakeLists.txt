@@ -16,3 +16,5 @@ grain_add_test(grain_ingest_tests
   LIBS grain::streaming grain::io TBB::tbb)
 # The normals stage against an in-memory reference (TBB for the thread-count runs; the command test runs grain).
 grain_add_test(grain_normals_tests SOURCES normals_test.cpp LIBS grain::streaming grain::io TBB::tbb)
+# The label stage (TBB for the thread-count runs).
+grain_add_test(grain_regions_tests SOURCES regions_test.cpp LIBS grain::streaming grain::io TBB::tbb)
