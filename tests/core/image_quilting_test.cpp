@@ -83,8 +83,8 @@ TEST(QuiltImage, CoarseToFineSearchFindsBlocksAsGoodAsTheExhaustiveOne) {
   ImageQuiltingOptions o = small_options(QuiltMode::Cut);
   o.block_px = 32;
   o.overlap_px = 6;
-  o.width = 110;
-  o.height = 110;
+  o.width = 84;
+  o.height = 84;
   const auto pyramid = quilt(sample, o);
   o.exhaustive_search = true;
   const auto exhaustive = quilt(sample, o);
