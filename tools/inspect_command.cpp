@@ -14,6 +14,7 @@
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/mesh_reader.hpp"
 #include "grain/streaming/manifest.hpp"
+#include "grain/streaming/regions.hpp"
 
 namespace grain::tools {
 
@@ -223,6 +224,14 @@ int inspect_work_folder(const InspectArgs& args) {
               m.bbox.min.z, m.bbox.max.x, m.bbox.max.y, m.bbox.max.z);
   std::printf("  tile bytes on disk   %llu (%.2f B/triangle)\n", u(tile_bytes), per_triangle);
   std::printf("  stages done          %s\n", done.empty() ? "none" : done.c_str());
+  if (m.is_stage_done(std::string(streaming::kLabelStage))) {
+    auto regions = streaming::read_regions(args.path);
+    if (!regions.ok()) return report_error(regions.error());
+    const streaming::RegionsRecord& r = regions.value();
+    std::printf("  regions              %llu in %llu parts (bins %s, projection %s)\n", u(r.totals.regions),
+                u(r.totals.parts), bin_spec_name(r.parameters.bins).c_str(),
+                std::string(streaming::projection_rule_name(r.parameters.projection)).c_str());
+  }
   return kExitOk;
 }
 

@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the message (or the help) and has its own codes; README promises 2 for any bad command line.
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
   try {
     return action ? action() : kExitUsage;

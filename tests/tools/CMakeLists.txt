@@ -3,5 +3,6 @@ grain_add_test(grain_tools_tests
     cli_test.cpp
     gen_inspect_test.cpp
     ingest_export_test.cpp
+    label_command_test.cpp
     synth_test.cpp
   LIBS grain::io grain_openmesh nlohmann_json::nlohmann_json)
