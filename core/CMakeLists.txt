@@ -19,6 +19,7 @@ add_library(grain_core
   src/refine.cpp
   src/refine_interior.cpp
   src/refine_mesh2d.cpp
+  src/refine_optimise.cpp
 )
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -115,7 +115,9 @@ Result<RefinePlan> plan_refinement(const Triangle& t, double max_edge) {
   const double m = std::max({max_abs_coordinate(plan.corner[0]), max_abs_coordinate(plan.corner[1]),
                              max_abs_coordinate(plan.corner[2])});
   plan.target_mm = edge_target(max_edge, m) - 2.0 / plan.scale;
-  plan.lattice_mm = plan.target_mm - 3.0 / plan.scale;
+  // The lattice takes the base's segment length as its pitch, so that its first row is the base's layer of
+  // equilateral apexes: no transition band along the base.
+  plan.lattice_mm = std::min(plan.base_mm / double(plan.segments[0]), plan.target_mm - 3.0 / plan.scale);
 
   // Output bound: a triangulated polygon with B boundary and I interior vertices has 2 I + B - 2 triangles.
   plan.boundary_points = 0;

@@ -119,7 +119,7 @@ void RefineWorkspace::make_layer_points(const RefinePlan& plan) {
   cell_next_.clear();
   cell_point_.clear();
   const double cx[3] = {0.0, plan.base_mm, plan.rx_mm}, cy[3] = {0.0, 0.0, plan.ry_mm};
-  for (int s = 0; s < 3; ++s) {
+  for (int s = 1; s < 3; ++s) {  // the lattice's first row is the base's layer
     const int e = (s + 1) % 3;
     const std::uint32_t n = plan.segments[s];
     const double rise = kHalfSqrt3 * sides.h[s];
@@ -270,11 +270,15 @@ Result<bool> RefineWorkspace::triangulate(const RefinePlan& plan, std::vector<Tr
   GRAIN_TRY(repaired);
   steiner_count = repaired.value();
 
+  final_points_.clear();
+  for (std::uint32_t v = 0; v < mesh_.vertex_count(); ++v) final_points_.push_back(mesh_.point(v));
+  final_tris_.clear();
+  for (const Mesh2d::Tri& tri : mesh_.triangles()) final_tris_.push_back(tri.v);
+  optimiser_.run(final_points_, first_interior_, final_tris_, target_squared_);
+
   position_.resize(first_interior_);
-  for (std::uint32_t v = first_interior_; v < mesh_.vertex_count(); ++v) position_.push_back(to_3d(plan, mesh_.point(v)));
-  for (const Mesh2d::Tri& tri : mesh_.triangles()) {
-    out.push_back(Triangle{{position_[tri.v[0]], position_[tri.v[1]], position_[tri.v[2]]}});
-  }
+  for (std::size_t v = first_interior_; v < final_points_.size(); ++v) position_.push_back(to_3d(plan, final_points_[v]));
+  for (const auto& tri : final_tris_) out.push_back(Triangle{{position_[tri[0]], position_[tri[1]], position_[tri[2]]}});
   return true;
 }
 

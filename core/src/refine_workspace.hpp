@@ -9,6 +9,7 @@
 #include "grain/core/geometry.hpp"
 #include "grain/core/refine.hpp"
 #include "refine_mesh2d.hpp"
+#include "refine_optimise.hpp"
 
 namespace grain::detail {
 
@@ -73,6 +74,9 @@ class RefineWorkspace {
   std::vector<std::uint32_t> queue_;
   std::uint32_t first_interior_ = 0;  // vertices below are corners and edge points
   std::vector<ChainPoint> lower_, upper_;
+  MeshOptimiser2d optimiser_;
+  std::vector<GridPoint> final_points_;
+  std::vector<std::array<std::uint32_t, 3>> final_tris_;
 };
 
 /// Plans t (not collapsed). Errors: Unsupported (coordinates too large for E), TooLarge (longer than 2^18 E).
