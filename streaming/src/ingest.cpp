@@ -179,7 +179,7 @@ Result<IngestReport> run_passes(const IngestOptions& o, std::future<Result<std::
   GRAIN_TRY(records);
   m.tiles = std::move(records).value();
 
-  const detail::StreamCounts& c = scan.value().counts;
+  const detail::StreamCounts& c = buckets.value().stream;
   m.counts = {.input_triangles = c.input_triangles, .triangles = c.triangles, .vertices = 0, .merged_corners = 0,
               .collapsed_dropped = c.collapsed_dropped, .nonfinite_dropped = c.nonfinite_dropped};
   for (const TileRecord& r : m.tiles) m.counts.vertices += r.owned_vertices;

@@ -103,7 +103,7 @@ Result<BucketCounts> distribute_triangles(const IngestOptions& options, const Kd
                                           " MiB allows; raise --memory or --tile-triangles"};
   }
   BucketWriter writer(options.work_dir, tiles, triangle_buffer, corner_buffer);
-  auto counts = stream_triangles(options, [&](std::span<const Triangle> triangles) -> Status {
+  auto counts = stream_triangles(options, /*refine=*/true, [&](std::span<const Triangle> triangles) -> Status {
     for (const Triangle& t : triangles) {
       const TileId home = partition.locate(centroid_of(t));
       GRAIN_TRY(writer.add_triangle(home, t));
@@ -116,7 +116,9 @@ Result<BucketCounts> distribute_triangles(const IngestOptions& options, const Kd
   });
   GRAIN_TRY(counts);
   GRAIN_TRY(writer.flush_all());
-  return writer.take_counts();
+  BucketCounts result = writer.take_counts();
+  result.stream = counts.value();
+  return result;
 }
 
 }  // namespace grain::streaming::detail

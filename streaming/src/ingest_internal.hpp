@@ -64,13 +64,18 @@ struct StreamCounts {
   std::uint64_t triangles = 0;          ///< given to the sink
 };
 
-/// Reads the input in chunks, welds each corner, drops collapsed triangles, refines (edge_length_mm), and hands
-/// the resulting triangles to `sink` in batches of at most a few ten thousand (more only when one triangle refines
-/// into more). The same input and options give the same triangles in the same order.
-Result<StreamCounts> stream_triangles(const IngestOptions& options,
+/// Reads the input in chunks, welds each corner, drops collapsed triangles, refines (edge_length_mm, when `refine`),
+/// and hands the resulting triangles to `sink` in batches of about kStreamBatchTriangles (more only when one
+/// triangle refines into more). Refinement runs on TBB workers in a pipeline that keeps the input order, so the
+/// same input and options give the same triangles in the same order at any thread count.
+inline constexpr std::size_t kStreamBatchTriangles = std::size_t{1} << 15;
+Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
                                       const std::function<Status(std::span<const Triangle>)>& sink);
 
-/// Pass 1: counts, bounding box of the welded positions, and a bounded deterministic sample of centroids.
+/// Pass 1: counts, bounding box of the welded positions, and a bounded deterministic sample of centroids. With
+/// --edge the input is not refined here: the box is the input's (refinement stays inside its triangles), the
+/// count is the refiner's estimate and the samples are spread over each input triangle in proportion to its
+/// estimated output, which is all the partition needs; the exact counts come from pass 2.
 struct ScanResult {
   StreamCounts counts;
   Box3f bbox;
@@ -88,6 +93,7 @@ std::filesystem::path bucket_path(const std::filesystem::path& work_dir, TileId 
 /// Pass 2: per tile, DIR/tmp/NNNNNN.tri (36 B triangles whose centroid it holds) and DIR/tmp/NNNNNN.corner (12 B
 /// corners located in it used by other tiles' triangles). Counts of both per tile.
 struct BucketCounts {
+  StreamCounts stream;  ///< of the stream that was distributed
   std::vector<std::uint64_t> triangles;
   std::vector<std::uint64_t> foreign_corners;
 };

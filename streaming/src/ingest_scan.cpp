@@ -1,5 +1,12 @@
 // Ingest's view of the input (read, weld, drop collapsed, refine) and pass 1: counts, bounds and the centroid sample.
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
+#include <cmath>
+#include <memory>
+#include <optional>
 #include <string>
 
 #include "grain/core/refine.hpp"
@@ -46,88 +53,248 @@ PositionKey position_key(Vec3f p, const Box3f& root_box) {
           std::bit_cast<std::uint32_t>(p.z)};
 }
 
-Result<StreamCounts> stream_triangles(const IngestOptions& options,
+namespace {
+
+/// Input triangles on their way through the pipeline, and what became of them.
+struct Batch {
+  std::uint64_t first_index = 0;  ///< of the first input triangle read into this batch (for messages)
+  std::vector<std::uint64_t> index;  ///< input index of each triangle in `in`
+  std::vector<Triangle> in;          ///< welded, finite, not collapsed
+  std::vector<Triangle> out;
+  std::uint64_t input_count = 0;  ///< read from the file, including the dropped ones
+  std::uint64_t collapsed = 0;
+  std::optional<Error> error;
+};
+
+/// Reads the input into batches of about kStreamBatchTriangles expected outputs; welds, checks and drops here.
+class BatchReader {
+ public:
+  BatchReader(const IngestOptions& options, io::MeshReader& reader, const TriangleRefiner* estimator)
+      : options_(options), reader_(reader), estimator_(estimator), chunk_(kReadChunk) {}
+
+  /// Fills `batch`; false at the end of the input (batch empty) or after an error (batch.error set).
+  bool next(Batch& batch) {
+    batch = Batch{};
+    batch.first_index = read_;
+    std::uint64_t expected = 0;
+    while (expected < kStreamBatchTriangles) {
+      if (position_ == filled_) {
+        auto n = reader_.read(chunk_);
+        if (!n.ok()) {
+          batch.error = n.error();
+          return true;
+        }
+        if (n.value() == 0) break;
+        filled_ = n.value();
+        position_ = 0;
+      }
+      const std::uint64_t index = read_++;
+      ++batch.input_count;
+      const Triangle& raw = chunk_[position_++];
+      Triangle t;
+      for (int c = 0; c < 3; ++c) t.v[c] = weld_position(raw.v[c], options_.weld_tolerance_mm);
+      if (!is_finite(t)) {
+        batch.error = error_in(ErrorCode::InvalidArgument, options_.input.string(),
+                               "triangle " + std::to_string(index) +
+                                   ": a coordinate leaves the float range when snapped to --weld-tolerance");
+        return true;
+      }
+      if (is_collapsed(t)) {
+        ++batch.collapsed;
+        continue;
+      }
+      batch.in.push_back(t);
+      batch.index.push_back(index);
+      expected += estimator_ ? std::max<std::uint64_t>(estimator_->estimated_output_count(t), 1) : 1;
+    }
+    return batch.input_count > 0;
+  }
+
+ private:
+  const IngestOptions& options_;
+  io::MeshReader& reader_;
+  const TriangleRefiner* estimator_;
+  std::vector<Triangle> chunk_;
+  std::size_t position_ = 0, filled_ = 0;
+  std::uint64_t read_ = 0;
+};
+
+RefineOptions refine_options(const IngestOptions& options, unsigned threads) {
+  // One input triangle's refinement per worker is held at once (~136 B per output triangle with the refiner's
+  // scratch): together they stay within a quarter of the budget.
+  const std::uint64_t max_outputs = std::max<std::uint64_t>(options.memory_budget_bytes / 4 / 136 / threads, 1);
+  return {.max_edge_length_mm = *options.edge_length_mm, .max_output_triangles_per_input = max_outputs};
+}
+
+Result<TriangleRefiner> make_refiner(const RefineOptions& refine) {
+  auto created = TriangleRefiner::create(refine);
+  if (!created.ok()) return error_in(created.error().code, "--edge", created.error().message);
+  return created;
+}
+
+/// Refines batch.in into batch.out (or copies it), canonicalising the new points and dropping collapsed results.
+void refine_batch(const IngestOptions& options, TriangleRefiner* refiner, Batch& batch) {
+  if (!refiner) {
+    batch.out = std::move(batch.in);
+    return;
+  }
+  for (std::size_t i = 0; i < batch.in.size(); ++i) {
+    const std::size_t first = batch.out.size();
+    auto refined = refiner->refine(batch.in[i], batch.out);
+    if (!refined.ok()) {
+      batch.error = Error{refined.error().code, options.input.string() + ": triangle " +
+                                                    std::to_string(batch.index[i]) + ": " + refined.error().message};
+      return;
+    }
+    // Refined points are canonical too (-0 as +0); a refined triangle with two equal corners is dropped like an
+    // input one.
+    std::size_t kept = first;
+    for (std::size_t r = first; r < batch.out.size(); ++r) {
+      for (Vec3f& p : batch.out[r].v) p = weld_position(p, 0.0);
+      if (is_collapsed(batch.out[r])) {
+        ++batch.collapsed;
+      } else {
+        batch.out[kept++] = batch.out[r];
+      }
+    }
+    batch.out.resize(kept);
+  }
+  batch.in = {};
+  batch.index = {};
+}
+
+}  // namespace
+
+Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
                                       const std::function<Status(std::span<const Triangle>)>& sink) {
   const auto unit = io::parse_length_unit(options.units);
   if (!unit) return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m, not " + options.units);
-  std::optional<TriangleRefiner> refiner;
-  if (options.edge_length_mm) {
-    // One input triangle's refinement is held at once (~136 B per output triangle with the refiner's scratch):
-    // a quarter of the budget bounds it.
-    const std::uint64_t max_outputs = std::max<std::uint64_t>(options.memory_budget_bytes / 4 / 136, 1);
-    auto created = TriangleRefiner::create(
-        {.max_edge_length_mm = *options.edge_length_mm, .max_output_triangles_per_input = max_outputs});
-    if (!created.ok()) return error_in(created.error().code, "--edge", created.error().message);
-    refiner.emplace(std::move(created).value());
+  const bool refining = refine && options.edge_length_mm.has_value();
+  const unsigned threads = static_cast<unsigned>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  std::optional<TriangleRefiner> estimator;
+  RefineOptions refine_with;
+  if (refining) {
+    refine_with = refine_options(options, threads);
+    auto created = make_refiner(refine_with);
+    GRAIN_TRY(created);
+    estimator.emplace(std::move(created).value());
   }
   auto reader = io::open_mesh_reader(options.input, {.unit = *unit, .drop_nonfinite = options.drop_nonfinite});
   GRAIN_TRY(reader);
+
+  // Workers keep their refiner (and its scratch) between batches.
+  tbb::enumerable_thread_specific<std::optional<TriangleRefiner>> refiners;
+  BatchReader batches(options, *reader.value(), estimator ? &*estimator : nullptr);
   StreamCounts counts;
-  std::vector<Triangle> chunk(kReadChunk);
-  std::vector<Triangle> out;
-  out.reserve(kReadChunk);
-  const auto flush = [&]() -> Status {
-    counts.triangles += out.size();
-    Status status = out.empty() ? Status() : sink(out);
-    out.clear();
-    return status;
-  };
-  while (true) {
-    auto n = reader.value()->read(chunk);
-    GRAIN_TRY(n);
-    if (n.value() == 0) break;
-    counts.input_triangles += n.value();
-    for (std::size_t i = 0; i < n.value(); ++i) {
-      const Triangle& raw = chunk[i];
-      Triangle t;
-      for (int c = 0; c < 3; ++c) t.v[c] = weld_position(raw.v[c], options.weld_tolerance_mm);
-      if (!is_finite(t)) {
-        return error_in(ErrorCode::InvalidArgument, options.input.string(),
-                        "triangle " + std::to_string(counts.input_triangles - n.value() + i) +
-                            ": a coordinate leaves the float range when snapped to --weld-tolerance");
-      }
-      if (is_collapsed(t)) {
-        ++counts.collapsed_dropped;
-        continue;
-      }
-      if (!refiner) {
-        out.push_back(t);
-        continue;
-      }  // else: batches are handed on as they fill, however much one triangle refines into
-      const std::size_t first = out.size();
-      auto refined = refiner->refine(t, out);
-      if (!refined.ok()) {
-        return Error{refined.error().code, options.input.string() + ": triangle " +
-                                               std::to_string(counts.input_triangles - n.value() + i) + ": " +
-                                               refined.error().message};
-      }
-      // Refined points are canonical too (-0 as +0); a refined triangle with two equal corners is dropped like
-      // an input one.
-      std::size_t kept = first;
-      for (std::size_t r = first; r < out.size(); ++r) {
-        for (Vec3f& p : out[r].v) p = weld_position(p, 0.0);
-        if (is_collapsed(out[r])) {
-          ++counts.collapsed_dropped;
-        } else {
-          out[kept++] = out[r];
-        }
-      }
-      out.resize(kept);
-      if (out.size() >= kReadChunk) GRAIN_TRY(flush());
-    }
-    GRAIN_TRY(flush());
-  }
+  std::optional<Error> failure;
+  bool input_done = false;
+  tbb::parallel_pipeline(
+      2 * threads,
+      tbb::make_filter<void, std::shared_ptr<Batch>>(
+          tbb::filter_mode::serial_in_order,
+          [&](tbb::flow_control& fc) -> std::shared_ptr<Batch> {
+            auto batch = std::make_shared<Batch>();
+            if (input_done || !batches.next(*batch)) {
+              fc.stop();
+              return nullptr;
+            }
+            if (batch->error) input_done = true;  // hand the error on in order, read no further
+            return batch;
+          }) &
+          tbb::make_filter<std::shared_ptr<Batch>, std::shared_ptr<Batch>>(
+              tbb::filter_mode::parallel,
+              [&](std::shared_ptr<Batch> batch) {
+                if (batch->error) return batch;
+                TriangleRefiner* refiner = nullptr;
+                if (refining) {
+                  std::optional<TriangleRefiner>& local = refiners.local();
+                  if (!local) local.emplace(TriangleRefiner::create(refine_with).value());  // checked above
+                  refiner = &*local;
+                }
+                refine_batch(options, refiner, *batch);
+                return batch;
+              }) &
+          tbb::make_filter<std::shared_ptr<Batch>, void>(
+              tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Batch> batch) {
+                if (failure) return;
+                counts.input_triangles += batch->input_count;
+                counts.collapsed_dropped += batch->collapsed;
+                if (batch->error) {
+                  failure = std::move(batch->error);
+                  input_done = true;
+                  return;
+                }
+                counts.triangles += batch->out.size();
+                if (batch->out.empty()) return;
+                Status status = sink(batch->out);
+                if (!status.ok()) {
+                  failure = status.error();
+                  input_done = true;
+                }
+              }));
+  if (failure) return *failure;
   counts.nonfinite_dropped = reader.value()->stats().nonfinite_dropped;
   return counts;
 }
 
+namespace {
+
+/// Keeps every stride-th of a stream of points, halving the rate whenever kMaxSamples are held: bounded and
+/// deterministic.
+class CentroidSampler {
+ public:
+  explicit CentroidSampler(std::vector<Vec3f>& samples) : samples_(samples) { samples_.reserve(kMaxSamples); }
+
+  /// Accounts for `count` consecutive stream elements; point(k) gives the k-th of them (0-based) when sampled.
+  template <class PointOf>
+  void add(std::uint64_t count, PointOf point) {
+    const std::uint64_t end = index_ + count;
+    for (std::uint64_t i = next_multiple(index_); i < end; i = next_multiple(i + 1)) {
+      if (samples_.size() == kMaxSamples) {
+        for (std::size_t k = 0; 2 * k < samples_.size(); ++k) samples_[k] = samples_[2 * k];
+        samples_.resize(kMaxSamples / 2);
+        stride_ *= 2;
+        if (i % stride_ != 0) continue;
+      }
+      samples_.push_back(point(i - index_));
+    }
+    index_ = end;
+  }
+
+ private:
+  std::uint64_t next_multiple(std::uint64_t i) const { return (i + stride_ - 1) / stride_ * stride_; }
+
+  std::vector<Vec3f>& samples_;
+  std::uint64_t index_ = 0;
+  std::uint64_t stride_ = 1;
+};
+
+/// Point k of a low-discrepancy sequence (the R2 sequence) folded into triangle t.
+Vec3f point_in_triangle(const Triangle& t, std::uint64_t k) {
+  constexpr double kA1 = 0.7548776662466927, kA2 = 0.5698402909980532;  // 1/g, 1/g^2 for the plastic number g
+  double u = std::fmod(0.5 + kA1 * double(k), 1.0), v = std::fmod(0.5 + kA2 * double(k), 1.0);
+  if (u + v > 1.0) {
+    u = 1.0 - u;
+    v = 1.0 - v;
+  }
+  const Vec3d a = vec_cast<double>(t.v[0]), b = vec_cast<double>(t.v[1]), c = vec_cast<double>(t.v[2]);
+  return vec_cast<float>(a + (b - a) * u + (c - a) * v);
+}
+
+}  // namespace
+
 Result<ScanResult> scan_input(const IngestOptions& options) {
   ScanResult scan;
-  scan.samples.reserve(kMaxSamples);
+  CentroidSampler sampler(scan.samples);
+  std::optional<TriangleRefiner> estimator;
+  if (options.edge_length_mm) {
+    auto created = make_refiner(refine_options(options, 1));
+    GRAIN_TRY(created);
+    estimator.emplace(std::move(created).value());
+  }
   bool any = false;
-  std::uint64_t index = 0;  // of the output triangle
-  std::uint64_t stride = 1;  // keep triangles whose index is a multiple of stride
-  auto counts = stream_triangles(options, [&](std::span<const Triangle> triangles) -> Status {
+  std::uint64_t expected = 0;
+  auto counts = stream_triangles(options, /*refine=*/false, [&](std::span<const Triangle> triangles) -> Status {
     for (const Triangle& t : triangles) {
       if (!any) scan.bbox = {t.v[0], t.v[0]};
       any = true;
@@ -135,21 +302,23 @@ Result<ScanResult> scan_input(const IngestOptions& options) {
         scan.bbox.min = component_min(scan.bbox.min, p);
         scan.bbox.max = component_max(scan.bbox.max, p);
       }
-      if (index % stride == 0) {
-        if (scan.samples.size() == kMaxSamples) {
-          // Keep every other sample (those at multiples of 2 * stride) and halve the rate: bounded, deterministic.
-          for (std::size_t i = 0; 2 * i < scan.samples.size(); ++i) scan.samples[i] = scan.samples[2 * i];
-          scan.samples.resize(kMaxSamples / 2);
-          stride *= 2;
-        }
-        if (index % stride == 0) scan.samples.push_back(centroid_of(t));
+      if (!estimator) {
+        sampler.add(1, [&](std::uint64_t) { return centroid_of(t); });
+        continue;
       }
-      ++index;
+      const std::uint64_t n = std::max<std::uint64_t>(estimator->estimated_output_count(t), 1);
+      expected += n;
+      if (n == 1) {
+        sampler.add(1, [&](std::uint64_t) { return centroid_of(t); });
+      } else {
+        sampler.add(n, [&](std::uint64_t k) { return point_in_triangle(t, k); });
+      }
     }
     return {};
   });
   GRAIN_TRY(counts);
   scan.counts = counts.value();
+  if (estimator) scan.counts.triangles = expected;
   return scan;
 }
 
