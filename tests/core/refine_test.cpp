@@ -480,13 +480,13 @@ TEST(TriangleRefiner, CountIsNearTheEquilateralCountForLargeTriangles) {
   for (int k = 0; k < 40; ++k) soup.push_back(random_well_shaped(rng, rng.uniform(1.0, 10.0)));
   const double ratio = count_ratio(soup, 0.1);  // triangles 10-100 E across
   std::printf("count ratio, random triangles 10-100 E: %.3f\n", ratio);
-  EXPECT_GT(ratio, 0.95);
-  EXPECT_LT(ratio, 1.15);
+  EXPECT_GT(ratio, 1.0);  // no mesh with all edges <= E has fewer
+  EXPECT_LT(ratio, 1.10);
 }
 
 TEST(TriangleRefiner, CountOfGridsAndDemoPartsStaysBelowTheMeasuredBound) {
-  // Inputs of 10-30 E lose more to the boundary: measured 1.32 for a unit-square grid at 0.05 and 1.57 for the
-  // demo box at 5 mm refined to 0.5 mm (the 15 % target is met only for larger inputs, see above).
+  // Inputs of 10-30 E lose more to the band along their sides: measured 1.21 for a unit-square grid at 0.05 and
+  // 1.36 for the demo box at 5 mm refined to 0.5 mm (the 15 % target is met for larger inputs, see above).
   std::vector<Triangle> grid;
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) {
@@ -498,8 +498,8 @@ TEST(TriangleRefiner, CountOfGridsAndDemoPartsStaysBelowTheMeasuredBound) {
   }
   const double grid_ratio = count_ratio(grid, 0.05), box_ratio = count_ratio(demo_part(DemoShape::Box, 5.0), 0.5);
   std::printf("count ratio, unit-square grid at 0.05: %.3f, demo box 5 -> 0.5 mm: %.3f\n", grid_ratio, box_ratio);
-  EXPECT_LT(grid_ratio, 1.4);
-  EXPECT_LT(box_ratio, 1.65);
+  EXPECT_LT(grid_ratio, 1.25);
+  EXPECT_LT(box_ratio, 1.4);
 }
 
 TEST(TriangleRefiner, IsDeterministicAndIndependentOfTheOrder) {

@@ -111,6 +111,28 @@ TEST(Ingest, TileBytesAreTheSameForOneAndTwoThreadsAndAnyBudget) {
   EXPECT_EQ(a.value().manifest.tiles, b.value().manifest.tiles);
 }
 
+TEST(Ingest, RefinedTileBytesAreTheSameForOneAndTwoThreads) {
+  // Refinement runs on the workers of an in-order pipeline: the thread count must not show in the tiles.
+  ScratchDir dir;
+  const auto input = dir / "box.stl";
+  write_demo_part(input, DemoShape::Box, 5.0);
+  tbb::task_arena one(1), two(2);
+  Result<IngestReport> a = Error{}, b = Error{};
+  auto refined = [&](const char* name) {
+    IngestOptions o = small_options(input, dir / name);
+    o.edge_length_mm = 0.7;
+    return ingest(o);
+  };
+  one.execute([&] { a = refined("one"); });
+  two.execute([&] { b = refined("two"); });
+  ASSERT_TRUE(a.ok() && b.ok());
+  const auto bytes_one = tile_bytes(dir / "one");
+  EXPECT_GT(bytes_one.size(), 4u);
+  EXPECT_EQ(bytes_one, tile_bytes(dir / "two"));
+  EXPECT_EQ(a.value().manifest.counts.triangles, b.value().manifest.counts.triangles);
+  EXPECT_GT(a.value().manifest.counts.triangles, 20 * a.value().manifest.counts.input_triangles);
+}
+
 TEST(Ingest, EveryVertexIsOwnedOnceByItsLocatedTileAndGhostsCopyTheOwner) {
   ScratchDir dir;
   const auto input = dir / "panel.stl";

@@ -69,18 +69,21 @@ Vec3f edge_point(Vec3f a, Vec3f b, std::uint32_t i, std::uint32_t n);
 ///    interior edge is shared by exactly two of them and every boundary segment belongs to one; their areas sum
 ///    to t's area (up to the float rounding of the new points).
 ///  - Unchanged: when all three edges are already <= E (segment count 1 each), t is appended as it is.
-///  - Quality: interior points come from a near-equilateral lattice of pitch ~E aligned with t's longest edge,
-///    plus one layer of points at the apexes of the equilateral triangles on the boundary segments, and are
-///    connected by a constrained Delaunay triangulation (exact integer predicates on a grid of 2^-28..2^-29 of
-///    the longest edge); a repair then splits the Delaunay edges still longer than E (midpoint, or the
-///    circumcentre of a larger hole). Measured (tests/core/refine_test.cpp): every output angle >= 20 degrees
-///    (21.4 at worst) for inputs whose angles are all >= 30 degrees. Thin inputs (slivers, needles, aspect
-///    ratios down to 1e-6): valid output (see Validity), but no angle bound is claimed; the angles at a thin
-///    corner cannot be better than that corner.
-///  - Count, measured over 4 * area / (sqrt(3) * E^2): 1.10 for random well-shaped triangles 10-100 E across;
-///    higher for inputs near 10 E, where the transition between the boundary layer and the lattice dominates
-///    (1.32 for a unit-square grid refined to 0.05, 1.57 for the demo box at 5 mm refined to 0.5 mm).
-///    estimated_output_count() gives an estimate.
+///  - Quality: interior points come from a near-equilateral lattice aligned with t's longest edge (the base),
+///    whose pitch is the base's segment length so that its first row is the base's layer of equilateral apexes,
+///    plus one layer of apex points along the two other sides, connected by a constrained Delaunay
+///    triangulation (exact integer predicates on a grid of 2^-28..2^-29 of the longest edge); a repair then
+///    splits the Delaunay edges still longer than E (midpoint, or the circumcentre of a larger hole), and an
+///    optimiser removes the surplus points near the sides by edge collapses, local Delaunay flips and
+///    smoothing that keep every edge within E and never take a triangle below min(25 degrees, its angle
+///    before). Measured (tests/core/refine_test.cpp): every output angle >= 20 degrees (21.4 at worst) for
+///    inputs whose angles are all >= 30 degrees. Thin inputs (slivers, needles, aspect ratios down to 1e-6):
+///    valid output (see Validity), but no angle bound is claimed; the angles at a thin corner cannot be better
+///    than that corner.
+///  - Count, measured over 4 * area / (sqrt(3) * E^2): 1.06 for random well-shaped triangles 10-100 E across;
+///    higher for inputs near 10 E, where the band along the sides dominates (1.21 for a unit-square grid
+///    refined to 0.05, 1.36 for the demo box at 5 mm refined to 0.5 mm). estimated_output_count() gives an
+///    estimate.
 ///  - Degenerate inputs: two equal corners -> nothing is appended (the two coincident edges of such a fold cancel
 ///    out in a welded mesh); collinear distinct corners (zero area), or a triangle thinner than 2^-23 of its
 ///    longest edge -> a strip of triangles between the split long edge and the two split short edges, zero-area
