@@ -72,28 +72,40 @@ Vec3f edge_point(Vec3f a, Vec3f b, std::uint32_t i, std::uint32_t n) {
 
 namespace detail {
 
-Result<RefinePlan> plan_refinement(const Triangle& t, double max_edge) {
-  std::array<std::uint32_t, 3> n{};
-  std::array<double, 3> len{};
+Result<RefinePiece> whole_piece(const Triangle& t, double max_edge) {
+  RefinePiece piece;
   for (int s = 0; s < 3; ++s) {
-    n[s] = edge_segment_count(t.v[s], t.v[(s + 1) % 3], max_edge);
-    len[s] = length_between(t.v[s], t.v[(s + 1) % 3]);
-    if (n[s] == 0) {
+    const Vec3f a = t.v[s], b = t.v[(s + 1) % 3];
+    const std::uint32_t n = edge_segment_count(a, b, max_edge);
+    if (n == 0) {
       return error_in(ErrorCode::Unsupported, "refine",
                       "triangle coordinates too large to place float points the edge length apart");
     }
+    piece.corner[s] = a;
+    piece.side[s] = RefineSide{a, b, n, 0, n};
+  }
+  return piece;
+}
+
+Result<RefinePlan> plan_refinement(const RefinePiece& piece, double max_edge) {
+  std::array<std::uint32_t, 3> n{};
+  std::array<double, 3> len{};
+  for (int s = 0; s < 3; ++s) {
+    n[s] = piece.side[s].segments();
+    len[s] = length_between(piece.corner[s], piece.corner[(s + 1) % 3]);
   }
   // The base: most segments, then longest, then the smaller start point (independent of the corner rotation).
   int base = 0;
   for (int s = 1; s < 3; ++s) {
     const bool better = n[s] != n[base] ? n[s] > n[base]
                         : len[s] != len[base] ? len[s] > len[base]
-                                              : less_point(canonical_zero(t.v[s]), canonical_zero(t.v[base]));
+                                              : less_point(canonical_zero(piece.corner[s]), canonical_zero(piece.corner[base]));
     if (better) base = s;
   }
   RefinePlan plan;
   for (int s = 0; s < 3; ++s) {
-    plan.corner[s] = t.v[(base + s) % 3];
+    plan.corner[s] = piece.corner[(base + s) % 3];
+    plan.side[s] = piece.side[(base + s) % 3];
     plan.segments[s] = n[(base + s) % 3];
     plan.side_length_mm[s] = len[(base + s) % 3];
   }
@@ -138,11 +150,10 @@ namespace {
 
 void append_side(const RefinePlan& plan, int side, bool reversed, double x0, double x1,
                  std::vector<ChainPoint>& chain) {
-  const Vec3f a = plan.corner[side], b = plan.corner[(side + 1) % 3];
   const std::uint32_t n = plan.segments[side];
   for (std::uint32_t k = 0; k < n; ++k) {  // the chain's far end comes with the next side (or at the end)
     const std::uint32_t i = reversed ? n - k : k;
-    chain.push_back({x0 + (x1 - x0) * (double(k) / double(n)), edge_point(a, b, i, n)});
+    chain.push_back({x0 + (x1 - x0) * (double(k) / double(n)), plan.side[side].point(i)});
   }
 }
 
@@ -210,20 +221,27 @@ TriangleRefiner::~TriangleRefiner() = default;
 
 Result<std::size_t> TriangleRefiner::refine(const Triangle& t, std::vector<Triangle>& out) {
   if (!is_finite(t)) return error_in(ErrorCode::InvalidArgument, "refine", "triangle corner not finite");
-  const double e = options_.max_edge_length_mm;
   if (has_equal_corners(t)) {
     ++statistics_.input_count;
     ++statistics_.collapsed_count;
     return std::size_t{0};
   }
-  if (is_unsplit(t, e)) {
+  Result<RefinePiece> piece = detail::whole_piece(t, options_.max_edge_length_mm);
+  GRAIN_TRY(piece);
+  return refine(piece.value(), out);
+}
+
+Result<std::size_t> TriangleRefiner::refine(const RefinePiece& piece, std::vector<Triangle>& out) {
+  const Triangle t{piece.corner};
+  if (!is_finite(t)) return error_in(ErrorCode::InvalidArgument, "refine", "triangle corner not finite");
+  if (piece.side[0].segments() == 1 && piece.side[1].segments() == 1 && piece.side[2].segments() == 1) {
     out.push_back(t);
     ++statistics_.input_count;
     ++statistics_.unchanged_count;
     ++statistics_.output_count;
     return std::size_t{1};
   }
-  Result<detail::RefinePlan> planned = detail::plan_refinement(t, e);
+  Result<detail::RefinePlan> planned = detail::plan_refinement(piece, options_.max_edge_length_mm);
   GRAIN_TRY(planned);
   const detail::RefinePlan& plan = planned.value();
   if (plan.output_bound > options_.max_output_triangles_per_input) {
@@ -260,8 +278,61 @@ Result<std::size_t> TriangleRefiner::refine(const Triangle& t, std::vector<Trian
 std::uint64_t TriangleRefiner::max_output_count(const Triangle& t) const {
   if (!is_finite(t) || has_equal_corners(t)) return 0;
   if (is_unsplit(t, options_.max_edge_length_mm)) return 1;
-  Result<detail::RefinePlan> plan = detail::plan_refinement(t, options_.max_edge_length_mm);
-  return plan.ok() ? plan.value().output_bound : 0;
+  Result<RefinePiece> piece = detail::whole_piece(t, options_.max_edge_length_mm);
+  return piece.ok() ? max_output_count(piece.value()) : 0;
+}
+
+std::uint64_t TriangleRefiner::max_output_count(const RefinePiece& piece) const {
+  if (piece.side[0].segments() == 1 && piece.side[1].segments() == 1 && piece.side[2].segments() == 1) return 1;
+  Result<detail::RefinePlan> plan = detail::plan_refinement(piece, options_.max_edge_length_mm);
+  return plan.ok() ? plan.value().output_bound : std::uint64_t{1} << 63;
+}
+
+Status TriangleRefiner::split_into_pieces(const Triangle& t, std::uint64_t max_outputs_per_piece,
+                                          std::vector<RefinePiece>& out) const {
+  if (!is_finite(t)) return error_in(ErrorCode::InvalidArgument, "refine", "triangle corner not finite");
+  const double e = options_.max_edge_length_mm;
+  Result<RefinePiece> whole = detail::whole_piece(t, e);
+  GRAIN_TRY(whole);
+  std::vector<RefinePiece> stack{whole.value()};
+  while (!stack.empty()) {
+    const RefinePiece piece = stack.back();
+    stack.pop_back();
+    int cut = 0;  // the side with the most segments (the first of equals: a fixed rule)
+    for (int s = 1; s < 3; ++s) {
+      if (piece.side[s].segments() > piece.side[cut].segments()) cut = s;
+    }
+    const RefineSide& side = piece.side[cut];
+    double longest = 0;
+    for (int s = 0; s < 3; ++s) longest = std::max(longest, length_between(piece.corner[s], piece.corner[(s + 1) % 3]));
+    const bool small = max_output_count(piece) <= max_outputs_per_piece && longest <= kMaxLengthInEdges / 2 * e;
+    if (small || side.segments() < 2) {
+      out.push_back(piece);
+      continue;
+    }
+    // Bisect side `cut` at its middle edge point m; the new edge from m to the opposite corner is split by the
+    // edge rule of its own ends, the same in both halves.
+    const std::uint32_t half = side.segments() / 2;
+    const std::uint32_t middle = side.from < side.to ? side.from + half : side.from - half;
+    const Vec3f m = side.point(half);
+    const int next = (cut + 1) % 3, opposite = (cut + 2) % 3;
+    const Vec3f apex = piece.corner[opposite];
+    const std::uint32_t n = edge_segment_count(m, apex, e);
+    if (n == 0) {
+      return error_in(ErrorCode::Unsupported, "refine",
+                      "triangle coordinates too large to place float points the edge length apart");
+    }
+    RefinePiece first, second;  // (corner cut, m, apex) and (m, corner next, apex): t's orientation
+    first.corner = {piece.corner[cut], m, apex};
+    first.side = {RefineSide{side.a, side.b, side.n, side.from, middle}, RefineSide{m, apex, n, 0, n},
+                  piece.side[opposite]};
+    second.corner = {m, piece.corner[next], apex};
+    second.side = {RefineSide{side.a, side.b, side.n, middle, side.to}, piece.side[next],
+                   RefineSide{m, apex, n, n, 0}};
+    stack.push_back(second);
+    stack.push_back(first);
+  }
+  return {};
 }
 
 std::uint64_t TriangleRefiner::estimated_output_count(const Triangle& t) const {

@@ -47,7 +47,7 @@ bool RefineWorkspace::insert_boundary(const RefinePlan& plan) {
       const GridPoint p{to_grid(double(a.x) + double(b.x - a.x) * t), to_grid(double(a.y) + double(b.y - a.y) * t)};
       const std::uint32_t w = mesh_.add_vertex(p);
       if (!mesh_.split_boundary_edge(previous, end, w)) return false;
-      position_.push_back(edge_point(plan.corner[s], plan.corner[end], i, n));
+      position_.push_back(plan.side[s].point(i));
       previous = w;
     }
   }

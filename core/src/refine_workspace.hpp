@@ -18,6 +18,7 @@ struct RefinePlan {
   /// Corners in the triangle's own cyclic order, rotated so that corner 0 -> 1 is the base: the edge with the
   /// most segments (then the longest). Side s runs from corner s to corner s + 1 (mod 3).
   std::array<Vec3f, 3> corner;
+  std::array<RefineSide, 3> side;         ///< side s runs from corner s to corner s + 1
   std::array<std::uint32_t, 3> segments;  ///< per side
   std::array<double, 3> side_length_mm;   ///< per side, double from the float corners
   bool collinear = false;                 ///< zero area in double
@@ -79,7 +80,10 @@ class RefineWorkspace {
   std::vector<std::array<std::uint32_t, 3>> final_tris_;
 };
 
-/// Plans t (not collapsed). Errors: Unsupported (coordinates too large for E), TooLarge (longer than 2^18 E).
-Result<RefinePlan> plan_refinement(const Triangle& t, double max_edge_length_mm);
+/// Plans a piece (not collapsed). Errors: TooLarge (longer than 2^18 E).
+Result<RefinePlan> plan_refinement(const RefinePiece& piece, double max_edge_length_mm);
+
+/// t as one piece: its edges with their segment counts. Errors: Unsupported (coordinates too large for E).
+Result<RefinePiece> whole_piece(const Triangle& t, double max_edge_length_mm);
 
 }  // namespace grain::detail

@@ -55,29 +55,40 @@ PositionKey position_key(Vec3f p, const Box3f& root_box) {
 
 namespace {
 
+/// The most output triangles one refinement step may make (TriangleRefiner::max_output_count, a bound about twice
+/// the real count): bigger input triangles are cut into pieces of at most this, so that a worker's scratch (about
+/// 136 B per output triangle) stays near 9 MB however big the input triangle.
+constexpr std::uint64_t kMaxPieceOutputs = std::uint64_t{1} << 16;
+
 /// Input triangles on their way through the pipeline, and what became of them.
 struct Batch {
-  std::uint64_t first_index = 0;  ///< of the first input triangle read into this batch (for messages)
-  std::vector<std::uint64_t> index;  ///< input index of each triangle in `in`
-  std::vector<Triangle> in;          ///< welded, finite, not collapsed
+  std::vector<std::uint64_t> index;  ///< input index of each element of `in` or `pieces` (for messages)
+  std::vector<Triangle> in;          ///< without --edge: welded, finite, not collapsed
+  std::vector<RefinePiece> pieces;   ///< with --edge: the same triangles, whole or cut into pieces
   std::vector<Triangle> out;
   std::uint64_t input_count = 0;  ///< read from the file, including the dropped ones
   std::uint64_t collapsed = 0;
   std::optional<Error> error;
 };
 
-/// Reads the input into batches of about kStreamBatchTriangles expected outputs; welds, checks and drops here.
+/// Reads the input into batches of about kStreamBatchTriangles expected outputs; welds, checks, drops and (with a
+/// refiner) cuts big triangles into pieces here.
 class BatchReader {
  public:
-  BatchReader(const IngestOptions& options, io::MeshReader& reader, const TriangleRefiner* estimator)
-      : options_(options), reader_(reader), estimator_(estimator), chunk_(kReadChunk) {}
+  BatchReader(const IngestOptions& options, io::MeshReader& reader, const TriangleRefiner* refiner)
+      : options_(options), reader_(reader), refiner_(refiner), chunk_(kReadChunk) {}
 
-  /// Fills `batch`; false at the end of the input (batch empty) or after an error (batch.error set).
+  /// Fills `batch`; false at the end of the input (batch empty). An error is handed on in batch.error.
   bool next(Batch& batch) {
     batch = Batch{};
-    batch.first_index = read_;
     std::uint64_t expected = 0;
     while (expected < kStreamBatchTriangles) {
+      if (pending_next_ < pending_.size()) {  // the rest of a big triangle's pieces
+        batch.pieces.push_back(pending_[pending_next_++]);
+        batch.index.push_back(pending_index_);
+        expected += kMaxPieceOutputs / 2;
+        continue;
+      }
       if (position_ == filled_) {
         auto n = reader_.read(chunk_);
         if (!n.ok()) {
@@ -103,27 +114,45 @@ class BatchReader {
         ++batch.collapsed;
         continue;
       }
-      batch.in.push_back(t);
-      batch.index.push_back(index);
-      expected += estimator_ ? std::max<std::uint64_t>(estimator_->estimated_output_count(t), 1) : 1;
+      if (!refiner_) {
+        batch.in.push_back(t);
+        batch.index.push_back(index);
+        ++expected;
+        continue;
+      }
+      pending_.clear();
+      pending_next_ = 0;
+      pending_index_ = index;
+      Status cut = refiner_->split_into_pieces(t, kMaxPieceOutputs, pending_);
+      if (!cut.ok()) {
+        batch.error = Error{cut.error().code, options_.input.string() + ": triangle " + std::to_string(index) +
+                                                  ": " + cut.error().message};
+        return true;
+      }
+      if (pending_.size() == 1) {
+        batch.pieces.push_back(pending_[0]);
+        batch.index.push_back(index);
+        pending_next_ = 1;
+        expected += std::max<std::uint64_t>(refiner_->estimated_output_count(t), 1);
+      }
     }
-    return batch.input_count > 0;
+    return batch.input_count > 0 || !batch.pieces.empty();
   }
 
  private:
   const IngestOptions& options_;
   io::MeshReader& reader_;
-  const TriangleRefiner* estimator_;
+  const TriangleRefiner* refiner_;
   std::vector<Triangle> chunk_;
   std::size_t position_ = 0, filled_ = 0;
   std::uint64_t read_ = 0;
+  std::vector<RefinePiece> pending_;
+  std::size_t pending_next_ = 0;
+  std::uint64_t pending_index_ = 0;
 };
 
-RefineOptions refine_options(const IngestOptions& options, unsigned threads) {
-  // One input triangle's refinement per worker is held at once (~136 B per output triangle with the refiner's
-  // scratch): together they stay within a quarter of the budget.
-  const std::uint64_t max_outputs = std::max<std::uint64_t>(options.memory_budget_bytes / 4 / 136 / threads, 1);
-  return {.max_edge_length_mm = *options.edge_length_mm, .max_output_triangles_per_input = max_outputs};
+RefineOptions refine_options(const IngestOptions& options) {
+  return {.max_edge_length_mm = *options.edge_length_mm, .max_output_triangles_per_input = kMaxPieceOutputs};
 }
 
 Result<TriangleRefiner> make_refiner(const RefineOptions& refine) {
@@ -132,15 +161,16 @@ Result<TriangleRefiner> make_refiner(const RefineOptions& refine) {
   return created;
 }
 
-/// Refines batch.in into batch.out (or copies it), canonicalising the new points and dropping collapsed results.
+/// Refines batch.pieces into batch.out (or hands batch.in on), canonicalising the new points and dropping
+/// collapsed results.
 void refine_batch(const IngestOptions& options, TriangleRefiner* refiner, Batch& batch) {
   if (!refiner) {
     batch.out = std::move(batch.in);
     return;
   }
-  for (std::size_t i = 0; i < batch.in.size(); ++i) {
+  for (std::size_t i = 0; i < batch.pieces.size(); ++i) {
     const std::size_t first = batch.out.size();
-    auto refined = refiner->refine(batch.in[i], batch.out);
+    auto refined = refiner->refine(batch.pieces[i], batch.out);
     if (!refined.ok()) {
       batch.error = Error{refined.error().code, options.input.string() + ": triangle " +
                                                     std::to_string(batch.index[i]) + ": " + refined.error().message};
@@ -159,7 +189,7 @@ void refine_batch(const IngestOptions& options, TriangleRefiner* refiner, Batch&
     }
     batch.out.resize(kept);
   }
-  batch.in = {};
+  batch.pieces = {};
   batch.index = {};
 }
 
@@ -174,7 +204,7 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
   std::optional<TriangleRefiner> estimator;
   RefineOptions refine_with;
   if (refining) {
-    refine_with = refine_options(options, threads);
+    refine_with = refine_options(options);
     auto created = make_refiner(refine_with);
     GRAIN_TRY(created);
     estimator.emplace(std::move(created).value());
@@ -288,7 +318,7 @@ Result<ScanResult> scan_input(const IngestOptions& options) {
   CentroidSampler sampler(scan.samples);
   std::optional<TriangleRefiner> estimator;
   if (options.edge_length_mm) {
-    auto created = make_refiner(refine_options(options, 1));
+    auto created = make_refiner(refine_options(options));
     GRAIN_TRY(created);
     estimator.emplace(std::move(created).value());
   }

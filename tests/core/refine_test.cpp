@@ -415,6 +415,52 @@ TEST(TriangleRefiner, OpenMeshesKeepTheirBoundaryLoops) {
   }
 }
 
+TEST(TriangleRefiner, PiecesOfBigTrianglesStayCrackFreeWithTheirNeighbours) {
+  // Every other triangle is cut into pieces and refined piece by piece, the others whole: the welded result must
+  // be as closed as the input, so the pieces' sides carry exactly the points of the edges they lie on.
+  const std::vector<Triangle> soup = test::unit_cube();
+  const double e = 0.04;
+  TriangleRefiner refiner = make_refiner(e);
+  std::vector<Triangle> out;
+  std::size_t piece_count = 0;
+  for (std::size_t i = 0; i < soup.size(); ++i) {
+    if (i % 2 == 1) {
+      ASSERT_TRUE(refiner.refine(soup[i], out).ok());
+      continue;
+    }
+    std::vector<RefinePiece> pieces;
+    ASSERT_TRUE(refiner.split_into_pieces(soup[i], 300, pieces).ok());
+    EXPECT_GT(pieces.size(), 4u);
+    piece_count += pieces.size();
+    for (const RefinePiece& piece : pieces) {
+      EXPECT_LE(refiner.max_output_count(piece), 300u);
+      Result<std::size_t> n = refiner.refine(piece, out);
+      ASSERT_TRUE(n.ok()) << n.error().message;
+    }
+  }
+  EXPECT_GT(piece_count, 6 * 4u);
+  const MeshStatistics before = analyze(soup), after = analyze(out);
+  EXPECT_TRUE(after.is_closed_manifold()) << "boundary edges " << after.boundary_edge_count;
+  EXPECT_EQ(after.euler_characteristic(), before.euler_characteristic());
+  EXPECT_EQ(after.degenerate_triangle_count, 0u);
+  EXPECT_LE(after.edge_length_max_mm, e);
+  EXPECT_NEAR(total_area(out), total_area(soup), 1e-5 * total_area(soup));
+  EXPECT_GE(after.smallest_angle_deg, 20.0);
+}
+
+TEST(TriangleRefiner, ASmallTriangleIsOnePiece) {
+  TriangleRefiner refiner = make_refiner(0.1);
+  const Triangle t = tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  std::vector<RefinePiece> pieces;
+  ASSERT_TRUE(refiner.split_into_pieces(t, refiner.max_output_count(t), pieces).ok());
+  ASSERT_EQ(pieces.size(), 1u);
+  std::vector<Triangle> whole, piecewise;
+  ASSERT_TRUE(refiner.refine(t, whole).ok());
+  ASSERT_TRUE(refiner.refine(pieces[0], piecewise).ok());
+  ASSERT_EQ(whole.size(), piecewise.size());
+  EXPECT_EQ(std::memcmp(whole.data(), piecewise.data(), whole.size() * sizeof(Triangle)), 0);
+}
+
 TEST(TriangleRefiner, SliversAndNeedlesGiveValidOutput) {
   Lcg rng(5);
   TriangleRefiner refiner = make_refiner(0.5);

@@ -11,9 +11,11 @@
 
 #include "grain/core/mesh_analysis.hpp"
 #include "grain/core/mesh_welder.hpp"
+#include "grain/core/refine.hpp"
 #include "grain/streaming/tile_codec.hpp"
 #include "grain/streaming/tile_store.hpp"
 #include "ingest_test_util.hpp"
+#include "support/mesh_files.hpp"
 #include "support/test_paths.hpp"
 
 namespace grain::streaming {
@@ -338,6 +340,37 @@ TEST(Ingest, RefinedTilesAreCrackFreeWithEdgesAtMostTheTarget) {
   EXPECT_EQ(stats.value().euler_characteristic(), 2);
   EXPECT_LE(stats.value().edge_length_max_mm, 1.0);
   EXPECT_EQ(mesh.positions.size(), report.value().manifest.counts.vertices);
+}
+
+TEST(Ingest, BigInputTrianglesAreRefinedInPiecesWithoutCracks) {
+  // Two triangles of 0.5 mm^2 at E = 5 um: about 46 000 output triangles each, more than one refinement step
+  // may make, so each is cut into pieces; the square must keep exactly its one boundary loop.
+  ScratchDir dir;
+  const auto input = dir / "square.stl";
+  const Vec3f a{0, 0, 0}, b{1, 0, 0}, c{1, 1, 0}, d{0, 1, 0};
+  const std::vector<Triangle> square{Triangle{{a, b, c}}, Triangle{{a, c, d}}};
+  test::write_mesh(input, square, io::MeshFormat::StlBinary);
+  auto refiner = TriangleRefiner::create({.max_edge_length_mm = 0.005});
+  ASSERT_TRUE(refiner.ok());
+  ASSERT_GT(refiner.value().max_output_count(square[0]), std::uint64_t{1} << 16);  // ingest's piece limit
+  IngestOptions o = small_options(input, dir / "w");
+  o.edge_length_mm = 0.005;
+  auto report = ingest(o);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  const auto triangles = exported_triangles(dir / "w", dir / "out.stl");
+  auto welder = MeshWelder::create();
+  ASSERT_TRUE(welder.ok());
+  ASSERT_TRUE(welder.value().add(triangles).ok());
+  const WeldedMesh mesh = welder.value().release();
+  auto stats = analyze_mesh(mesh.positions, mesh.triangles);
+  ASSERT_TRUE(stats.ok());
+  EXPECT_EQ(stats.value().boundary_loop_count, 1u);
+  EXPECT_EQ(stats.value().non_manifold_edge_count, 0u);
+  EXPECT_EQ(stats.value().euler_characteristic(), 1);
+  EXPECT_LE(stats.value().edge_length_max_mm, 0.005);
+  const double ideal = 4.0 / (std::sqrt(3.0) * 0.005 * 0.005);
+  EXPECT_GT(double(triangles.size()), ideal);
+  EXPECT_LT(double(triangles.size()), 1.1 * ideal);
 }
 
 }  // namespace

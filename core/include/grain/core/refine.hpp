@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -58,6 +59,25 @@ std::uint32_t edge_segment_count(Vec3f a, Vec3f b, double max_edge_length_mm);
 /// once to float, so edge_point(a, b, i, n) == edge_point(b, a, n - i, n) bitwise. Requires 0 <= i <= n, n >= 1.
 Vec3f edge_point(Vec3f a, Vec3f b, std::uint32_t i, std::uint32_t n);
 
+/// One side of a RefinePiece: the points edge_point(a, b, i, n) for i running from `from` to `to` (either way) on the
+/// edge (a, b) that the side lies on: an input edge, or an edge made by split_into_pieces().
+struct RefineSide {
+  Vec3f a, b;
+  std::uint32_t n = 1;  ///< the segment count of the whole edge (a, b)
+  std::uint32_t from = 0, to = 1;
+
+  std::uint32_t segments() const { return from < to ? to - from : from - to; }
+  /// Point k of the side (k = 0 at `from`, k = segments() at `to`).
+  Vec3f point(std::uint32_t k) const { return edge_point(a, b, from < to ? from + k : from - k, n); }
+};
+
+/// A part of an input triangle, refined like a whole one: corner s is side s's first point and corner s + 1 its
+/// last. A whole triangle is one piece whose sides are its edges.
+struct RefinePiece {
+  std::array<Vec3f, 3> corner;
+  std::array<RefineSide, 3> side;
+};
+
 /// Refines triangles one at a time so that every output edge is at most E.
 ///
 /// Contract, for each input triangle t:
@@ -111,6 +131,21 @@ class TriangleRefiner {
   /// (max_output_count(t) above the option's limit, or t longer than 2^18 E), Internal (a broken invariant of
   /// the triangulation, a bug).
   Result<std::size_t> refine(const Triangle& t, std::vector<Triangle>& out);
+  /// Appends the refined triangles of one piece (from split_into_pieces()); same contract, the piece's sides
+  /// taking the place of t's edges. Errors as refine(t).
+  Result<std::size_t> refine(const RefinePiece& piece, std::vector<Triangle>& out);
+
+  /// Cuts t (not collapsed) into pieces whose max_output_count() is at most max_outputs_per_piece, by repeated
+  /// bisection of the side with the most segments at its middle edge point, and appends them in a fixed order.
+  /// The pieces' sides on t's edges carry t's own edge points, and a side made by a cut is split by the edge rule
+  /// of its own ends in both pieces that share it, so refining the pieces one by one is crack-free with t's
+  /// neighbours and between the pieces: a big input triangle is refined in bounded memory. Appends one piece
+  /// (t whole) when it is small enough, and stops cutting a piece whose sides have one segment each.
+  /// Errors: InvalidArgument (a corner not finite), Unsupported (coordinates too large for E).
+  Status split_into_pieces(const Triangle& t, std::uint64_t max_outputs_per_piece,
+                           std::vector<RefinePiece>& out) const;
+  /// max_output_count() of one piece.
+  std::uint64_t max_output_count(const RefinePiece& piece) const;
 
   /// The expected number of output triangles of t: 1 when unchanged, about 4 * area / (sqrt(3) * E^2) plus the
   /// boundary's share for large ones. For sizing estimates; not a bound.
