@@ -415,6 +415,52 @@ TEST(TriangleRefiner, OpenMeshesKeepTheirBoundaryLoops) {
   }
 }
 
+TEST(TriangleRefiner, PiecesOfBigTrianglesStayCrackFreeWithTheirNeighbours) {
+  // Every other triangle is cut into pieces and refined piece by piece, the others whole: the welded result must
+  // be as closed as the input, so the pieces' sides carry exactly the points of the edges they lie on.
+  const std::vector<Triangle> soup = test::unit_cube();
+  const double e = 0.04;
+  TriangleRefiner refiner = make_refiner(e);
+  std::vector<Triangle> out;
+  std::size_t piece_count = 0;
+  for (std::size_t i = 0; i < soup.size(); ++i) {
+    if (i % 2 == 1) {
+      ASSERT_TRUE(refiner.refine(soup[i], out).ok());
+      continue;
+    }
+    std::vector<RefinePiece> pieces;
+    ASSERT_TRUE(refiner.split_into_pieces(soup[i], 300, pieces).ok());
+    EXPECT_GT(pieces.size(), 4u);
+    piece_count += pieces.size();
+    for (const RefinePiece& piece : pieces) {
+      EXPECT_LE(refiner.max_output_count(piece), 300u);
+      Result<std::size_t> n = refiner.refine(piece, out);
+      ASSERT_TRUE(n.ok()) << n.error().message;
+    }
+  }
+  EXPECT_GT(piece_count, 6 * 4u);
+  const MeshStatistics before = analyze(soup), after = analyze(out);
+  EXPECT_TRUE(after.is_closed_manifold()) << "boundary edges " << after.boundary_edge_count;
+  EXPECT_EQ(after.euler_characteristic(), before.euler_characteristic());
+  EXPECT_EQ(after.degenerate_triangle_count, 0u);
+  EXPECT_LE(after.edge_length_max_mm, e);
+  EXPECT_NEAR(total_area(out), total_area(soup), 1e-5 * total_area(soup));
+  EXPECT_GE(after.smallest_angle_deg, 20.0);
+}
+
+TEST(TriangleRefiner, ASmallTriangleIsOnePiece) {
+  TriangleRefiner refiner = make_refiner(0.1);
+  const Triangle t = tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  std::vector<RefinePiece> pieces;
+  ASSERT_TRUE(refiner.split_into_pieces(t, refiner.max_output_count(t), pieces).ok());
+  ASSERT_EQ(pieces.size(), 1u);
+  std::vector<Triangle> whole, piecewise;
+  ASSERT_TRUE(refiner.refine(t, whole).ok());
+  ASSERT_TRUE(refiner.refine(pieces[0], piecewise).ok());
+  ASSERT_EQ(whole.size(), piecewise.size());
+  EXPECT_EQ(std::memcmp(whole.data(), piecewise.data(), whole.size() * sizeof(Triangle)), 0);
+}
+
 TEST(TriangleRefiner, SliversAndNeedlesGiveValidOutput) {
   Lcg rng(5);
   TriangleRefiner refiner = make_refiner(0.5);
@@ -480,13 +526,13 @@ TEST(TriangleRefiner, CountIsNearTheEquilateralCountForLargeTriangles) {
   for (int k = 0; k < 40; ++k) soup.push_back(random_well_shaped(rng, rng.uniform(1.0, 10.0)));
   const double ratio = count_ratio(soup, 0.1);  // triangles 10-100 E across
   std::printf("count ratio, random triangles 10-100 E: %.3f\n", ratio);
-  EXPECT_GT(ratio, 0.95);
-  EXPECT_LT(ratio, 1.15);
+  EXPECT_GT(ratio, 1.0);  // no mesh with all edges <= E has fewer
+  EXPECT_LT(ratio, 1.10);
 }
 
 TEST(TriangleRefiner, CountOfGridsAndDemoPartsStaysBelowTheMeasuredBound) {
-  // Inputs of 10-30 E lose more to the boundary: measured 1.32 for a unit-square grid at 0.05 and 1.57 for the
-  // demo box at 5 mm refined to 0.5 mm (the 15 % target is met only for larger inputs, see above).
+  // Inputs of 10-30 E lose more to the band along their sides: measured 1.21 for a unit-square grid at 0.05 and
+  // 1.36 for the demo box at 5 mm refined to 0.5 mm (the 15 % target is met for larger inputs, see above).
   std::vector<Triangle> grid;
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) {
@@ -498,8 +544,8 @@ TEST(TriangleRefiner, CountOfGridsAndDemoPartsStaysBelowTheMeasuredBound) {
   }
   const double grid_ratio = count_ratio(grid, 0.05), box_ratio = count_ratio(demo_part(DemoShape::Box, 5.0), 0.5);
   std::printf("count ratio, unit-square grid at 0.05: %.3f, demo box 5 -> 0.5 mm: %.3f\n", grid_ratio, box_ratio);
-  EXPECT_LT(grid_ratio, 1.4);
-  EXPECT_LT(box_ratio, 1.65);
+  EXPECT_LT(grid_ratio, 1.25);
+  EXPECT_LT(box_ratio, 1.4);
 }
 
 TEST(TriangleRefiner, IsDeterministicAndIndependentOfTheOrder) {

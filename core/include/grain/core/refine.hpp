@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -58,6 +59,25 @@ std::uint32_t edge_segment_count(Vec3f a, Vec3f b, double max_edge_length_mm);
 /// once to float, so edge_point(a, b, i, n) == edge_point(b, a, n - i, n) bitwise. Requires 0 <= i <= n, n >= 1.
 Vec3f edge_point(Vec3f a, Vec3f b, std::uint32_t i, std::uint32_t n);
 
+/// One side of a RefinePiece: the points edge_point(a, b, i, n) for i running from `from` to `to` (either way) on the
+/// edge (a, b) that the side lies on: an input edge, or an edge made by split_into_pieces().
+struct RefineSide {
+  Vec3f a, b;
+  std::uint32_t n = 1;  ///< the segment count of the whole edge (a, b)
+  std::uint32_t from = 0, to = 1;
+
+  std::uint32_t segments() const { return from < to ? to - from : from - to; }
+  /// Point k of the side (k = 0 at `from`, k = segments() at `to`).
+  Vec3f point(std::uint32_t k) const { return edge_point(a, b, from < to ? from + k : from - k, n); }
+};
+
+/// A part of an input triangle, refined like a whole one: corner s is side s's first point and corner s + 1 its
+/// last. A whole triangle is one piece whose sides are its edges.
+struct RefinePiece {
+  std::array<Vec3f, 3> corner;
+  std::array<RefineSide, 3> side;
+};
+
 /// Refines triangles one at a time so that every output edge is at most E.
 ///
 /// Contract, for each input triangle t:
@@ -69,18 +89,21 @@ Vec3f edge_point(Vec3f a, Vec3f b, std::uint32_t i, std::uint32_t n);
 ///    interior edge is shared by exactly two of them and every boundary segment belongs to one; their areas sum
 ///    to t's area (up to the float rounding of the new points).
 ///  - Unchanged: when all three edges are already <= E (segment count 1 each), t is appended as it is.
-///  - Quality: interior points come from a near-equilateral lattice of pitch ~E aligned with t's longest edge,
-///    plus one layer of points at the apexes of the equilateral triangles on the boundary segments, and are
-///    connected by a constrained Delaunay triangulation (exact integer predicates on a grid of 2^-28..2^-29 of
-///    the longest edge); a repair then splits the Delaunay edges still longer than E (midpoint, or the
-///    circumcentre of a larger hole). Measured (tests/core/refine_test.cpp): every output angle >= 20 degrees
-///    (21.4 at worst) for inputs whose angles are all >= 30 degrees. Thin inputs (slivers, needles, aspect
-///    ratios down to 1e-6): valid output (see Validity), but no angle bound is claimed; the angles at a thin
-///    corner cannot be better than that corner.
-///  - Count, measured over 4 * area / (sqrt(3) * E^2): 1.10 for random well-shaped triangles 10-100 E across;
-///    higher for inputs near 10 E, where the transition between the boundary layer and the lattice dominates
-///    (1.32 for a unit-square grid refined to 0.05, 1.57 for the demo box at 5 mm refined to 0.5 mm).
-///    estimated_output_count() gives an estimate.
+///  - Quality: interior points come from a near-equilateral lattice aligned with t's longest edge (the base),
+///    whose pitch is the base's segment length so that its first row is the base's layer of equilateral apexes,
+///    plus one layer of apex points along the two other sides, connected by a constrained Delaunay
+///    triangulation (exact integer predicates on a grid of 2^-28..2^-29 of the longest edge); a repair then
+///    splits the Delaunay edges still longer than E (midpoint, or the circumcentre of a larger hole), and an
+///    optimiser removes the surplus points near the sides by edge collapses, local Delaunay flips and
+///    smoothing that keep every edge within E and never take a triangle below min(25 degrees, its angle
+///    before). Measured (tests/core/refine_test.cpp): every output angle >= 20 degrees (21.4 at worst) for
+///    inputs whose angles are all >= 30 degrees. Thin inputs (slivers, needles, aspect ratios down to 1e-6):
+///    valid output (see Validity), but no angle bound is claimed; the angles at a thin corner cannot be better
+///    than that corner.
+///  - Count, measured over 4 * area / (sqrt(3) * E^2): 1.06 for random well-shaped triangles 10-100 E across;
+///    higher for inputs near 10 E, where the band along the sides dominates (1.21 for a unit-square grid
+///    refined to 0.05, 1.36 for the demo box at 5 mm refined to 0.5 mm). estimated_output_count() gives an
+///    estimate.
 ///  - Degenerate inputs: two equal corners -> nothing is appended (the two coincident edges of such a fold cancel
 ///    out in a welded mesh); collinear distinct corners (zero area), or a triangle thinner than 2^-23 of its
 ///    longest edge -> a strip of triangles between the split long edge and the two split short edges, zero-area
@@ -108,6 +131,21 @@ class TriangleRefiner {
   /// (max_output_count(t) above the option's limit, or t longer than 2^18 E), Internal (a broken invariant of
   /// the triangulation, a bug).
   Result<std::size_t> refine(const Triangle& t, std::vector<Triangle>& out);
+  /// Appends the refined triangles of one piece (from split_into_pieces()); same contract, the piece's sides
+  /// taking the place of t's edges. Errors as refine(t).
+  Result<std::size_t> refine(const RefinePiece& piece, std::vector<Triangle>& out);
+
+  /// Cuts t (not collapsed) into pieces whose max_output_count() is at most max_outputs_per_piece, by repeated
+  /// bisection of the side with the most segments at its middle edge point, and appends them in a fixed order.
+  /// The pieces' sides on t's edges carry t's own edge points, and a side made by a cut is split by the edge rule
+  /// of its own ends in both pieces that share it, so refining the pieces one by one is crack-free with t's
+  /// neighbours and between the pieces: a big input triangle is refined in bounded memory. Appends one piece
+  /// (t whole) when it is small enough, and stops cutting a piece whose sides have one segment each.
+  /// Errors: InvalidArgument (a corner not finite), Unsupported (coordinates too large for E).
+  Status split_into_pieces(const Triangle& t, std::uint64_t max_outputs_per_piece,
+                           std::vector<RefinePiece>& out) const;
+  /// max_output_count() of one piece.
+  std::uint64_t max_output_count(const RefinePiece& piece) const;
 
   /// The expected number of output triangles of t: 1 when unchanged, about 4 * area / (sqrt(3) * E^2) plus the
   /// boundary's share for large ones. For sizing estimates; not a bound.
