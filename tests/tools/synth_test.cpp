@@ -125,7 +125,9 @@ TEST(Synth, SameBytesAtOneAndTwoThreads) {
   for (const std::string ext : {".exr", ".png"}) {
     std::string bytes[2];
     for (int t = 1; t <= 2; ++t) {
-      const auto output = dir / ("t" + std::to_string(t) + ext);
+      std::string name = std::to_string(t);  // piecewise, as in quoted()
+      name += ext;
+      const auto output = dir / name;
       const auto out = run_grain("synth " + quoted(sample) + " -o " + quoted(output) +
                                  " --size 120x100 --block 20 --overlap 4 --seed 9 --blend 1 --threads " +
                                  std::to_string(t));
