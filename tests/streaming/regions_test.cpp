@@ -7,6 +7,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <fstream>
@@ -552,6 +553,29 @@ TEST(Regions, FinishedStageWithTheSameParametersIsNotRedoneAndOtherParametersAre
   auto store = TileStore::open(dir / "w", 16 << 20);
   ASSERT_TRUE(store.ok());
   EXPECT_TRUE(store.value().manifest().is_stage_done(std::string(kLabelStage)));
+}
+
+TEST(Regions, CancelledRunIsNotDoneAndTheNextRunLabelsEverything) {
+  ScratchDir dir;
+  write_demo_part(dir / "octant.stl", DemoShape::Octant, 1.0);
+  ingest_and_normals(dir / "octant.stl", dir / "w");
+  LabelOptions o = label_options(dir / "w");
+  std::atomic<int> asked{0};
+  o.is_cancelled = [&] { return ++asked > 5; };
+  auto cancelled = label(o);
+  ASSERT_FALSE(cancelled.ok());
+  EXPECT_EQ(cancelled.error().code, ErrorCode::Cancelled);
+  EXPECT_FALSE(std::filesystem::exists(regions_path(dir / "w")));
+  {
+    auto store = TileStore::open(dir / "w", 16 << 20);
+    ASSERT_TRUE(store.ok());
+    EXPECT_FALSE(store.value().manifest().is_stage_done(std::string(kLabelStage)));
+  }
+  o.is_cancelled = nullptr;
+  auto resumed = label(o);
+  ASSERT_TRUE(resumed.ok()) << resumed.error().message;
+  EXPECT_FALSE(resumed.value().already_done);
+  EXPECT_EQ(read_labels(dir / "w").size(), resumed.value().record.totals.triangles);
 }
 
 TEST(Regions, RefusesBadOptionsAndFoldersWithoutNormals) {

@@ -160,9 +160,10 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 ///    region's projection frame.
 ///  - Ids: regions ordered by their smallest member triangle's key (its corners' position keys, sorted); parts
 ///    likewise. Ids and the per-triangle streams do not depend on tile size, thread count or budget.
-/// Work: phases "ghosts", "shared" (each tile's ghosts' smoothed normals from their owners), "label" (bins, local
-/// union-find, border edges), "centre" (paper only), "extent" and "split" (max_extent_mm only), "write"; each reads
-/// every tile once. Between phases: per-tile component tables and the border edges (edges whose both ends other
+/// Work: phases "ghosts" (each tile's ghost list, then the owners answer with their smoothed normals: two reads of
+/// every tile), "label" (bins, local union-find, border edges), "frames" (the global join and merge; for the paper's
+/// rule a read of every tile for the central triangles), "split" (max_extent_mm only: two reads), "write"; each
+/// read is one pass over the tiles. Between phases: per-tile component tables and the border edges (edges whose both ends other
 /// tiles also use), matched by their global vertex ids.
 /// Resuming: like the normals stage: the manifest has the stage done and the table says the same parameters: nothing
 /// is done (already_done); otherwise the table is removed first and everything is computed anew.
