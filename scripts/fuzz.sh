@@ -5,7 +5,8 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-20}
 build=$root/build/fuzz
-CC=clang CXX=clang++ "$root/scripts/build.sh" "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+targets="stl_reader_fuzz ply_reader_fuzz obj_reader_fuzz image_reader_fuzz tile_reader_fuzz"
+CC=clang CXX=clang++ GRAIN_TARGET="$targets" "$root/scripts/build.sh" "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DGRAIN_BUILD_FUZZ=ON -DGRAIN_BUILD_TESTS=OFF -DGRAIN_BUILD_BENCH=OFF -DGRAIN_SANITIZE=address,undefined
 
 corpus=$build/corpus

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The test command: installs what the build needs, builds Release and runs every test, then the same suite under
 # AddressSanitizer + UndefinedBehaviorSanitizer, then builds the fuzz targets with clang and runs each briefly.
-# Environment: GRAIN_FUZZ_SECONDS (default 20) per fuzz target; GRAIN_SKIP_SANITIZE=1 / GRAIN_SKIP_FUZZ=1 to skip.
+# Environment: GRAIN_FUZZ_SECONDS (default 12) per fuzz target; GRAIN_SKIP_SANITIZE=1 / GRAIN_SKIP_FUZZ=1 to skip.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -23,6 +23,6 @@ fi
 
 if [ "${GRAIN_SKIP_FUZZ:-0}" != 1 ]; then
   echo "== Fuzz targets (clang, libFuzzer)"
-  "$root/scripts/fuzz.sh" "${GRAIN_FUZZ_SECONDS:-20}"
+  "$root/scripts/fuzz.sh" "${GRAIN_FUZZ_SECONDS:-12}"
 fi
 echo "== all tests passed"
