@@ -23,6 +23,12 @@ CommandOutput run_shell(const std::string& command) {
 }
 }  // namespace
 
+std::string quoted(const std::filesystem::path& path) {
+  std::string out(1, '\'');
+  out.append(path.string()).push_back('\'');  // built piecewise: GCC 12 gives a false -Wrestrict on "'" + s + "'"
+  return out;
+}
+
 CommandOutput run_grain(const std::string& args) {
   return run_shell(grain_executable().string() + " " + args + " 2>&1");
 }

@@ -1,6 +1,7 @@
 // Runs the grain executable as a user would and captures what it prints.
 #pragma once
 
+#include <filesystem>
 #include <string>
 
 namespace grain::test {
@@ -10,7 +11,10 @@ struct CommandOutput {
   std::string output;  ///< stdout and stderr together
 };
 
-/// Runs `grain ARGS` through the shell (arguments are passed as written; quote paths yourself).
+/// `path` in single quotes, for a run_grain command line (test paths hold no single quote).
+std::string quoted(const std::filesystem::path& path);
+
+/// Runs `grain ARGS` through the shell (arguments are passed as written; quote paths with quoted()).
 CommandOutput run_grain(const std::string& args);
 
 /// Runs `grain ARGS` and keeps only stdout (stderr goes to the test log), e.g. for --json output.

@@ -12,8 +12,6 @@
 namespace grain::test {
 namespace {
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
-
 std::filesystem::path gen_box(const ScratchDir& dir, const std::string& name, double edge) {
   const auto path = dir / name;
   const auto out = run_grain("gen part --shape box --edge " + std::to_string(edge) + " -o " + quoted(path));

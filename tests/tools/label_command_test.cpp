@@ -13,12 +13,6 @@
 namespace grain::test {
 namespace {
 
-std::string quoted(const std::filesystem::path& p) {
-  std::string out(1, '\'');
-  out.append(p.string()).push_back('\'');  // (not "'" + s: GCC 12 -O3 gives a false -Wrestrict on it)
-  return out;
-}
-
 // An octant part ingested into `work`, with smoothed normals when `normals`.
 void prepare(const ScratchDir& dir, const std::filesystem::path& work, bool normals) {
   const auto part = dir / "octant.stl";

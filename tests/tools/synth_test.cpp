@@ -17,14 +17,6 @@
 namespace grain::test {
 namespace {
 
-// Appended piecewise: GCC 12's -Wrestrict misfires on "'" + string + "'".
-std::string quoted(const std::filesystem::path& p) {
-  std::string q(1, '\'');
-  q.append(p.string());
-  q.push_back('\'');
-  return q;
-}
-
 std::filesystem::path gen_texture(const ScratchDir& dir, const std::string& kind, int size, const std::string& ext) {
   const auto path = dir / (kind + std::to_string(size) + ext);
   const auto out = run_grain("gen texture --kind " + kind + " --size " + std::to_string(size) + " --seed 4 -o " +
