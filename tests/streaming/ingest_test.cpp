@@ -6,8 +6,10 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <set>
+#include <utility>
 
 #include "grain/core/mesh_analysis.hpp"
 #include "grain/core/mesh_welder.hpp"
@@ -94,17 +96,24 @@ std::vector<std::string> tile_bytes(const std::filesystem::path& work) {
   return bytes;
 }
 
+/// Ingests into DIR/one on one thread and DIR/two on two, with the options `options_for` gives for each folder.
+std::pair<Result<IngestReport>, Result<IngestReport>> ingest_on_one_and_two_threads(
+    const ScratchDir& dir, const std::function<IngestOptions(const std::filesystem::path&, bool two)>& options_for) {
+  tbb::task_arena one(1), two(2);
+  Result<IngestReport> a = Error{}, b = Error{};
+  one.execute([&] { a = ingest(options_for(dir / "one", false)); });
+  two.execute([&] { b = ingest(options_for(dir / "two", true)); });
+  return {std::move(a), std::move(b)};
+}
+
 TEST(Ingest, TileBytesAreTheSameForOneAndTwoThreadsAndAnyBudget) {
   ScratchDir dir;
   const auto input = dir / "panel.stl";
   write_demo_part(input, DemoShape::Panel, 1.0);
-  tbb::task_arena one(1), two(2);
-  Result<IngestReport> a = Error{}, b = Error{};
-  one.execute([&] { a = ingest(small_options(input, dir / "one")); });
-  two.execute([&] {
-    IngestOptions o = small_options(input, dir / "two");
-    o.memory_budget_bytes = std::uint64_t{1} << 30;
-    b = ingest(o);
+  auto [a, b] = ingest_on_one_and_two_threads(dir, [&](const std::filesystem::path& work, bool two) {
+    IngestOptions o = small_options(input, work);
+    if (two) o.memory_budget_bytes = std::uint64_t{1} << 30;
+    return o;
   });
   ASSERT_TRUE(a.ok() && b.ok());
   const auto bytes_one = tile_bytes(dir / "one");
@@ -118,15 +127,11 @@ TEST(Ingest, RefinedTileBytesAreTheSameForOneAndTwoThreads) {
   ScratchDir dir;
   const auto input = dir / "box.stl";
   write_demo_part(input, DemoShape::Box, 5.0);
-  tbb::task_arena one(1), two(2);
-  Result<IngestReport> a = Error{}, b = Error{};
-  auto refined = [&](const char* name) {
-    IngestOptions o = small_options(input, dir / name);
+  auto [a, b] = ingest_on_one_and_two_threads(dir, [&](const std::filesystem::path& work, bool) {
+    IngestOptions o = small_options(input, work);
     o.edge_length_mm = 0.7;
-    return ingest(o);
-  };
-  one.execute([&] { a = refined("one"); });
-  two.execute([&] { b = refined("two"); });
+    return o;
+  });
   ASSERT_TRUE(a.ok() && b.ok());
   const auto bytes_one = tile_bytes(dir / "one");
   EXPECT_GT(bytes_one.size(), 4u);
