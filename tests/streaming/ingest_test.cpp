@@ -87,6 +87,20 @@ TEST(Ingest, VertexCountIsTheExactWeldOfTheInput) {
   EXPECT_EQ(report.value().manifest.counts.merged_corners, welder.value().merged_corner_count());
 }
 
+/// An exported mesh welded (bitwise-equal corners) and analysed.
+struct Welded {
+  std::size_t vertices = 0;
+  Result<MeshStatistics> stats = Error{};
+};
+
+Welded weld_and_analyze(const std::vector<Triangle>& triangles) {
+  auto welder = MeshWelder::create();
+  if (!welder.ok()) return {0, welder.error()};
+  if (Status added = welder.value().add(triangles); !added.ok()) return {0, added.error()};
+  const WeldedMesh mesh = welder.value().release();
+  return {mesh.positions.size(), analyze_mesh(mesh.positions, mesh.triangles)};
+}
+
 std::vector<std::string> tile_bytes(const std::filesystem::path& work) {
   auto manifest = read_manifest(work);
   EXPECT_TRUE(manifest.ok());
@@ -335,16 +349,13 @@ TEST(Ingest, RefinedTilesAreCrackFreeWithEdgesAtMostTheTarget) {
   EXPECT_GT(report.value().manifest.tiles.size(), 4u);
   const auto triangles = exported_triangles(dir / "w", dir / "out.stl");
   ASSERT_EQ(triangles.size(), report.value().manifest.counts.triangles);
-  auto welder = MeshWelder::create();
-  ASSERT_TRUE(welder.ok());
-  ASSERT_TRUE(welder.value().add(triangles).ok());
-  const WeldedMesh mesh = welder.value().release();
-  auto stats = analyze_mesh(mesh.positions, mesh.triangles);
-  ASSERT_TRUE(stats.ok());
+  const Welded welded = weld_and_analyze(triangles);
+  ASSERT_TRUE(welded.stats.ok()) << welded.stats.error().message;
+  const auto& stats = welded.stats;
   EXPECT_TRUE(stats.value().is_closed_manifold()) << "boundary edges " << stats.value().boundary_edge_count;
   EXPECT_EQ(stats.value().euler_characteristic(), 2);
   EXPECT_LE(stats.value().edge_length_max_mm, 1.0);
-  EXPECT_EQ(mesh.positions.size(), report.value().manifest.counts.vertices);
+  EXPECT_EQ(welded.vertices, report.value().manifest.counts.vertices);
 }
 
 TEST(Ingest, BigInputTrianglesAreRefinedInPiecesWithoutCracks) {
@@ -363,12 +374,9 @@ TEST(Ingest, BigInputTrianglesAreRefinedInPiecesWithoutCracks) {
   auto report = ingest(o);
   ASSERT_TRUE(report.ok()) << report.error().message;
   const auto triangles = exported_triangles(dir / "w", dir / "out.stl");
-  auto welder = MeshWelder::create();
-  ASSERT_TRUE(welder.ok());
-  ASSERT_TRUE(welder.value().add(triangles).ok());
-  const WeldedMesh mesh = welder.value().release();
-  auto stats = analyze_mesh(mesh.positions, mesh.triangles);
-  ASSERT_TRUE(stats.ok());
+  const Welded welded = weld_and_analyze(triangles);
+  ASSERT_TRUE(welded.stats.ok()) << welded.stats.error().message;
+  const auto& stats = welded.stats;
   EXPECT_EQ(stats.value().boundary_loop_count, 1u);
   EXPECT_EQ(stats.value().non_manifold_edge_count, 0u);
   EXPECT_EQ(stats.value().euler_characteristic(), 1);

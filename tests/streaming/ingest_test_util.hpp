@@ -31,6 +31,38 @@ inline void write_demo_part(const std::filesystem::path& path, DemoShape shape, 
   ASSERT_TRUE(writer.value().finish().ok());
 }
 
+/// SplitMix64's finaliser: a well-mixed hash of x.
+inline std::uint64_t mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+/// A demo part whose corners move by up to a fifth of `edge_mm` per axis, by a hash of their position bits: shared
+/// corners move alike (the part still welds), and the coordinates lose the lattice structure that makes many float
+/// sums exact, so a sum taken in another order would show in the bits.
+inline void write_jittered_demo_part(const std::filesystem::path& path, DemoShape shape, double edge_mm) {
+  write_demo_part(path, shape, edge_mm);
+  auto soup = test::read_all_triangles(path);
+  ASSERT_TRUE(soup.ok());
+  for (Triangle& t : soup.value()) {
+    for (Vec3f& p : t.v) {
+      std::uint64_t h = mix((std::uint64_t{std::bit_cast<std::uint32_t>(p.x)} << 32 | std::bit_cast<std::uint32_t>(p.y)) ^
+                            mix(std::bit_cast<std::uint32_t>(p.z)));
+      for (int a = 0; a < 3; ++a) {
+        h = mix(h);
+        const double unit = static_cast<double>(h >> 11) / 9007199254740992.0 - 0.5;  // [-0.5, 0.5)
+        p[a] = static_cast<float>(p[a] + 0.4 * edge_mm * unit);
+      }
+    }
+  }
+  auto writer = io::StlWriter::create(path);
+  ASSERT_TRUE(writer.ok());
+  ASSERT_TRUE(writer.value().write(soup.value()).ok());
+  ASSERT_TRUE(writer.value().finish().ok());
+}
+
 inline IngestOptions small_options(const std::filesystem::path& input, const std::filesystem::path& work,
                                    std::uint32_t tile_triangles = kMinTileTriangles) {
   IngestOptions o;

@@ -194,37 +194,6 @@ std::vector<Triangle> read_soup(const std::filesystem::path& path) {
   return triangles.ok() ? triangles.value() : std::vector<Triangle>{};
 }
 
-// Moves every corner by up to a fifth of `edge_mm` per axis, by a hash of its position bits: shared corners move
-// alike (the part still welds), and the coordinates lose the lattice structure that makes many float sums exact,
-// so a sum taken in another order would show in the bits.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
-void write_jittered_demo_part(const std::filesystem::path& path, DemoShape shape, double edge_mm) {
-  write_demo_part(path, shape, edge_mm);
-  auto soup = test::read_all_triangles(path);
-  ASSERT_TRUE(soup.ok());
-  for (Triangle& t : soup.value()) {
-    for (Vec3f& p : t.v) {
-      const Key k = key_of(p);
-      std::uint64_t h = mix((std::uint64_t{k[0]} << 32 | k[1]) ^ mix(k[2]));
-      for (int a = 0; a < 3; ++a) {
-        h = mix(h);
-        const double unit = static_cast<double>(h >> 11) / 9007199254740992.0 - 0.5;  // [-0.5, 0.5)
-        p[a] = static_cast<float>(p[a] + 0.4 * edge_mm * unit);
-      }
-    }
-  }
-  auto writer = io::StlWriter::create(path);
-  ASSERT_TRUE(writer.ok());
-  ASSERT_TRUE(writer.value().write(soup.value()).ok());
-  ASSERT_TRUE(writer.value().finish().ok());
-}
-
 std::string file_text(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;

@@ -52,32 +52,6 @@ void write_stl(const std::filesystem::path& path, const std::vector<Triangle>& t
   ASSERT_TRUE(writer.value().finish().ok());
 }
 
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
-// A demo part whose corners move by a hash of their position (shared corners alike), so no float sum is exact by
-// accident and the labels would show any dependence on the order of summation.
-void write_jittered_demo_part(const std::filesystem::path& path, DemoShape shape, double edge_mm) {
-  write_demo_part(path, shape, edge_mm);
-  auto soup = test::read_all_triangles(path);
-  ASSERT_TRUE(soup.ok());
-  for (Triangle& t : soup.value()) {
-    for (Vec3f& p : t.v) {
-      std::uint64_t h = mix((std::uint64_t{std::bit_cast<std::uint32_t>(p.x)} << 32 | std::bit_cast<std::uint32_t>(p.y)) ^
-                            mix(std::bit_cast<std::uint32_t>(p.z)));
-      for (int a = 0; a < 3; ++a) {
-        h = mix(h);
-        p[a] = static_cast<float>(p[a] + 0.4 * edge_mm * (static_cast<double>(h >> 11) / 9007199254740992.0 - 0.5));
-      }
-    }
-  }
-  write_stl(path, soup.value());
-}
-
 // ---- Running the stages ----
 
 void ingest_and_normals(const std::filesystem::path& input, const std::filesystem::path& work,
