@@ -200,6 +200,10 @@ bool is_unsplit(const Triangle& t, double max_edge) {
   return true;
 }
 
+bool is_unsplit(const RefinePiece& piece) {
+  return piece.side[0].segments() == 1 && piece.side[1].segments() == 1 && piece.side[2].segments() == 1;
+}
+
 }  // namespace
 
 Result<TriangleRefiner> TriangleRefiner::create(const RefineOptions& options) {
@@ -234,7 +238,7 @@ Result<std::size_t> TriangleRefiner::refine(const Triangle& t, std::vector<Trian
 Result<std::size_t> TriangleRefiner::refine(const RefinePiece& piece, std::vector<Triangle>& out) {
   const Triangle t{piece.corner};
   if (!is_finite(t)) return error_in(ErrorCode::InvalidArgument, "refine", "triangle corner not finite");
-  if (piece.side[0].segments() == 1 && piece.side[1].segments() == 1 && piece.side[2].segments() == 1) {
+  if (is_unsplit(piece)) {
     out.push_back(t);
     ++statistics_.input_count;
     ++statistics_.unchanged_count;
@@ -283,7 +287,7 @@ std::uint64_t TriangleRefiner::max_output_count(const Triangle& t) const {
 }
 
 std::uint64_t TriangleRefiner::max_output_count(const RefinePiece& piece) const {
-  if (piece.side[0].segments() == 1 && piece.side[1].segments() == 1 && piece.side[2].segments() == 1) return 1;
+  if (is_unsplit(piece)) return 1;
   Result<detail::RefinePlan> plan = detail::plan_refinement(piece, options_.max_edge_length_mm);
   return plan.ok() ? plan.value().output_bound : std::uint64_t{1} << 63;
 }
