@@ -16,6 +16,9 @@ add_library(grain_streaming
   src/ingest_distribute.cpp
   src/ingest_tiles.cpp
   src/export.cpp
+  src/apply.cpp
+  src/apply_record.cpp
+  src/merge.cpp
   src/normals.cpp
   src/normals_files.cpp
   src/normals_gather.cpp

@@ -10,6 +10,9 @@ add_executable(grain
   label_command.cpp
   label_options.cpp
   plan_command.cpp
+  stage_options.cpp
+  apply_command.cpp
+  merge_command.cpp
   synth_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   register_normals(app, action);
   register_label(app, action);
   register_plan(app, action);
+  register_apply(app, action);
+  register_merge(app, action);
   register_synth(app, action);
   try {
     app.parse(argc, argv);

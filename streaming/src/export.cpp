@@ -1,4 +1,5 @@
-// export_mesh: tiles streamed in order into StlWriter or PlyWriter; global PLY indices from prefix sums of owned counts.
+// write_mesh: tiles streamed in order into StlWriter or PlyWriter; global PLY indices from prefix sums of owned
+// counts. export_mesh feeds it the store's tiles.
 #include "grain/streaming/export.hpp"
 
 #include <algorithm>
@@ -6,26 +7,35 @@
 #include <string>
 #include <vector>
 
+#include "export_internal.hpp"
 #include "grain/io/ply_writer.hpp"
 #include "grain/io/stl_writer.hpp"
 
 namespace grain::streaming {
 
+namespace detail {
+
 namespace {
 
 constexpr std::size_t kStlChunk = std::size_t{1} << 14;
 
-Result<ExportReport> export_stl(TileStore& store, const ExportOptions& options) {
-  if (store.manifest().counts.triangles > io::StlWriter::kMaxTriangles) {
+Status check_cancelled(const MeshWriteOptions& options) {
+  if (options.is_cancelled && options.is_cancelled()) return Error{ErrorCode::Cancelled, "writing the mesh cancelled"};
+  return {};
+}
+
+Result<ExportReport> write_stl(const TileSource& source, const MeshWriteOptions& options) {
+  if (source.triangles > io::StlWriter::kMaxTriangles) {
     return error_in(ErrorCode::TooLarge, options.output.string(),
-                    std::to_string(store.manifest().counts.triangles) + " triangles do not fit a binary STL");
+                    std::to_string(source.triangles) + " triangles do not fit a binary STL");
   }
   auto writer = io::StlWriter::create(options.output);
   GRAIN_TRY(writer);
   std::vector<Triangle> chunk;
   chunk.reserve(kStlChunk);
-  for (TileId id = 0; id < store.tile_count(); ++id) {
-    auto tile = store.tile(id);
+  for (TileId id = 0; id < source.tile_count; ++id) {
+    GRAIN_TRY(check_cancelled(options));
+    auto tile = source.load(id);
     GRAIN_TRY(tile);
     const Tile& t = *tile.value();
     for (const auto& refs : t.triangles) {
@@ -35,11 +45,112 @@ Result<ExportReport> export_stl(TileStore& store, const ExportOptions& options) 
         chunk.clear();
       }
     }
+    if (options.on_tile) options.on_tile(t);
   }
   GRAIN_TRY(writer.value().write(chunk));
   GRAIN_TRY(writer.value().finish());
   return ExportReport{.triangles = writer.value().triangles_written(), .vertices = 0, .normal_stream = nullptr};
 }
+
+Error missing_stream(const TileSource& source, TileId id, const char* name, const char* domain) {
+  std::string message("has no '");
+  message.append(name).append("' ").append(domain).append(" stream");
+  return error_in(ErrorCode::InvalidArgument, source.describe(id), message);
+}
+
+Status write_ply_vertices(const TileSource& source, const MeshWriteOptions& options, io::PlyWriter& writer) {
+  std::vector<io::PlyValue> values;
+  for (TileId id = 0; id < source.tile_count; ++id) {
+    GRAIN_TRY(check_cancelled(options));
+    auto tile = source.load(id);
+    GRAIN_TRY(tile);
+    const Tile& t = *tile.value();
+    std::optional<std::span<const Vec3f>> normals;
+    std::optional<std::span<const float>> heights;
+    if (options.normal_stream != nullptr) {
+      normals = t.vertex_attribute<Vec3f>(options.normal_stream);
+      if (!normals) return missing_stream(source, id, options.normal_stream, "vertex");
+    }
+    if (options.height_stream != nullptr) {
+      heights = t.vertex_attribute<float>(options.height_stream);
+      if (!heights) return missing_stream(source, id, options.height_stream, "vertex");
+    }
+    for (std::uint32_t v = 0; v < t.owned_count(); ++v) {
+      values.clear();
+      if (normals) values.insert(values.end(), {(*normals)[v].x, (*normals)[v].y, (*normals)[v].z});
+      if (heights) values.emplace_back((*heights)[v]);
+      GRAIN_TRY(writer.write_vertex(t.owned_positions[v], values));
+    }
+  }
+  return {};
+}
+
+Status write_ply_faces(const TileSource& source, const MeshWriteOptions& options, io::PlyWriter& writer,
+                       const std::vector<std::uint64_t>& first_index) {
+  for (TileId id = 0; id < source.tile_count; ++id) {
+    GRAIN_TRY(check_cancelled(options));
+    auto tile = source.load(id);
+    GRAIN_TRY(tile);
+    const Tile& t = *tile.value();
+    std::optional<std::span<const std::int32_t>> regions;
+    if (options.region_stream != nullptr) {
+      regions = t.triangle_attribute<std::int32_t>(options.region_stream);
+      if (!regions) return missing_stream(source, id, options.region_stream, "triangle");
+    }
+    const auto global = [&](std::uint32_t ref) {
+      const GlobalVertexId g = t.global_id(ref);
+      return static_cast<std::uint32_t>(first_index[g.tile()] + g.local());
+    };
+    for (std::size_t i = 0; i < t.triangles.size(); ++i) {
+      const auto& refs = t.triangles[i];
+      const io::PlyValue region[1] = {regions ? (*regions)[i] : 0};
+      GRAIN_TRY(writer.write_face({global(refs[0]), global(refs[1]), global(refs[2])},
+                                  regions ? std::span<const io::PlyValue>(region) : std::span<const io::PlyValue>()));
+    }
+    if (options.on_tile) options.on_tile(t);
+  }
+  return {};
+}
+
+io::PlyWriteOptions ply_layout(const TileSource& source, const MeshWriteOptions& options, std::uint64_t vertices) {
+  io::PlyWriteOptions ply{.vertex_count = vertices, .face_count = source.triangles, .vertex_properties = {},
+                          .face_properties = {}, .comments = {}};
+  if (options.normal_stream != nullptr) {
+    ply.vertex_properties = {{"nx", io::PlyValueType::Float32}, {"ny", io::PlyValueType::Float32},
+                             {"nz", io::PlyValueType::Float32}};
+  }
+  if (options.height_stream != nullptr) ply.vertex_properties.push_back({"height", io::PlyValueType::Float32});
+  if (options.region_stream != nullptr) ply.face_properties.push_back({"region", io::PlyValueType::Int32});
+  if (!source.comment.empty()) ply.comments.push_back(source.comment);
+  return ply;
+}
+
+Result<ExportReport> write_ply(const TileSource& source, const MeshWriteOptions& options) {
+  std::vector<std::uint64_t> first_index(source.tile_count + std::size_t{1}, 0);
+  for (std::size_t i = 0; i < source.tile_count; ++i) first_index[i + 1] = first_index[i] + source.owned_vertices[i];
+  if (first_index.back() > std::uint64_t{0xffffffffu}) {
+    return error_in(ErrorCode::TooLarge, options.output.string(),
+                    std::to_string(first_index.back()) + " vertices do not fit 32-bit PLY indices");
+  }
+  auto writer = io::PlyWriter::create(options.output, ply_layout(source, options, first_index.back()));
+  GRAIN_TRY(writer);
+  GRAIN_TRY(write_ply_vertices(source, options, writer.value()));
+  GRAIN_TRY(write_ply_faces(source, options, writer.value(), first_index));
+  GRAIN_TRY(writer.value().finish());
+  return ExportReport{.triangles = writer.value().faces_written(), .vertices = writer.value().vertices_written(),
+                      .normal_stream = options.normal_stream};
+}
+
+}  // namespace
+
+Result<ExportReport> write_mesh(const TileSource& source, const MeshWriteOptions& options) {
+  if (options.format == ExportFormat::Stl) return write_stl(source, options);
+  return write_ply(source, options);
+}
+
+}  // namespace detail
+
+namespace {
 
 // The normal stream every tile must carry: smoothed_normal when the first tile has it, else normal.
 Result<const char*> choose_normal_stream(TileStore& store) {
@@ -52,70 +163,16 @@ Result<const char*> choose_normal_stream(TileStore& store) {
                   "--normals: the tiles carry no 'smoothed_normal' or 'normal' vertex stream (run grain normals first)");
 }
 
-Status write_ply_vertices(TileStore& store, io::PlyWriter& writer, const char* normal_stream) {
-  for (TileId id = 0; id < store.tile_count(); ++id) {
-    auto tile = store.tile(id);
-    GRAIN_TRY(tile);
-    const Tile& t = *tile.value();
-    std::optional<std::span<const Vec3f>> normals;
-    if (normal_stream != nullptr) {
-      normals = t.vertex_attribute<Vec3f>(normal_stream);
-      if (!normals) {
-        return error_in(ErrorCode::InvalidArgument, store.tile_path(id).string(),
-                        std::string("has no '") + normal_stream + "' vertex stream, which tile 0 has");
-      }
-    }
-    for (std::uint32_t v = 0; v < t.owned_count(); ++v) {
-      if (normals) {
-        const Vec3f n = (*normals)[v];
-        const io::PlyValue values[3] = {n.x, n.y, n.z};
-        GRAIN_TRY(writer.write_vertex(t.owned_positions[v], values));
-      } else {
-        GRAIN_TRY(writer.write_vertex(t.owned_positions[v]));
-      }
-    }
-  }
-  return {};
-}
-
-Status write_ply_faces(TileStore& store, io::PlyWriter& writer, const std::vector<std::uint64_t>& first_index) {
-  for (TileId id = 0; id < store.tile_count(); ++id) {
-    auto tile = store.tile(id);
-    GRAIN_TRY(tile);
-    const Tile& t = *tile.value();
-    const auto global = [&](std::uint32_t ref) {
-      const GlobalVertexId g = t.global_id(ref);
-      return static_cast<std::uint32_t>(first_index[g.tile()] + g.local());
-    };
-    for (const auto& refs : t.triangles) GRAIN_TRY(writer.write_face({global(refs[0]), global(refs[1]), global(refs[2])}));
-  }
-  return {};
-}
-
-Result<ExportReport> export_ply(TileStore& store, const ExportOptions& options) {
+detail::TileSource store_source(TileStore& store) {
   const WorkManifest& m = store.manifest();
-  std::vector<std::uint64_t> first_index(m.tiles.size() + 1, 0);
-  for (std::size_t i = 0; i < m.tiles.size(); ++i) first_index[i + 1] = first_index[i] + m.tiles[i].owned_vertices;
-  const char* normal_stream = nullptr;
-  if (options.normals) {
-    auto chosen = choose_normal_stream(store);
-    GRAIN_TRY(chosen);
-    normal_stream = chosen.value();
-  }
-  io::PlyWriteOptions ply{.vertex_count = first_index.back(), .face_count = m.counts.triangles,
-                          .vertex_properties = {}, .face_properties = {}, .comments = {}};
-  if (normal_stream != nullptr) {
-    ply.vertex_properties = {{"nx", io::PlyValueType::Float32}, {"ny", io::PlyValueType::Float32},
-                             {"nz", io::PlyValueType::Float32}};
-  }
-  ply.comments.push_back("exported from work folder " + store.work_dir().filename().string());
-  auto writer = io::PlyWriter::create(options.output, std::move(ply));
-  GRAIN_TRY(writer);
-  GRAIN_TRY(write_ply_vertices(store, writer.value(), normal_stream));
-  GRAIN_TRY(write_ply_faces(store, writer.value(), first_index));
-  GRAIN_TRY(writer.value().finish());
-  return ExportReport{.triangles = writer.value().faces_written(), .vertices = writer.value().vertices_written(),
-                      .normal_stream = normal_stream};
+  detail::TileSource source;
+  source.tile_count = store.tile_count();
+  for (const TileRecord& t : m.tiles) source.owned_vertices.push_back(t.owned_vertices);
+  source.triangles = m.counts.triangles;
+  source.load = [&store](TileId id) { return store.tile(id); };
+  source.describe = [&store](TileId id) { return store.tile_path(id).string(); };
+  source.comment = "exported from work folder " + store.work_dir().filename().string();
+  return source;
 }
 
 }  // namespace
@@ -129,14 +186,19 @@ Result<ExportFormat> export_format_for(const std::filesystem::path& output) {
 }
 
 Result<ExportReport> export_mesh(TileStore& store, const ExportOptions& options) {
-  if (options.format == ExportFormat::Stl) {
-    if (options.normals) {
+  detail::MeshWriteOptions write;
+  write.output = options.output;
+  write.format = options.format;
+  if (options.normals) {
+    if (options.format == ExportFormat::Stl) {
       return error_in(ErrorCode::InvalidArgument, options.output.string(),
                       "--normals needs a .ply output (binary STL has no vertex normals)");
     }
-    return export_stl(store, options);
+    auto chosen = choose_normal_stream(store);
+    GRAIN_TRY(chosen);
+    write.normal_stream = chosen.value();
   }
-  return export_ply(store, options);
+  return detail::write_mesh(store_source(store), write);
 }
 
 }  // namespace grain::streaming

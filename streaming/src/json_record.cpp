@@ -2,12 +2,19 @@
 #include "json_record.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "grain/io/atomic_file.hpp"
 
 namespace grain::streaming::detail {
+
+std::string hex64(std::uint64_t value) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
+  return text;
+}
 
 Result<ordered_json> read_json_object(const std::filesystem::path& path, const char* what) {
   std::ifstream file(path, std::ios::binary);

@@ -22,6 +22,8 @@ inline ordered_json vec_json(const Vec3d& v) { return ordered_json::array({v.x, 
 inline ordered_json optional_json(const std::optional<double>& x) {
   return x ? ordered_json(*x) : ordered_json(nullptr);
 }
+/// A hash as the records write it: 16 lowercase hex digits.
+std::string hex64(std::uint64_t value);
 
 /// The parsed object in `path`. Errors: Io (cannot open or read, naming `what`), Malformed (not a JSON object).
 Result<ordered_json> read_json_object(const std::filesystem::path& path, const char* what);
@@ -86,6 +88,15 @@ class JsonReader {
     auto a = numbers<3>(j, parent, key);
     GRAIN_TRY(a);
     return Vec3d{a.value()[0], a.value()[1], a.value()[2]};
+  }
+  /// A hash written by hex64().
+  Result<std::uint64_t> hash(const ordered_json& j, const std::string& parent, const char* key) const {
+    auto t = text(j, parent, key);
+    GRAIN_TRY(t);
+    if (t.value().size() != 16 || t.value().find_first_not_of("0123456789abcdef") != std::string::npos) {
+      return bad(name(parent, key), "must be 16 lowercase hex digits");
+    }
+    return static_cast<std::uint64_t>(std::stoull(t.value(), nullptr, 16));
   }
   template <std::size_t N>
   Result<std::array<double, N>> numbers(const ordered_json& j, const std::string& parent, const char* key) const {

@@ -1,7 +1,5 @@
 // DIR/tiles/plan.json: the plan's parameters, the label parameters it was made on, per region its frame, texture
 // offset, order and figures, and the totals; written atomically, read strictly (apply's input).
-#include <cinttypes>
-#include <cstdio>
 #include <string>
 
 #include "json_record.hpp"
@@ -12,16 +10,11 @@ namespace grain::streaming {
 namespace {
 
 constexpr std::uint32_t kPlanVersion = 1;
+using detail::hex64;
 using detail::optional_json;
 using detail::ordered_json;
 using detail::vec_json;
 using Reader = detail::JsonReader;
-
-std::string hex64(std::uint64_t x) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, x);
-  return text;
-}
 
 ordered_json pair_json(const std::array<double, 2>& a) { return ordered_json::array({a[0], a[1]}); }
 
@@ -87,12 +80,9 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
   auto texture = in.text(j, at, "texture");
   GRAIN_TRY(texture);
   p.texture_path = texture.value();
-  auto hash = in.text(j, at, "texture_hash");
+  auto hash = in.hash(j, at, "texture_hash");
   GRAIN_TRY(hash);
-  if (hash.value().size() != 16 || hash.value().find_first_not_of("0123456789abcdef") != std::string::npos) {
-    return in.bad(at + ".texture_hash", "must be 16 lowercase hex digits");
-  }
-  p.texture_hash = std::stoull(hash.value(), nullptr, 16);
+  p.texture_hash = hash.value();
   auto size = in.numbers<2>(j, at, "texture_size");
   GRAIN_TRY(size);
   p.texture_width = static_cast<std::int32_t>(size.value()[0]);

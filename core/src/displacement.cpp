@@ -1,0 +1,74 @@
+// displace_vertex and the draft limit: a few lines of vector arithmetic in double, rounded to float once.
+#include "grain/core/displacement.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace grain {
+
+std::string_view grain_base_name(GrainBase base) {
+  switch (base) {
+    case GrainBase::Raise: return "raise";
+    case GrainBase::Cut: return "cut";
+    case GrainBase::Center: return "center";
+  }
+  return "raise";
+}
+
+Result<GrainBase> parse_grain_base(std::string_view name) {
+  for (const GrainBase b : {GrainBase::Raise, GrainBase::Cut, GrainBase::Center}) {
+    if (name == grain_base_name(b)) return b;
+  }
+  std::string message(1, '\'');
+  message.append(name).append("' is not one of raise, cut, center");
+  return error_in(ErrorCode::InvalidArgument, "--base", message);
+}
+
+double grain_base_value(GrainBase base) {
+  switch (base) {
+    case GrainBase::Raise: return 0.0;
+    case GrainBase::Cut: return 1.0;
+    case GrainBase::Center: return 0.5;
+  }
+  return 0.0;
+}
+
+Status validate(const DisplacementRule& rule) {
+  if (!std::isfinite(rule.depth_mm) || rule.depth_mm <= 0) {
+    return error_in(ErrorCode::InvalidArgument, "--depth", "must be a positive number of mm");
+  }
+  if (rule.draft_deg_per_mm && (!std::isfinite(*rule.draft_deg_per_mm) || *rule.draft_deg_per_mm <= 0)) {
+    return error_in(ErrorCode::InvalidArgument, "--draft-rule", "must be a positive number of degrees per mm, or off");
+  }
+  const double length = norm(rule.eject);
+  if (!std::isfinite(length) || std::abs(length - 1.0) > 1e-6) {
+    return error_in(ErrorCode::InvalidArgument, "ejection direction", "must be a unit vector");
+  }
+  return {};
+}
+
+double draft_angle_deg(Vec3d normal, Vec3d eject) {
+  const double length = norm(normal);
+  if (!(length > 0) || !std::isfinite(length)) return 90.0;
+  const double c = std::min(1.0, std::abs(dot(normal, eject)) / length);
+  return std::asin(c) * (180.0 / std::numbers::pi);
+}
+
+double allowed_depth_mm(const DisplacementRule& rule, Vec3d normal) {
+  if (!rule.draft_deg_per_mm) return rule.depth_mm;
+  return std::min(rule.depth_mm, draft_angle_deg(normal, rule.eject) / *rule.draft_deg_per_mm);
+}
+
+DisplacedVertex displace_vertex(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height) {
+  const Vec3d n = normalized(vec_cast<double>(normal));
+  if (!(norm(n) > 0) || !std::isfinite(n.x + n.y + n.z)) return {position, 0.0f, false};
+  const double depth = allowed_depth_mm(rule, n);
+  const double h = rule.invert ? 1.0 - height : height;
+  const double offset = depth * (h - grain_base_value(rule.base));
+  const Vec3d moved = vec_cast<double>(position) + n * offset;
+  return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm};
+}
+
+}  // namespace grain

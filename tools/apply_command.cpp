@@ -1,0 +1,79 @@
+// `grain apply --work DIR [--tiles A-B] --depth D ...`: the grain's displacement of a planned work folder, tile by
+// tile, into displaced tiles that `grain merge` assembles (streaming/apply.hpp).
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "command.hpp"
+#include "grain/streaming/apply.hpp"
+#include "stage_options.hpp"
+
+namespace grain::tools {
+
+namespace {
+
+struct ApplyCommandArgs {
+  std::string work, texture, tiles;
+  ApplyArgs apply;
+  std::string memory = "1G";
+  int threads = 0;
+};
+
+void print_summary(const std::string& work, const streaming::ApplyReport& r) {
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  const streaming::ApplyFigures& f = r.figures;
+  std::printf("applied %s: %llu tiles displaced, %llu already done; %llu vertices moved %.4f to %.4f mm (mean %.4f)\n",
+              work.c_str(), u(r.tiles_applied), u(r.tiles_already_done), u(f.vertices), f.offset_min_mm,
+              f.offset_max_mm, f.offset_mean_mm());
+  if (r.parameters.draft_deg_per_mm) {
+    std::printf("  draft rule %g deg/mm: depth reduced on %.2f of %.2f mm2 (%.2f %%), %llu vertices\n",
+                *r.parameters.draft_deg_per_mm, f.reduced_area_mm2, f.area_mm2,
+                f.area_mm2 > 0 ? 100.0 * f.reduced_area_mm2 / f.area_mm2 : 0.0, u(f.reduced_vertices));
+  } else {
+    std::printf("  draft rule off: full depth everywhere\n");
+  }
+  std::printf("  %.2f s, peak RSS %.1f MB\n", r.seconds, static_cast<double>(r.peak_rss_bytes) / 1e6);
+}
+
+int run_apply(const ApplyCommandArgs& args) {
+  auto memory = parse_byte_size(args.memory);
+  if (!memory.ok()) return report_error(memory.error());
+  auto rule = displacement_rule(args.apply);
+  if (!rule.ok()) return report_error(rule.error());
+  streaming::ApplyOptions options;
+  options.work_dir = args.work;
+  options.texture = args.texture;
+  options.rule = rule.value();
+  options.memory_budget_bytes = memory.value();
+  if (!args.tiles.empty()) {
+    auto range = streaming::parse_tile_range(args.tiles);
+    if (!range.ok()) return report_error(range.error());
+    options.tiles = range.value();
+  }
+  options.on_phase_done = [](std::string_view phase, double seconds) {
+    std::fprintf(stderr, "apply: %-8s %8.2f s\n", std::string(phase).c_str(), seconds);
+  };
+  const auto threads = limit_threads(args.threads);
+  auto report = streaming::apply_displacement(options);
+  if (!report.ok()) return report_error(report.error());
+  print_summary(args.work, report.value());
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_apply(CLI::App& app, Action& action) {
+  auto args = std::make_shared<ApplyCommandArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "apply", "Displace a planned work folder's vertices by the grain, tile by tile (then: grain merge)");
+  cmd->add_option("--work", args->work, "The work folder (planned: grain plan)")->required();
+  cmd->add_option("--tiles", args->tiles, "Only these tiles, A-B (inclusive) or one id: for splitting a job");
+  cmd->add_option("--texture", args->texture,
+                  "The plan's texture, if it moved (default: the path plan.json records; it must be the same image)");
+  add_apply_options(cmd, args->apply);
+  cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  cmd->callback([args, &action] { action = [args] { return run_apply(*args); }; });
+}
+
+}  // namespace grain::tools

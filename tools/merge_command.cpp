@@ -1,0 +1,67 @@
+// `grain merge --work DIR -o OUT.stl|OUT.ply`: the displaced tiles of an applied work folder as one mesh file
+// (streaming/apply.hpp).
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "grain/streaming/apply.hpp"
+
+namespace grain::tools {
+
+namespace {
+
+struct MergeArgs {
+  std::string work, output;
+  std::vector<std::string> attributes;
+};
+
+Status parse_attributes(const std::vector<std::string>& names, streaming::MergeOptions& options) {
+  for (const std::string& name : names) {
+    if (name == "height") {
+      options.height_attribute = true;
+    } else if (name == "region") {
+      options.region_attribute = true;
+    } else {
+      std::string message(1, '\'');
+      message.append(name).append("' is not one of height, region");
+      return error_in(ErrorCode::InvalidArgument, "--attributes", message);
+    }
+  }
+  return {};
+}
+
+int run_merge(const MergeArgs& args) {
+  auto format = streaming::export_format_for(args.output);
+  if (!format.ok()) return report_error(format.error());
+  streaming::MergeOptions options;
+  options.work_dir = args.work;
+  options.output = args.output;
+  options.format = format.value();
+  if (Status s = parse_attributes(args.attributes, options); !s.ok()) return report_error(s.error());
+  auto report = streaming::merge_applied(options);
+  if (!report.ok()) return report_error(report.error());
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  const streaming::MergeReport& r = report.value();
+  std::printf("wrote %s: %llu triangles", args.output.c_str(), u(r.written.triangles));
+  if (format.value() == streaming::ExportFormat::Ply) std::printf(", %llu vertices", u(r.written.vertices));
+  std::printf(", offsets %.4f to %.4f mm (mean %.4f), %.2f s\n", r.figures.offset_min_mm, r.figures.offset_max_mm,
+              r.figures.offset_mean_mm(), r.seconds);
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_merge(CLI::App& app, Action& action) {
+  auto args = std::make_shared<MergeArgs>();
+  CLI::App* cmd = app.add_subcommand("merge", "Write an applied work folder's displaced tiles as one STL or PLY file");
+  cmd->add_option("--work", args->work, "The work folder (every tile applied: grain apply)")->required();
+  cmd->add_option("-o,--output", args->output, "Output file: .stl (binary) or .ply (binary, indexed)")->required();
+  cmd->add_option("--attributes", args->attributes,
+                  "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
+      ->delimiter(',');
+  cmd->callback([args, &action] { action = [args] { return run_merge(*args); }; });
+}
+
+}  // namespace grain::tools

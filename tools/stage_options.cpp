@@ -1,0 +1,127 @@
+// Registration and parsing of the stage options `grain run` shares with the stage commands.
+#include "stage_options.hpp"
+
+#include <charconv>
+
+namespace grain::tools {
+
+void add_ingest_options(CLI::App* cmd, IngestArgs& args) {
+  cmd->add_option("--edge", args.edge_mm, "Refine to triangle edges of at most this many mm")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--units", args.units, "Length unit of the input: mm, in or m (scaled to mm)")
+      ->check(CLI::IsMember({"mm", "in", "m"}))
+      ->capture_default_str();
+  cmd->add_option("--weld-tolerance", args.weld_tolerance_mm,
+                  "Snap corners to a lattice of this step in mm before welding (0: bitwise-equal positions only)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--tile-triangles", args.tile_triangles, "Target triangles per tile")
+      ->check(CLI::Range(streaming::kMinTileTriangles, streaming::kMaxTileTriangles))
+      ->capture_default_str();
+  cmd->add_flag("--drop-nonfinite", args.drop_nonfinite,
+                "Drop and count triangles with NaN/Inf coordinates instead of rejecting the file");
+}
+
+streaming::IngestOptions ingest_options(const IngestArgs& args) {
+  streaming::IngestOptions options;
+  options.edge_length_mm = args.edge_mm;
+  options.units = args.units;
+  options.weld_tolerance_mm = args.weld_tolerance_mm;
+  options.tile_triangles = args.tile_triangles;
+  options.drop_nonfinite = args.drop_nonfinite;
+  return options;
+}
+
+void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
+  CLI::Option* texture = cmd->add_option("--texture", args.texture, "The grain height map (PNG, EXR, TIFF, JPEG)");
+  CLI::Option* pixel = cmd->add_option("--pixel-size", args.pixel_size_mm, "Size of one texture pixel on the part (mm)")
+                           ->check(CLI::PositiveNumber);
+  if (texture_required) {
+    texture->required();
+    pixel->required();
+  } else {
+    pixel->needs(texture);
+    texture->needs(pixel);
+  }
+  add_label_options(cmd, args.label,
+                    "Split regions whose projection does not fit in a square of this side (mm; default: 2/3 of the "
+                    "texture's shorter side)");
+  cmd->add_option("--loops", args.loops, "Loops of the overlap band (paper: 21)")->capture_default_str();
+  cmd->add_option("--blend-loops", args.blend_loops, "Loops blended on each side of the seam (paper: 3)")
+      ->capture_default_str();
+  cmd->add_option("--band", args.band,
+                  "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")
+      ->capture_default_str();
+  cmd->add_option("--seam", args.seam,
+                  "Seam: graphcut (minimum cut), paper (loop tracing; needs --band paper) or none (hard cut at the "
+                  "region border)")
+      ->capture_default_str();
+  cmd->add_option("--tolerance", args.tolerance, "Placement: choose among offsets within (1 + t) x the best error")
+      ->capture_default_str();
+  cmd->add_option("--seed", args.seed, "Seed of the random choices")->capture_default_str();
+  cmd->add_option("--crease-angle", args.crease_angle_deg,
+                  "Band vertices whose normal is further than this from the region's are left out; vertices where "
+                  "faces meet at more than this are creases, where seams are cheap (degrees)")
+      ->capture_default_str();
+}
+
+Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
+  auto label = label_options(args.label);
+  GRAIN_TRY(label);
+  auto band = streaming::parse_band_mode(args.band);
+  GRAIN_TRY(band);
+  auto seam = streaming::parse_seam_mode(args.seam);
+  GRAIN_TRY(seam);
+  streaming::PlanOptions options;
+  options.texture = args.texture;
+  options.pixel_size_mm = args.pixel_size_mm;
+  options.label = std::move(label).value();
+  options.loops = args.loops;
+  options.blend_loops = args.blend_loops;
+  options.band = band.value();
+  options.seam = seam.value();
+  options.tolerance = args.tolerance;
+  options.seed = args.seed;
+  options.crease_angle_deg = args.crease_angle_deg;
+  return options;
+}
+
+void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
+  cmd->add_option("--depth", args.depth_mm, "Grain depth in mm (a height of 1 in the texture)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--base", args.base,
+                  "Where the surface sits in the grain: raise (grain stands out), cut (grain cut in) or center")
+      ->capture_default_str();
+  cmd->add_flag("--invert", args.invert, "Use 1 - h: the die is the negative of the grained part");
+  cmd->add_option("--draft-rule", args.draft_rule,
+                  "Degrees of draft each mm of depth needs (60 = 1.5 deg per 0.025 mm); walls with less draft get "
+                  "less depth, vertical walls none; off to disable")
+      ->capture_default_str();
+}
+
+Result<DisplacementRule> displacement_rule(const ApplyArgs& args) {
+  auto base = parse_grain_base(args.base);
+  GRAIN_TRY(base);
+  DisplacementRule rule;
+  rule.depth_mm = args.depth_mm;
+  rule.base = base.value();
+  rule.invert = args.invert;
+  if (args.draft_rule == "off") {
+    rule.draft_deg_per_mm.reset();
+  } else {
+    double value = 0;
+    const char* end = args.draft_rule.data() + args.draft_rule.size();
+    const auto [ptr, ec] = std::from_chars(args.draft_rule.data(), end, value);
+    if (ec != std::errc() || ptr != end) {
+      std::string message("must be degrees per mm or off, not '");
+      message.append(args.draft_rule).append("'");
+      return error_in(ErrorCode::InvalidArgument, "--draft-rule", message);
+    }
+    rule.draft_deg_per_mm = value;
+  }
+  GRAIN_TRY(validate(rule));
+  return rule;
+}
+
+}  // namespace grain::tools

@@ -1,0 +1,55 @@
+// The options of the ingest, plan and apply stages, shared by their own commands and by `grain run`, which chains
+// them: one place for each option's name, help and parsing.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "command.hpp"
+#include "grain/core/displacement.hpp"
+#include "grain/streaming/ingest.hpp"
+#include "grain/streaming/plan.hpp"
+#include "label_options.hpp"
+
+namespace grain::tools {
+
+struct IngestArgs {
+  std::optional<double> edge_mm;
+  std::string units = "mm";
+  double weld_tolerance_mm = 0.0;
+  std::uint32_t tile_triangles = streaming::kDefaultTileTriangles;
+  bool drop_nonfinite = false;
+};
+/// --edge, --units, --weld-tolerance, --tile-triangles, --drop-nonfinite.
+void add_ingest_options(CLI::App* cmd, IngestArgs& args);
+/// The stage options (input, work folder and memory left to the caller).
+streaming::IngestOptions ingest_options(const IngestArgs& args);
+
+struct PlanArgs {
+  std::string texture;
+  double pixel_size_mm = 0;
+  LabelArgs label;
+  std::int32_t loops = 21, blend_loops = 3;
+  std::string band = "rings", seam = "graphcut";
+  double tolerance = 0.1, crease_angle_deg = 30;
+  std::uint64_t seed = 1;
+};
+/// --texture and --pixel-size (required when `texture_required`), the label options, --loops, --blend-loops,
+/// --band, --seam, --tolerance, --seed, --crease-angle.
+void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required);
+/// The stage options (work folder, memory and callbacks left to the caller). Errors: InvalidArgument naming the
+/// option.
+Result<streaming::PlanOptions> plan_options(const PlanArgs& args);
+
+struct ApplyArgs {
+  double depth_mm = 0.1;
+  std::string base = "raise";
+  bool invert = false;
+  std::string draft_rule = "60";
+};
+/// --depth, --base, --invert, --draft-rule.
+void add_apply_options(CLI::App* cmd, ApplyArgs& args);
+/// The displacement rule (its ejection direction is the plan's). Errors: InvalidArgument naming the option.
+Result<DisplacementRule> displacement_rule(const ApplyArgs& args);
+
+}  // namespace grain::tools
