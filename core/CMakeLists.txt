@@ -27,6 +27,7 @@ add_library(grain_core
   src/refine_interior.cpp
   src/refine_mesh2d.cpp
   src/refine_optimise.cpp
+  src/preview.cpp
 )
 add_library(grain::core ALIAS grain_core)
 target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

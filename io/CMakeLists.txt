@@ -12,10 +12,11 @@ add_library(grain_io
   src/obj_reader.cpp
   src/stl_writer.cpp
   src/ply_writer.cpp
-  # height-map images
+  # images: height maps, the preview PNG
   src/height_map_io.cpp
   src/exr_image.cpp
   src/png_image.cpp
+  src/png_writer.cpp
   src/jpeg_image.cpp
   src/tiff_image.cpp
 )

@@ -1,8 +1,10 @@
-// Private interface between height_map_io.cpp (dispatch, limits, files) and the per-format image codecs.
+// Private interface between the image files (height_map_io.cpp: dispatch, limits, files; png_writer.cpp) and the
+// per-format image codecs.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
@@ -30,6 +32,12 @@ Result<LoadedHeightMap> decode_tiff(const DecodeInput& input);
 /// Encoders to memory (the caller writes the bytes through AtomicFile).
 Result<std::vector<std::byte>> encode_exr(const HeightMap& map, ExrCompression compression);
 Result<std::vector<std::byte>> encode_png16(const HeightMap& map, float lo, float hi);
+/// 8-bit RGB PNG of `rgb` (3 * width * height bytes, top row first); the caller checks the sizes.
+Result<std::vector<std::byte>> encode_png_rgb8(std::int32_t width, std::int32_t height,
+                                               std::span<const std::uint8_t> rgb);
+
+/// Writes encoded bytes to `path` through AtomicFile: on error nothing new stands at `path`; errors name the path.
+Status write_bytes_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
 
 /// TooLarge unless 0 < width, 0 < height and width * height <= max_pixels (64-bit arithmetic, no overflow);
 /// Malformed for a zero or negative size. Call before allocating anything proportional to the image.

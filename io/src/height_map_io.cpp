@@ -65,6 +65,13 @@ Result<HeightMap> allocate_map(const std::string& name, std::int64_t width, std:
   return map;
 }
 
+Status write_bytes_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes) {
+  Result<AtomicFile> file = AtomicFile::create(path);
+  if (!file.ok()) return file.error();
+  GRAIN_TRY(file.value().write(bytes));
+  return file.value().commit();
+}
+
 }  // namespace detail
 
 namespace {
@@ -146,13 +153,6 @@ class MappedFile {
   std::size_t size_ = 0;
 };
 
-Status write_bytes_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes) {
-  Result<AtomicFile> file = AtomicFile::create(path);
-  if (!file.ok()) return file.error();
-  GRAIN_TRY(file.value().write(bytes));
-  return file.value().commit();
-}
-
 std::string lowercase_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -209,7 +209,7 @@ Status write_height_map_exr(const std::filesystem::path& path, const HeightMap& 
   if (map.is_empty()) return error_in(ErrorCode::InvalidArgument, path.string(), "cannot write an empty height map");
   Result<std::vector<std::byte>> encoded = detail::encode_exr(map, compression);
   if (!encoded.ok()) return error_in(encoded.error().code, path.string(), encoded.error().message);
-  return write_bytes_atomically(path, encoded.value());
+  return detail::write_bytes_atomically(path, encoded.value());
 }
 
 Status write_height_map_png16(const std::filesystem::path& path, const HeightMap& map, float lo, float hi) {
@@ -219,7 +219,7 @@ Status write_height_map_png16(const std::filesystem::path& path, const HeightMap
   }
   Result<std::vector<std::byte>> encoded = detail::encode_png16(map, lo, hi);
   if (!encoded.ok()) return error_in(encoded.error().code, path.string(), encoded.error().message);
-  return write_bytes_atomically(path, encoded.value());
+  return detail::write_bytes_atomically(path, encoded.value());
 }
 
 Status write_height_map(const std::filesystem::path& path, const HeightMap& map) {

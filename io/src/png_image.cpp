@@ -1,6 +1,7 @@
-// PNG height maps through libpng: strict decoding from memory (every CRC checked, limits before allocation) and
-// 16-bit gray encoding. libpng reports errors by longjmp, so every function that calls setjmp holds only trivially
-// destructible locals; C++ objects (vectors, the map, strings) live in the callers, outside the jump's reach.
+// PNG through libpng: strict height-map decoding from memory (every CRC checked, limits before allocation), 16-bit
+// gray height-map encoding and 8-bit RGB (preview) encoding. libpng reports errors by longjmp, so every function that
+// calls setjmp holds only trivially destructible locals; C++ objects (vectors, the map, strings) live in the callers,
+// outside the jump's reach.
 #include <png.h>
 
 #include <algorithm>
@@ -290,26 +291,42 @@ struct PngTexts {
 struct PngEncodeJob {
   png_uint_32 width = 0;
   png_uint_32 height = 0;
-  const unsigned char* rows = nullptr;  // big-endian 16-bit samples, 2 * width bytes per row
-  PngTexts* texts = nullptr;
-  png_uint_32 pixels_per_metre = 0;  // 0 = no pHYs chunk
+  int bit_depth = 8;
+  int color_type = PNG_COLOR_TYPE_GRAY;
+  std::size_t row_bytes = 0;
+  const unsigned char* rows = nullptr;  // rows of row_bytes, samples as PNG stores them (16-bit big-endian)
+  PngTexts* texts = nullptr;            // may be null: no text chunks
+  png_uint_32 pixels_per_metre = 0;     // 0 = no pHYs chunk
 };
 
 bool png_encode(png_structp png, png_infop info, const PngEncodeJob* job) {
   if (setjmp(png_jmpbuf(png))) return false;
-  png_set_IHDR(png, info, job->width, job->height, 16, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+  png_set_IHDR(png, info, job->width, job->height, job->bit_depth, job->color_type, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_text(png, info, job->texts->entries, job->texts->count);
+  if (job->texts != nullptr) png_set_text(png, info, job->texts->entries, job->texts->count);
   if (job->pixels_per_metre > 0) {
     png_set_pHYs(png, info, job->pixels_per_metre, job->pixels_per_metre, PNG_RESOLUTION_METER);
   }
   png_write_info(png, info);
-  const std::size_t row_bytes = 2 * static_cast<std::size_t>(job->width);
   for (png_uint_32 y = 0; y < job->height; ++y) {
-    png_write_row(png, job->rows + static_cast<std::size_t>(y) * row_bytes);
+    png_write_row(png, job->rows + static_cast<std::size_t>(y) * job->row_bytes);
   }
   png_write_end(png, info);
   return true;
+}
+
+// Runs the encoder into memory; the jump-protected part is png_encode.
+Result<std::vector<std::byte>> encode_png_job(const PngEncodeJob& job) {
+  std::vector<std::byte> out;
+  PngContext ctx;
+  ctx.sink = &out;
+  PngWriteHandles h;
+  h.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx, on_png_error, on_png_warning);
+  if (h.png != nullptr) h.info = png_create_info_struct(h.png);
+  if (h.png == nullptr || h.info == nullptr) return Error{ErrorCode::TooLarge, "libpng: out of memory"};
+  png_set_write_fn(h.png, &ctx, on_png_write, on_png_flush);
+  if (!png_encode(h.png, h.info, &job)) return Error{ErrorCode::Internal, std::string("libpng: ") + ctx.message};
+  return out;
 }
 
 }  // namespace
@@ -332,6 +349,9 @@ Result<std::vector<std::byte>> encode_png16(const HeightMap& map, float lo, floa
   PngEncodeJob job;
   job.width = static_cast<png_uint_32>(map.width());
   job.height = static_cast<png_uint_32>(map.height());
+  job.bit_depth = 16;
+  job.color_type = PNG_COLOR_TYPE_GRAY;
+  job.row_bytes = 2 * w;
   job.rows = rows.data();
   job.texts = &texts;
   if (map.pixel_pitch_mm() > 0.0) {
@@ -339,16 +359,19 @@ Result<std::vector<std::byte>> encode_png16(const HeightMap& map, float lo, floa
     job.pixels_per_metre = ppm >= 1.0 && ppm < 2147483647.0 ? static_cast<png_uint_32>(ppm) : 0;
   }
 
-  std::vector<std::byte> out;
-  PngContext ctx;
-  ctx.sink = &out;
-  PngWriteHandles h;
-  h.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx, on_png_error, on_png_warning);
-  if (h.png != nullptr) h.info = png_create_info_struct(h.png);
-  if (h.png == nullptr || h.info == nullptr) return Error{ErrorCode::TooLarge, "libpng: out of memory"};
-  png_set_write_fn(h.png, &ctx, on_png_write, on_png_flush);
-  if (!png_encode(h.png, h.info, &job)) return Error{ErrorCode::Internal, std::string("libpng: ") + ctx.message};
-  return out;
+  return encode_png_job(job);
+}
+
+Result<std::vector<std::byte>> encode_png_rgb8(std::int32_t width, std::int32_t height,
+                                               std::span<const std::uint8_t> rgb) {
+  PngEncodeJob job;
+  job.width = static_cast<png_uint_32>(width);
+  job.height = static_cast<png_uint_32>(height);
+  job.bit_depth = 8;
+  job.color_type = PNG_COLOR_TYPE_RGB;
+  job.row_bytes = 3 * static_cast<std::size_t>(width);
+  job.rows = rgb.data();
+  return encode_png_job(job);
 }
 
 }  // namespace grain::io::detail

@@ -8,6 +8,7 @@ grain_add_test(grain_core_tests
     mesh_welder_test.cpp
     mesh_analysis_test.cpp
     refine_test.cpp
+    preview_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)
 # The quilting core and 2D image quilting (grain synth); the FFT search is tested through its private header.
