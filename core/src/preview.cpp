@@ -11,8 +11,8 @@ namespace grain {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kLightOffViewRad = 40.0 * kPi / 180.0;  // rakes enough for 0.05 mm relief to show
-constexpr double kAmbient = 0.15;
+constexpr double kLightOffViewRad = 45.0 * kPi / 180.0;  // rakes enough for 0.05 mm relief to show
+constexpr double kAmbient = 0.10;
 constexpr double kBorderDepthPixels = 4.0;  // neighbours farther apart than this in depth are a silhouette
 constexpr std::int64_t kSubpixel = 256;     // corners snap to 1/256 px: exact integer edge functions
 constexpr double kGuardPx = 1048576.0;      // 2^20: keeps the fixed-point products below 2^60

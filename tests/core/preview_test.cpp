@@ -252,23 +252,26 @@ TEST(Preview, ShadingIsTwoSided) {
 }
 
 TEST(Preview, ReliefGivesManyShadesAndAFlatPlaneOne) {
-  // 1 mm period, 0.05 mm amplitude, 0.05 mm triangles (20 000), 0.05 mm pixels.
-  const auto relief = [](double x, double y) { return 0.05 * std::sin(2 * kPi * x) * std::sin(2 * kPi * y); };
+  // Leather-like scales: 0.05 mm bumps about 0.9 mm across plus finer ridges, 0.1 mm grid (20 000 triangles), 0.05 mm
+  // pixels. The periods are not multiples of the grid, so the triangles' normals differ.
+  const auto relief = [](double x, double y) {
+    return 0.05 * std::sin(7.3 * x) * std::sin(6.1 * y) + 0.02 * std::sin(19.0 * x + 11.0 * y);
+  };
   const auto shades_of = [](const std::vector<Triangle>& mesh) {
     PreviewRenderer r = make_renderer(204, {0, 0, -0.1}, {10, 10, 0.1});
     r.draw(mesh);
     const RgbImage image = r.finish();
     std::set<std::uint8_t> shades;
-    for (int y = 2; y < image.height - 2; ++y) {
-      for (int x = 2; x < image.width - 2; ++x) shades.insert(pixel(image, x, y)[0]);
+    for (int y = 4; y < image.height - 4; ++y) {  // inside the margin of 204 / 64 = 3 px
+      for (int x = 4; x < image.width - 4; ++x) shades.insert(pixel(image, x, y)[0]);
     }
     return shades;
   };
   const std::set<std::uint8_t> relief_shades = shades_of(grid(0, 0, 10, 10, 100, relief));
   const std::set<std::uint8_t> flat_shades = shades_of(grid(0, 0, 10, 10, 100, flat(0)));
   EXPECT_EQ(flat_shades.size(), 1u);
-  EXPECT_GT(relief_shades.size(), 40u);
-  EXPECT_GT(*relief_shades.rbegin() - *relief_shades.begin(), 60);
+  EXPECT_GT(relief_shades.size(), 60u);
+  EXPECT_GT(*relief_shades.rbegin() - *relief_shades.begin(), 80);
 }
 
 // --- overlay -----------------------------------------------------------------------------------------------------
@@ -385,6 +388,7 @@ TEST(Preview, RefusesBadOptions) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   PreviewOptions o;
+  o.width_px = 64;
   EXPECT_EQ(code(o, lo, hi), std::nullopt);
   o.width_px = 15;
   EXPECT_EQ(code(o, lo, hi), ErrorCode::InvalidArgument);

@@ -43,15 +43,16 @@ struct RgbImage {
 /// Renders triangles that arrive in chunks into a shaded preview image.
 ///
 /// Projection: orthographic onto the view plane, scaled so the bounds given to create fill the image less a margin
-/// of width / 64 pixels on each side; screen right and up are fixed by the eject direction alone (for eject +z and
-/// the Eject view: +x right, +y up), so the same part always comes out the same way round.
+/// of width / 64 pixels on each side, and centred. Screen right and up are fixed by the eject direction alone, so the
+/// same part always comes out the same way round: in the Eject view up is world +y projected onto the view plane
+/// (+z when eject is within 26° of ±y), so eject +z gives +x right, +y up; in the Iso view up is eject projected.
 /// Coverage: a pixel is covered when its centre lies inside the projected triangle, with a half-open rule on the
 /// edges evaluated exactly (corners snapped to 1/256 pixel), so triangles sharing an edge neither overlap nor leave
 /// gaps. A triangle that covers no pixel centre (smaller than a pixel, or seen edge-on) still writes the pixel that
 /// holds its centroid, so small isolated pieces do not vanish. The nearest surface wins (z-buffer); on equal depth
 /// the triangle drawn first keeps the pixel, so the picture is a pure function of the draw calls and their order.
 /// Shading: Lambert of each triangle's geometric normal (double precision cross product), turned toward the camera
-/// (two-sided), lit from the upper left at 40° off the view direction, plus 15% ambient; grey on a flat light
+/// (two-sided), lit from the upper left at 45° off the view direction, plus 10% ambient; grey on a flat light
 /// blue-grey background.
 /// Memory: 6 bytes a pixel (float depth, uint16 shade), 11 with overlay (plus uint32 region id, uint8 seam flag);
 /// 24 MB (44 MB with overlay) at 2000 x 2000. finish() allocates the 3-byte-a-pixel image on top.
