@@ -211,7 +211,7 @@ void PreviewRenderer::draw_one(const Triangle& triangle, std::uint32_t region, s
                                     edge_value(p[0], p[1], start)};
       const std::array<std::int64_t, 3> step{-(p[2].y - p[1].y) * kSubpixel, -(p[0].y - p[2].y) * kSubpixel,
                                              -(p[1].y - p[0].y) * kSubpixel};
-      std::size_t index = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x0);
+      std::size_t index = pixel_index(x0, y);
       for (std::int64_t x = x0; x <= x1; ++x, ++index) {
         if (w[0] >= bias[0] && w[1] >= bias[1] && w[2] >= bias[2]) {
           covered_any = true;
@@ -228,18 +228,18 @@ void PreviewRenderer::draw_one(const Triangle& triangle, std::uint32_t region, s
   const std::int64_t cx = floor_div(p[0].x + p[1].x + p[2].x, 3 * kSubpixel);
   const std::int64_t cy = floor_div(p[0].y + p[1].y + p[2].y, 3 * kSubpixel);
   if (cx < 0 || cx >= width_ || cy < 0 || cy >= height_) return;
-  const std::size_t index = static_cast<std::size_t>(cy) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(cx);
+  const std::size_t index = pixel_index(cx, cy);
   write_pixel(index, static_cast<float>((z[0] + z[1] + z[2]) / 3.0), shade, region, seam);
 }
 
 bool PreviewRenderer::is_border(std::int32_t x, std::int32_t y) const {
-  const std::size_t index = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+  const std::size_t index = pixel_index(x, y);
   const std::uint32_t region = region_[index];
   if (region == kNoRegion) return false;
   const float depth_tolerance = static_cast<float>(kBorderDepthPixels / pixels_per_mm_);
   const auto differs = [&](std::int32_t nx, std::int32_t ny) {
     if (nx < 0 || nx >= width_ || ny < 0 || ny >= height_) return false;
-    const std::size_t n = static_cast<std::size_t>(ny) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(nx);
+    const std::size_t n = pixel_index(nx, ny);
     return depth_[n] != kUncovered && region_[n] != kNoRegion && region_[n] != region &&
            std::abs(depth_[n] - depth_[index]) <= depth_tolerance;
   };
@@ -254,7 +254,7 @@ RgbImage PreviewRenderer::finish() const {
   std::uint8_t* out = image.rgb.data();
   for (std::int32_t y = 0; y < height_; ++y) {
     for (std::int32_t x = 0; x < width_; ++x, out += 3) {
-      const std::size_t index = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+      const std::size_t index = pixel_index(x, y);
       if (depth_[index] == kUncovered) {
         std::copy(kBackground.begin(), kBackground.end(), out);
         continue;

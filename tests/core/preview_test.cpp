@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
 #include <span>
@@ -78,6 +79,22 @@ std::int64_t covered_count(const RgbImage& image) {
 
 bool is_grey(Rgb c) { return c[0] == c[1] && c[1] == c[2]; }
 
+// How many covered pixels have each red value (their grey, when there is no overlay).
+std::map<std::uint8_t, std::int64_t> shade_histogram(const RgbImage& image) {
+  const Rgb bg = background();
+  std::map<std::uint8_t, std::int64_t> counts;
+  for (std::size_t k = 0; k + 2 < image.rgb.size(); k += 3) {
+    if (Rgb{image.rgb[k], image.rgb[k + 1], image.rgb[k + 2]} != bg) ++counts[image.rgb[k]];
+  }
+  return counts;
+}
+
+std::set<std::uint8_t> covered_shades(const RgbImage& image) {
+  std::set<std::uint8_t> shades;
+  for (const auto& [shade, count] : shade_histogram(image)) shades.insert(shade);
+  return shades;
+}
+
 // A square of side 1 through the origin whose normal leans `degrees` from +z toward the direction (dx, dy).
 std::vector<Triangle> tilted_square(double degrees, double dx, double dy) {
   const double length = std::hypot(dx, dy);
@@ -138,8 +155,8 @@ TEST(Preview, IsoViewSeesTheTopAndTheSideOfABox) {
   // A 10 mm square at z = 10 (top) and the walls below its +x and +y edges, which the Eject view sees edge-on.
   std::vector<Triangle> box = grid(0, 0, 10, 10, 2, flat(10));
   const Vec3f a{0, 10, 0}, b{10, 10, 0}, c{10, 10, 10}, d{0, 10, 10};  // wall at y = 10, facing +y
-  box.push_back({{a, b, c}});
-  box.push_back({{a, c, d}});
+  box.push_back({{a, c, b}});
+  box.push_back({{a, d, c}});
   const Vec3f e{10, 0, 0}, f{10, 10, 0}, g{10, 10, 10}, h{10, 0, 10};  // wall at x = 10, facing +x
   box.push_back({{e, f, g}});
   box.push_back({{e, g, h}});
@@ -147,26 +164,22 @@ TEST(Preview, IsoViewSeesTheTopAndTheSideOfABox) {
   PreviewRenderer iso = make_renderer(100, {0, 0, 0}, {10, 10, 10}, false, PreviewView::Iso);
   eject.draw(box);
   iso.draw(box);
-  std::set<std::uint8_t> eject_shades, iso_shades;
   const RgbImage eject_image = eject.finish(), iso_image = iso.finish();
-  const Rgb bg = background();
-  for (std::size_t k = 0; k + 2 < eject_image.rgb.size(); k += 3) {
-    if (Rgb{eject_image.rgb[k], eject_image.rgb[k + 1], eject_image.rgb[k + 2]} != bg) {
-      eject_shades.insert(eject_image.rgb[k]);
-    }
-  }
-  for (std::size_t k = 0; k + 2 < iso_image.rgb.size(); k += 3) {
-    if (Rgb{iso_image.rgb[k], iso_image.rgb[k + 1], iso_image.rgb[k + 2]} != bg) iso_shades.insert(iso_image.rgb[k]);
-  }
-  // Eject: the top and a one-pixel line of each wall at most; Iso: the top and both walls in large areas.
-  EXPECT_LE(eject_shades.size(), 3u);
-  EXPECT_EQ(iso_shades.size(), 3u);
-  EXPECT_GT(covered_count(iso_image), covered_count(eject_image) / 2);
+  // Eject: the top, and the walls seen edge-on write one centroid pixel a triangle at most (4 in all); Iso: the top
+  // and both walls, each a large area.
+  const std::map<std::uint8_t, std::int64_t> eject_shades = shade_histogram(eject_image);
+  const std::map<std::uint8_t, std::int64_t> iso_shades = shade_histogram(iso_image);
+  const std::int64_t eject_covered = covered_count(eject_image), iso_covered = covered_count(iso_image);
+  ASSERT_LE(eject_shades.size(), 3u);
+  for (const auto& [shade, count] : eject_shades) EXPECT_TRUE(count <= 4 || count >= eject_covered - 4);
+  ASSERT_EQ(iso_shades.size(), 3u);
+  for (const auto& [shade, count] : iso_shades) EXPECT_GT(count, iso_covered / 10) << int{shade};
 }
 
 TEST(Preview, SubPixelTrianglesOfADenseMeshLeaveNoHoles) {
   // 0.04 mm triangles on pixels of 10 / 62 = 0.16 mm; the grid lines fall anywhere between pixel centres.
-  std::vector<Triangle> mesh = grid(0, 0, 10, 10, 250, [](double x, double y) { return 0.01 * std::sin(7 * x + 3 * y); });
+  const auto ripple = [](double x, double y) { return 0.01 * std::sin(7 * x + 3 * y); };
+  const std::vector<Triangle> mesh = grid(0, 0, 10, 10, 250, ripple);
   PreviewRenderer r = make_renderer(64, {0, 0, -1}, {10, 10, 1});
   r.draw(mesh);
   const RgbImage image = r.finish();
@@ -432,13 +445,9 @@ TEST(Preview, AnyEjectDirectionGivesAnOrthonormalView) {
     ASSERT_TRUE(r.ok());
     r.value().draw(square);
     const RgbImage image = r.value().finish();
-    std::set<std::uint8_t> shades;
-    for (std::size_t k = 0; k < image.rgb.size(); k += 3) {
-      if (Rgb{image.rgb[k], image.rgb[k + 1], image.rgb[k + 2]} != background()) shades.insert(image.rgb[k]);
-    }
     const double side_px = 8.0 / r.value().pixel_size_mm();
     EXPECT_NEAR(static_cast<double>(covered_count(image)), side_px * side_px, 2.0 * side_px) << e.x << e.y << e.z;
-    EXPECT_EQ(shades.size(), 1u);  // facing the camera: one shade
+    EXPECT_EQ(covered_shades(image).size(), 1u);  // facing the camera: one shade
   }
 }
 

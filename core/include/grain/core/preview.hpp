@@ -103,6 +103,9 @@ class PreviewRenderer {
   void draw_one(const Triangle& triangle, std::uint32_t region, std::uint8_t seam);
   void write_pixel(std::size_t index, float depth, std::uint16_t shade, std::uint32_t region, std::uint8_t seam);
   bool is_border(std::int32_t x, std::int32_t y) const;
+  std::size_t pixel_index(std::int64_t x, std::int64_t y) const {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+  }
 
   PreviewOptions options_;
   Frame frame_;
