@@ -59,6 +59,57 @@ std::int64_t edge_bias(FixedPoint a, FixedPoint b) {
   return owns_points_on_edge ? 0 : 1;  // covered iff edge_value >= bias
 }
 
+// A triangle in screen space: corners in fixed point, depths toward the camera in mm.
+struct ScreenTriangle {
+  std::array<FixedPoint, 3> p;
+  std::array<double, 3> z;
+};
+
+// Calls write(x, y, depth) for every pixel whose centre the triangle covers (the half-open rule on its edges), with
+// the depth interpolated there; returns whether there was any. Zero-area triangles cover nothing.
+template <class Write>
+bool cover_pixel_centres(ScreenTriangle t, std::int32_t width, std::int32_t height, Write&& write) {
+  std::int64_t area2 = edge_value(t.p[0], t.p[1], t.p[2]);
+  if (area2 == 0) return false;
+  if (area2 < 0) {
+    std::swap(t.p[1], t.p[2]);
+    std::swap(t.z[1], t.z[2]);
+    area2 = -area2;
+  }
+  const std::array<FixedPoint, 3>& p = t.p;
+  // The pixels whose centres, at (i + 1/2) px, lie in the bounding box.
+  const std::int64_t half = kSubpixel / 2;
+  const auto first_centre = [&](std::int64_t lo) { return std::max<std::int64_t>(0, ceil_div(lo - half, kSubpixel)); };
+  const auto last_centre = [&](std::int64_t hi, std::int32_t size) {
+    return std::min<std::int64_t>(size - 1, floor_div(hi - half, kSubpixel));
+  };
+  const std::int64_t x0 = first_centre(std::min({p[0].x, p[1].x, p[2].x}));
+  const std::int64_t x1 = last_centre(std::max({p[0].x, p[1].x, p[2].x}), width);
+  const std::int64_t y0 = first_centre(std::min({p[0].y, p[1].y, p[2].y}));
+  const std::int64_t y1 = last_centre(std::max({p[0].y, p[1].y, p[2].y}), height);
+  const std::array<std::int64_t, 3> bias{edge_bias(p[1], p[2]), edge_bias(p[2], p[0]), edge_bias(p[0], p[1])};
+  // Weights of corners 0, 1, 2 are the edge values opposite them, stepped exactly along a row.
+  const std::array<std::int64_t, 3> step{-(p[2].y - p[1].y) * kSubpixel, -(p[0].y - p[2].y) * kSubpixel,
+                                         -(p[1].y - p[0].y) * kSubpixel};
+  const double inv_area2 = 1.0 / static_cast<double>(area2);
+  bool covered_any = false;
+  for (std::int64_t y = y0; y <= y1; ++y) {
+    const FixedPoint start{x0 * kSubpixel + half, y * kSubpixel + half};
+    std::array<std::int64_t, 3> w{edge_value(p[1], p[2], start), edge_value(p[2], p[0], start),
+                                  edge_value(p[0], p[1], start)};
+    for (std::int64_t x = x0; x <= x1; ++x) {
+      if (w[0] >= bias[0] && w[1] >= bias[1] && w[2] >= bias[2]) {
+        covered_any = true;
+        const double weighted = static_cast<double>(w[0]) * t.z[0] + static_cast<double>(w[1]) * t.z[1] +
+                                static_cast<double>(w[2]) * t.z[2];
+        write(x, y, weighted * inv_area2);
+      }
+      for (int k = 0; k < 3; ++k) w[k] += step[k];
+    }
+  }
+  return covered_any;
+}
+
 std::uint8_t blend_fifths(int shade, int tint) {
   return static_cast<std::uint8_t>((shade * (5 - kSeamTintFifths) + tint * kSeamTintFifths + 2) / 5);
 }
@@ -173,63 +224,26 @@ void PreviewRenderer::draw_one(const Triangle& triangle, std::uint32_t region, s
   const double lit = kAmbient + (1.0 - kAmbient) * std::max(0.0, dot(normal, frame_.light));
   const auto shade = static_cast<std::uint16_t>(std::lround(std::min(lit, 1.0) * 65535.0));
 
-  std::array<FixedPoint, 3> p;
-  std::array<double, 3> z;
+  ScreenTriangle screen;
   for (int k = 0; k < 3; ++k) {
     const Vec3d v = vec_cast<double>(triangle.v[k]);
     const double x = dot(v, frame_.right) * pixels_per_mm_ + origin_x_px_;
     const double y = origin_y_px_ - dot(v, frame_.up) * pixels_per_mm_;
     if (!(x > -kGuardPx && x < width_ + kGuardPx && y > -kGuardPx && y < height_ + kGuardPx)) return;
-    p[k] = {std::llround(x * kSubpixel), std::llround(y * kSubpixel)};
-    z[k] = dot(v, frame_.toward_camera) - depth_origin_mm_;
+    screen.p[k] = {std::llround(x * kSubpixel), std::llround(y * kSubpixel)};
+    screen.z[k] = dot(v, frame_.toward_camera) - depth_origin_mm_;
   }
   ++triangles_drawn_;
 
-  std::int64_t area2 = edge_value(p[0], p[1], p[2]);
-  if (area2 < 0) {
-    std::swap(p[1], p[2]);
-    std::swap(z[1], z[2]);
-    area2 = -area2;
-  }
-  const std::int64_t min_x = std::min({p[0].x, p[1].x, p[2].x}), max_x = std::max({p[0].x, p[1].x, p[2].x});
-  const std::int64_t min_y = std::min({p[0].y, p[1].y, p[2].y}), max_y = std::max({p[0].y, p[1].y, p[2].y});
-  // Pixel i's centre is at (i + 1/2) px.
-  const std::int64_t half = kSubpixel / 2;
-  const std::int64_t x0 = std::max<std::int64_t>(0, ceil_div(min_x - half, kSubpixel));
-  const std::int64_t x1 = std::min<std::int64_t>(width_ - 1, floor_div(max_x - half, kSubpixel));
-  const std::int64_t y0 = std::max<std::int64_t>(0, ceil_div(min_y - half, kSubpixel));
-  const std::int64_t y1 = std::min<std::int64_t>(height_ - 1, floor_div(max_y - half, kSubpixel));
-
-  bool covered_any = false;
-  if (area2 > 0) {
-    const std::array<std::int64_t, 3> bias{edge_bias(p[1], p[2]), edge_bias(p[2], p[0]), edge_bias(p[0], p[1])};
-    const double inv_area2 = 1.0 / static_cast<double>(area2);
-    for (std::int64_t y = y0; y <= y1; ++y) {
-      const FixedPoint start{x0 * kSubpixel + half, y * kSubpixel + half};
-      // Weights of corners 0, 1, 2: the edge values opposite them, stepped exactly along the row.
-      std::array<std::int64_t, 3> w{edge_value(p[1], p[2], start), edge_value(p[2], p[0], start),
-                                    edge_value(p[0], p[1], start)};
-      const std::array<std::int64_t, 3> step{-(p[2].y - p[1].y) * kSubpixel, -(p[0].y - p[2].y) * kSubpixel,
-                                             -(p[1].y - p[0].y) * kSubpixel};
-      std::size_t index = pixel_index(x0, y);
-      for (std::int64_t x = x0; x <= x1; ++x, ++index) {
-        if (w[0] >= bias[0] && w[1] >= bias[1] && w[2] >= bias[2]) {
-          covered_any = true;
-          const double depth = (static_cast<double>(w[0]) * z[0] + static_cast<double>(w[1]) * z[1] +
-                                static_cast<double>(w[2]) * z[2]) * inv_area2;
-          write_pixel(index, static_cast<float>(depth), shade, region, seam);
-        }
-        for (int k = 0; k < 3; ++k) w[k] += step[k];
-      }
-    }
-  }
-  if (covered_any) return;
+  const auto write = [&](std::int64_t x, std::int64_t y, double depth) {
+    write_pixel(pixel_index(x, y), static_cast<float>(depth), shade, region, seam);
+  };
+  if (cover_pixel_centres(screen, width_, height_, write)) return;
   // No pixel centre inside (smaller than a pixel, or edge-on): the pixel holding the centroid, depth-tested.
+  const std::array<FixedPoint, 3>& p = screen.p;
   const std::int64_t cx = floor_div(p[0].x + p[1].x + p[2].x, 3 * kSubpixel);
   const std::int64_t cy = floor_div(p[0].y + p[1].y + p[2].y, 3 * kSubpixel);
-  if (cx < 0 || cx >= width_ || cy < 0 || cy >= height_) return;
-  const std::size_t index = pixel_index(cx, cy);
-  write_pixel(index, static_cast<float>((z[0] + z[1] + z[2]) / 3.0), shade, region, seam);
+  if (cx >= 0 && cx < width_ && cy >= 0 && cy < height_) write(cx, cy, (screen.z[0] + screen.z[1] + screen.z[2]) / 3.0);
 }
 
 bool PreviewRenderer::is_border(std::int32_t x, std::int32_t y) const {
