@@ -13,6 +13,8 @@ add_executable(grain
   stage_options.cpp
   apply_command.cpp
   merge_command.cpp
+  mesh_check.cpp
+  preview_output.cpp
   synth_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

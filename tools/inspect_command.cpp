@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "command.hpp"
+#include "mesh_check.hpp"
 #include "grain/core/mesh_analysis.hpp"
-#include "grain/core/mesh_welder.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/mesh_reader.hpp"
 #include "grain/streaming/manifest.hpp"
@@ -48,36 +48,11 @@ bool looks_like_image(const std::string& path) {
   return exr || png || jpeg || tiff;
 }
 
-struct MeshReport {
-  io::MeshFormat format{};
-  io::MeshReadStats read;
-  std::uint64_t merged_corners = 0;
-  MeshStatistics stats;
-};
+using MeshReport = MeshFileReport;
 
 Result<MeshReport> analyze_mesh_file(const InspectArgs& args) {
-  const auto unit = io::parse_length_unit(args.units);
-  if (!unit) return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m");
-  auto reader = io::open_mesh_reader(args.path, {.unit = *unit, .drop_nonfinite = args.drop_nonfinite});
-  GRAIN_TRY(reader);
-  auto welder = MeshWelder::create({.tolerance_mm = args.weld_tolerance_mm});
-  GRAIN_TRY(welder);
-  if (auto declared = reader.value()->declared_triangles()) GRAIN_TRY(welder.value().reserve(*declared));
-  std::vector<Triangle> chunk(1 << 14);
-  while (true) {
-    auto n = reader.value()->read(chunk);
-    GRAIN_TRY(n);
-    if (n.value() == 0) break;
-    GRAIN_TRY(welder.value().add(std::span(chunk).first(n.value())));
-  }
-  MeshReport report{.format = reader.value()->format(), .read = reader.value()->stats(),
-                    .merged_corners = welder.value().merged_corner_count(), .stats = {}};
-  reader.value().reset();
-  const WeldedMesh mesh = welder.value().release();
-  auto stats = analyze_mesh(mesh.positions, mesh.triangles);
-  GRAIN_TRY(stats);
-  report.stats = stats.value();
-  return report;
+  return tools::analyze_mesh_file(args.path, {.units = args.units, .drop_nonfinite = args.drop_nonfinite,
+                                              .weld_tolerance_mm = args.weld_tolerance_mm});
 }
 
 ordered_json mesh_json(const std::string& path, const MeshReport& r) {

@@ -2,11 +2,13 @@
 // (streaming/apply.hpp).
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "command.hpp"
 #include "grain/streaming/apply.hpp"
+#include "preview_output.hpp"
 
 namespace grain::tools {
 
@@ -15,6 +17,7 @@ namespace {
 struct MergeArgs {
   std::string work, output;
   std::vector<std::string> attributes;
+  PreviewArgs preview;
 };
 
 Status parse_attributes(const std::vector<std::string>& names, streaming::MergeOptions& options) {
@@ -40,8 +43,19 @@ int run_merge(const MergeArgs& args) {
   options.output = args.output;
   options.format = format.value();
   if (Status s = parse_attributes(args.attributes, options); !s.ok()) return report_error(s.error());
+  std::optional<PreviewOutput> preview;
+  if (!args.preview.path.empty()) {
+    auto made = make_preview(args.preview, args.work);
+    if (!made.ok()) return report_error(made.error());
+    preview.emplace(std::move(made).value());
+    options.on_tile = [&preview](const streaming::Tile& tile) { preview->draw_tile(tile); };
+  }
   auto report = streaming::merge_applied(options);
   if (!report.ok()) return report_error(report.error());
+  if (preview) {
+    if (Status s = preview->write(args.preview.path); !s.ok()) return report_error(s.error());
+    std::printf("wrote %s: %d x %d px preview\n", args.preview.path.c_str(), preview->width_px(), preview->height_px());
+  }
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const streaming::MergeReport& r = report.value();
   std::printf("wrote %s: %llu triangles", args.output.c_str(), u(r.written.triangles));
@@ -61,6 +75,7 @@ void register_merge(CLI::App& app, Action& action) {
   cmd->add_option("--attributes", args->attributes,
                   "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
       ->delimiter(',');
+  add_preview_options(cmd, args->preview);
   cmd->callback([args, &action] { action = [args] { return run_merge(*args); }; });
 }
 

@@ -51,7 +51,9 @@ Status check_folder_is_ours(const std::filesystem::path& dir) {
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    if (name == "manifest.json" || name == "tiles" || name == "tmp" || name.rfind(".manifest.json.tmp.", 0) == 0) {
+    // inputs/: files a job brings along (grain run's built-in texture); ingest leaves them alone.
+    if (name == "manifest.json" || name == "tiles" || name == "tmp" || name == "inputs" ||
+        name.rfind(".manifest.json.tmp.", 0) == 0) {
       continue;
     }
     return error_in(ErrorCode::InvalidArgument, dir.string(),
