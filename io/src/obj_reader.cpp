@@ -35,6 +35,7 @@ class ObjReader final : public StickyMeshReader {
         drop_nonfinite_(options.drop_nonfinite) {}
 
   std::optional<std::uint64_t> declared_triangles() const override { return std::nullopt; }
+  std::uint64_t bytes_consumed() const override { return scanner_.position(); }
 
  protected:
   Result<std::size_t> read_chunk(std::span<Triangle> out) override {

@@ -17,6 +17,7 @@ class StlAsciiReader final : public StickyMeshReader {
         not_binary_note_(std::move(not_binary_note)) {}
 
   std::optional<std::uint64_t> declared_triangles() const override { return std::nullopt; }
+  std::uint64_t bytes_consumed() const override { return scanner_.position(); }
 
  protected:
   Result<std::size_t> read_chunk(std::span<Triangle> out) override {

@@ -22,6 +22,7 @@ class StlBinaryReader final : public StickyMeshReader {
         drop_nonfinite_(options.drop_nonfinite) {}
 
   std::optional<std::uint64_t> declared_triangles() const override { return declared_; }
+  std::uint64_t bytes_consumed() const override { return source_->position(); }
 
  protected:
   Result<std::size_t> read_chunk(std::span<Triangle> out) override {

@@ -103,6 +103,7 @@ Result<BucketCounts> distribute_triangles(const IngestOptions& options, const Kd
                                           " MiB allows; raise --memory or --tile-triangles"};
   }
   BucketWriter writer(options.work_dir, tiles, triangle_buffer, corner_buffer);
+  const auto progress = input_progress(options, "distribute");
   auto counts = stream_triangles(options, /*refine=*/true, [&](std::span<const Triangle> triangles) -> Status {
     for (const Triangle& t : triangles) {
       const TileId home = partition.locate(centroid_of(t));
@@ -113,9 +114,10 @@ Result<BucketCounts> distribute_triangles(const IngestOptions& options, const Kd
       }
     }
     return {};
-  });
+  }, *progress);
   GRAIN_TRY(counts);
   GRAIN_TRY(writer.flush_all());
+  progress->finish();
   BucketCounts result = writer.take_counts();
   result.stream = counts.value();
   return result;

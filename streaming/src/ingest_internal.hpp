@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/partition.hpp"
 #include "grain/streaming/tile_store.hpp"
+#include "stage_support.hpp"
 
 namespace grain::streaming::detail {
 
@@ -67,10 +69,15 @@ struct StreamCounts {
 /// Reads the input in chunks, welds each corner, drops collapsed triangles, refines (edge_length_mm, when `refine`),
 /// and hands the resulting triangles to `sink` in batches of about kStreamBatchTriangles (more only when one
 /// triangle refines into more). Refinement runs on TBB workers in a pipeline that keeps the input order, so the
-/// same input and options give the same triangles in the same order at any thread count.
+/// same input and options give the same triangles in the same order at any thread count. After each batch the sink
+/// took, `progress` advances to the input bytes that batch was read from (the caller finishes it).
 inline constexpr std::size_t kStreamBatchTriangles = std::size_t{1} << 15;
 Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
-                                      const std::function<Status(std::span<const Triangle>)>& sink);
+                                      const std::function<Status(std::span<const Triangle>)>& sink,
+                                      PhaseProgress& progress);
+
+/// The progress of a pass over the input: `phase` in "bytes" of the input file.
+std::unique_ptr<PhaseProgress> input_progress(const IngestOptions& options, std::string_view phase);
 
 /// Pass 1: counts, bounding box of the welded positions, and a bounded deterministic sample of centroids. With
 /// --edge the input is not refined here: the box is the input's (refinement stays inside its triangles), the

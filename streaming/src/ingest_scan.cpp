@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
+#include <system_error>
 
 #include "grain/core/refine.hpp"
 #include "grain/io/mesh_reader.hpp"
@@ -67,6 +69,7 @@ struct Batch {
   std::vector<RefinePiece> pieces;   ///< with --edge: the same triangles, whole or cut into pieces
   std::vector<Triangle> out;
   std::uint64_t input_count = 0;  ///< read from the file, including the dropped ones
+  std::uint64_t bytes_read = 0;   ///< of the input when this batch had been read (for progress)
   std::uint64_t collapsed = 0;
   std::optional<Error> error;
 };
@@ -195,8 +198,15 @@ void refine_batch(const IngestOptions& options, TriangleRefiner* refiner, Batch&
 
 }  // namespace
 
+std::unique_ptr<PhaseProgress> input_progress(const IngestOptions& options, std::string_view phase) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(options.input, ec);
+  return std::make_unique<PhaseProgress>(options.on_progress, phase, ec ? 0 : size, "bytes");
+}
+
 Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
-                                      const std::function<Status(std::span<const Triangle>)>& sink) {
+                                      const std::function<Status(std::span<const Triangle>)>& sink,
+                                      PhaseProgress& progress) {
   const auto unit = io::parse_length_unit(options.units);
   if (!unit) return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m, not " + options.units);
   const bool refining = refine && options.edge_length_mm.has_value();
@@ -229,6 +239,7 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
               return nullptr;
             }
             if (batch->error) input_done = true;  // hand the error on in order, read no further
+            batch->bytes_read = reader.value()->bytes_consumed();
             return batch;
           }) &
           tbb::make_filter<std::shared_ptr<Batch>, std::shared_ptr<Batch>>(
@@ -255,12 +266,13 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
                   return;
                 }
                 counts.triangles += batch->out.size();
-                if (batch->out.empty()) return;
-                Status status = sink(batch->out);
+                Status status = batch->out.empty() ? Status{} : sink(batch->out);
                 if (!status.ok()) {
                   failure = status.error();
                   input_done = true;
+                  return;
                 }
+                progress.advance_to(batch->bytes_read);
               }));
   if (failure) return *failure;
   counts.nonfinite_dropped = reader.value()->stats().nonfinite_dropped;
@@ -324,6 +336,7 @@ Result<ScanResult> scan_input(const IngestOptions& options) {
   }
   bool any = false;
   std::uint64_t expected = 0;
+  const auto progress = input_progress(options, "scan");
   auto counts = stream_triangles(options, /*refine=*/false, [&](std::span<const Triangle> triangles) -> Status {
     for (const Triangle& t : triangles) {
       if (!any) scan.bbox = {t.v[0], t.v[0]};
@@ -345,10 +358,11 @@ Result<ScanResult> scan_input(const IngestOptions& options) {
       }
     }
     return {};
-  });
+  }, *progress);
   GRAIN_TRY(counts);
   scan.counts = counts.value();
   if (estimator) scan.counts.triangles = expected;
+  progress->finish();
   return scan;
 }
 

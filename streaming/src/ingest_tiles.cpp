@@ -257,9 +257,11 @@ Result<TileRecord> build_tile(const IngestOptions& options, const KdPartition& p
 }
 
 // Runs body(id) for every tile on `concurrency` threads; the error of the lowest failing tile id (deterministic).
-Status for_each_tile(std::uint32_t tiles, int concurrency, const std::function<Status(TileId)>& body) {
+// Progress: phase `phase` in tiles.
+Status for_each_tile(const IngestOptions& options, std::string_view phase, std::uint32_t tiles, int concurrency,
+                     const std::function<Status(TileId)>& body) {
   tbb::task_arena arena(concurrency);
-  return detail::for_each_tile(arena, tiles, body);
+  return detail::for_each_tile(arena, tiles, body, options.on_progress, phase);
 }
 
 using detail::seconds_since;
@@ -284,7 +286,7 @@ Result<std::vector<TileRecord>> weld_and_encode_tiles(const IngestOptions& optio
 
   auto start = std::chrono::steady_clock::now();
   std::vector<std::uint32_t> owned_counts(tiles, 0);
-  Status status = for_each_tile(tiles, concurrency, [&](TileId id) -> Status {
+  Status status = for_each_tile(options, "weld", tiles, concurrency, [&](TileId id) -> Status {
     auto count = build_owned_list(options, partition, buckets, id);
     GRAIN_TRY(count);
     owned_counts[id] = count.value();
@@ -296,7 +298,7 @@ Result<std::vector<TileRecord>> weld_and_encode_tiles(const IngestOptions& optio
   start = std::chrono::steady_clock::now();
   OwnedCache cache(options.work_dir, owned_counts, options.memory_budget_bytes / 8);
   std::vector<TileRecord> records(tiles);
-  status = for_each_tile(tiles, concurrency, [&](TileId id) -> Status {
+  status = for_each_tile(options, "encode", tiles, concurrency, [&](TileId id) -> Status {
     auto record = build_tile(options, partition, buckets, cache, id);
     GRAIN_TRY(record);
     records[id] = record.value();

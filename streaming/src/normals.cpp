@@ -39,17 +39,20 @@ Status check_options(const NormalsOptions& o) {
 }
 
 // Runs body(id) for every tile with at most `concurrency` at once; the error of the lowest failing tile id, so the
-// message does not depend on scheduling. Cancellation is asked once per tile.
+// message does not depend on scheduling. Cancellation is asked and progress reported once per tile.
 class TileRunner {
  public:
   TileRunner(std::uint32_t tiles, int concurrency, const NormalsOptions& options)
       : tiles_(tiles), arena_(concurrency), options_(options) {}
 
-  Status run(const std::function<Status(TileId)>& body) {
-    return detail::for_each_tile(arena_, tiles_, [&](TileId id) -> Status {
-      if (is_cancelled()) return error_in(ErrorCode::Cancelled, options_.work_dir.string(), "normals stage cancelled");
-      return body(id);
-    });
+  Status run(std::string_view phase, const std::function<Status(TileId)>& body) {
+    return detail::for_each_tile(
+        arena_, tiles_,
+        [&](TileId id) -> Status {
+          if (is_cancelled()) return error_in(ErrorCode::Cancelled, options_.work_dir.string(), "normals stage cancelled");
+          return body(id);
+        },
+        options_.on_progress, phase);
   }
 
  private:
@@ -74,7 +77,7 @@ class Phases {
   Phases(const NormalsOptions& options, NormalsRecord& record) : options_(options), record_(record) {}
   Status run(const std::string& name, TileRunner& runner, const std::function<Status(TileId)>& body) {
     const auto start = Clock::now();
-    GRAIN_TRY(runner.run(body));
+    GRAIN_TRY(runner.run(name, body));
     const double seconds = seconds_since(start);
     record_.phase_seconds.emplace_back(name, seconds);
     if (options_.on_phase_done) options_.on_phase_done(name, seconds);

@@ -145,12 +145,15 @@ class Phases {
 Status plan_bands(Context& ctx, PlanTotals& totals) {
   ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 4);
   SeamSums sums;
+  detail::PhaseProgress progress(ctx.options.on_progress, "bands", ctx.order.sequence.size(), "regions");
   for (std::uint32_t rank = 0; rank < ctx.order.sequence.size(); ++rank) {
     if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
       return Error{ErrorCode::Cancelled, "plan stage cancelled"};
     }
     GRAIN_TRY(plan_region(ctx, views, rank, sums));
+    progress.advance();
   }
+  progress.finish();
   totals.tiles_paged = views.loads();
   if (sums.before_count > 0) totals.seam_rms_before = std::sqrt(sums.before_sq / static_cast<double>(sums.before_count));
   if (sums.after_count > 0) totals.seam_rms_after = std::sqrt(sums.after_sq / static_cast<double>(sums.after_count));

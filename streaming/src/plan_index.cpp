@@ -63,7 +63,8 @@ Status local_homes(const Context& ctx, TileId id, LocalHomes& out) {
 Status build_vertex_tables(Context& ctx) {
   const std::uint32_t tiles = ctx.store.tile_count();
   std::vector<LocalHomes> local(tiles);
-  GRAIN_TRY(detail::for_each_tile(ctx.arena, tiles, [&](TileId id) { return local_homes(ctx, id, local[id]); }));
+  GRAIN_TRY(detail::for_each_tile(
+      ctx.arena, tiles, [&](TileId id) { return local_homes(ctx, id, local[id]); }, ctx.options.on_progress, "index"));
   VertexTables& v = ctx.vertices;
   v.home_rank.resize(tiles);
   v.override_height.assign(tiles, {});
@@ -90,7 +91,7 @@ Status build_vertex_tables(Context& ctx) {
 Status find_seed_tiles(Context& ctx) {
   const std::uint32_t tiles = ctx.store.tile_count();
   std::vector<std::vector<std::uint32_t>> ranks_in_tile(tiles);
-  const Status scanned = detail::for_each_tile(ctx.arena, tiles, [&](TileId id) -> Status {
+  const auto scan = [&](TileId id) -> Status {
     auto loaded = ctx.store.tile(id);
     GRAIN_TRY(loaded);
     const Tile& tile = *loaded.value();
@@ -110,8 +111,8 @@ Status find_seed_tiles(Context& ctx) {
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return {};
-  });
-  GRAIN_TRY(scanned);
+  };
+  GRAIN_TRY(detail::for_each_tile(ctx.arena, tiles, scan, ctx.options.on_progress, "seeds"));
   ctx.seed_tiles.assign(ctx.order.sequence.size(), {});
   for (TileId t = 0; t < tiles; ++t) {
     for (const std::uint32_t rank : ranks_in_tile[t]) ctx.seed_tiles[rank].push_back(t);

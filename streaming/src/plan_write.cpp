@@ -8,7 +8,7 @@
 namespace grain::streaming::plan_detail {
 
 Status write_plan_tiles(Context& ctx) {
-  return detail::for_each_tile(ctx.arena, ctx.store.tile_count(), [&](TileId id) -> Status {
+  const auto write_tile = [&](TileId id) -> Status {
     if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
       return Error{ErrorCode::Cancelled, "plan stage cancelled"};
     }
@@ -29,7 +29,8 @@ Status write_plan_tiles(Context& ctx) {
     tile.set_vertex_attribute(std::string(kPlanRegionStream), std::move(region));
     tile.set_sparse_vertex_attribute(std::string(kHeightOverrideStream), std::move(overrides));
     return ctx.store.write_tile(tile);
-  });
+  };
+  return detail::for_each_tile(ctx.arena, ctx.store.tile_count(), write_tile, ctx.options.on_progress, "write");
 }
 
 }  // namespace grain::streaming::plan_detail

@@ -1,6 +1,6 @@
 // The projection frame of every merged region (Miura 2011 §4.1: the cap's bin centre and the other regions' central
 // triangle; or the mean normal; or the smallest cone's axis), and the split of regions larger than --max-extent on a
-// grid in their projection plane (phases "centre", "extent", "split").
+// grid in their projection plane (progress phases "centre" or "cones", "extent", "split").
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -77,7 +77,7 @@ Result<std::vector<Vec3d>> central_normals(Context& ctx, const MergedRegions& me
     }
     return {};
   };
-  GRAIN_TRY(ctx.for_each_tile(body));
+  GRAIN_TRY(ctx.for_each_tile("centre", body));
   std::vector<Central> best(regions.size());
   for (const auto& tile : per_tile) {
     for (const auto& [r, c] : tile) {
@@ -112,12 +112,17 @@ Result<std::vector<Frame>> region_frames(Context& ctx, const MergedRegions& merg
     case ProjectionRule::Mean:
       for (std::size_t r = 0; r < regions.size(); ++r) normal[r] = mean_normal(ctx, regions.measures[r], regions.bin[r]);
       break;
-    case ProjectionRule::Minimax:
+    case ProjectionRule::Minimax: {
+      // The cones can take a while on parts with many regions: reported as a phase of its own.
+      detail::PhaseProgress cones(ctx.options.on_progress, "cones", regions.size(), "regions");
       for (std::size_t r = 0; r < regions.size(); ++r) {
         const auto cone = smallest_enclosing_cone(regions.cone_points[r]);
         normal[r] = cone ? cone->axis : mean_normal(ctx, regions.measures[r], regions.bin[r]);
+        cones.advance();
       }
+      cones.finish();
       break;
+    }
   }
   std::vector<Frame> frames(regions.size());
   for (std::size_t r = 0; r < regions.size(); ++r) frames[r] = {normal[r], plane_axes(ctx.bins.frame(), normal[r])};
@@ -204,7 +209,7 @@ Result<std::vector<Extent>> region_extents(Context& ctx, const MergedRegions& me
     }
     return {};
   };
-  GRAIN_TRY(ctx.for_each_tile(body));
+  GRAIN_TRY(ctx.for_each_tile("extent", body));
   std::vector<Extent> out(merged.regions.size());
   for (const auto& tile : per_tile) {
     for (const auto& [r, e] : tile) {
@@ -308,7 +313,7 @@ Result<FinalRegions> split_regions(Context& ctx, const MergedRegions& merged, co
   const std::uint32_t tiles = ctx.store.tile_count();
   std::vector<TilePieces> per_tile(tiles);
   GRAIN_TRY(ctx.for_each_tile(
-      [&](TileId id) { return split_tile(ctx, merged, frames, grids.value(), id, per_tile[id]); }));
+      "split", [&](TileId id) { return split_tile(ctx, merged, frames, grids.value(), id, per_tile[id]); }));
 
   std::vector<std::uint64_t> offset{0};
   for (const TilePieces& t : per_tile) offset.push_back(offset.back() + t.pieces.size());

@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "grain/core/direction_cone.hpp"
@@ -168,8 +169,8 @@ struct Context {
   std::vector<std::vector<std::uint32_t>> shared_owned;   ///< per tile, sorted owned vertices others hold
   BorderTable border;
 
-  /// Runs body for every tile (cancellation asked once per tile).
-  Status for_each_tile(const std::function<Status(TileId)>& body);
+  /// Runs body for every tile (cancellation asked and progress reported as phase `phase` once per tile).
+  Status for_each_tile(std::string_view phase, const std::function<Status(TileId)>& body);
 };
 
 /// Phases "ghosts" and "shared": fills ctx.ghost_normals and ctx.shared_owned.

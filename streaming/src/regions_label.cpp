@@ -11,13 +11,16 @@
 
 namespace grain::streaming::regions_detail {
 
-Status Context::for_each_tile(const std::function<Status(TileId)>& body) {
-  return detail::for_each_tile(arena, store.tile_count(), [&](TileId id) -> Status {
-    if (options.is_cancelled && options.is_cancelled()) {
-      return error_in(ErrorCode::Cancelled, options.work_dir.string(), "label stage cancelled");
-    }
-    return body(id);
-  });
+Status Context::for_each_tile(std::string_view phase, const std::function<Status(TileId)>& body) {
+  return detail::for_each_tile(
+      arena, store.tile_count(),
+      [&](TileId id) -> Status {
+        if (options.is_cancelled && options.is_cancelled()) {
+          return error_in(ErrorCode::Cancelled, options.work_dir.string(), "label stage cancelled");
+        }
+        return body(id);
+      },
+      options.on_progress, phase);
 }
 
 Status gather_ghost_normals(Context& ctx) {
@@ -29,7 +32,7 @@ Status gather_ghost_normals(Context& ctx) {
     ghosts[id] = tile.value()->ghosts;
     return {};
   };
-  GRAIN_TRY(ctx.for_each_tile(body));
+  GRAIN_TRY(ctx.for_each_tile("ghosts", body));
   // Who asks each owner for what: (asking tile, ghost index), in tile order.
   struct Request {
     TileId tile;
@@ -48,7 +51,7 @@ Status gather_ghost_normals(Context& ctx) {
     }
   }
   ctx.shared_owned.assign(tiles, {});
-  return ctx.for_each_tile([&](TileId owner) -> Status {
+  return ctx.for_each_tile("shared", [&](TileId owner) -> Status {
     if (requests[owner].empty()) return {};
     auto tile = ctx.store.tile(owner);
     GRAIN_TRY(tile);
@@ -142,7 +145,7 @@ Result<std::vector<TileComponents>> label_tiles(Context& ctx) {
   const std::uint32_t tiles = ctx.store.tile_count();
   std::vector<TileComponents> out(tiles);
   std::vector<std::vector<BorderSide>> border(tiles);
-  GRAIN_TRY(ctx.for_each_tile([&](TileId id) { return label_tile(ctx, id, out[id], border[id]); }));
+  GRAIN_TRY(ctx.for_each_tile("label", [&](TileId id) { return label_tile(ctx, id, out[id], border[id]); }));
   ctx.border = match_border(border);
   return out;
 }

@@ -103,7 +103,7 @@ std::optional<double> finite(double x) { return std::isfinite(x) ? std::optional
 Result<std::vector<RegionRecord>> write_regions(Context& ctx, const FinalRegions& fr) {
   const std::uint32_t tiles = ctx.store.tile_count();
   std::vector<TileResult> per_tile(tiles);
-  GRAIN_TRY(ctx.for_each_tile([&](TileId id) { return write_tile(ctx, fr, id, per_tile[id]); }));
+  GRAIN_TRY(ctx.for_each_tile("write", [&](TileId id) { return write_tile(ctx, fr, id, per_tile[id]); }));
 
   const std::size_t count = fr.frames.size();
   std::vector<Totals> totals(count);

@@ -1,4 +1,4 @@
-// Timing, peak memory and the deterministic-error parallel loop over tiles used by every stage.
+// Timing, peak memory, progress reports and the deterministic-error parallel loop over tiles used by every stage.
 #include "stage_support.hpp"
 
 #include <tbb/blocked_range.h>
@@ -36,7 +36,44 @@ int tiles_in_flight(const TileStore& store, std::uint64_t budget_bytes, std::uin
                                                     static_cast<std::uint64_t>(tbb::this_task_arena::max_concurrency())));
 }
 
-Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::function<Status(TileId)>& body) {
+PhaseProgress::PhaseProgress(const ProgressCallback& callback, std::string_view phase, std::uint64_t total,
+                             std::string_view unit)
+    : callback_(callback), phase_(phase), unit_(unit), total_(total) {
+  if (callback_) callback_(StageProgress{phase_, 0, total_, unit_});
+}
+
+void PhaseProgress::advance(std::uint64_t units) {
+  if (!callback_) return;
+  report(done_.fetch_add(units, std::memory_order_relaxed) + units);
+}
+
+void PhaseProgress::advance_to(std::uint64_t done) {
+  if (!callback_) return;
+  std::uint64_t seen = done_.load(std::memory_order_relaxed);
+  while (seen < done && !done_.compare_exchange_weak(seen, done, std::memory_order_relaxed)) {
+  }
+  report(done);
+}
+
+void PhaseProgress::report(std::uint64_t done) {
+  // Two workers may add in one order and get here in the other: the lock and the check keep reports increasing.
+  const std::lock_guard lock(mutex_);
+  if (finished_ || done <= reported_ || done >= total_) return;
+  reported_ = done;
+  callback_(StageProgress{phase_, done, total_, unit_});
+}
+
+void PhaseProgress::finish() {
+  if (!callback_) return;
+  const std::lock_guard lock(mutex_);
+  if (finished_) return;
+  finished_ = true;
+  callback_(StageProgress{phase_, total_, total_, unit_});
+}
+
+Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::function<Status(TileId)>& body,
+                     const ProgressCallback& on_progress, std::string_view phase) {
+  PhaseProgress progress(on_progress, phase, tiles, "tiles");
   std::mutex mutex;
   std::optional<std::pair<TileId, Error>> first_error;
   std::atomic<bool> failed{false};
@@ -51,12 +88,15 @@ Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::fun
               const std::lock_guard lock(mutex);
               if (!first_error || id < first_error->first) first_error.emplace(id, status.error());
               failed = true;
+            } else {
+              progress.advance();
             }
           }
         },
         tbb::simple_partitioner());
   });
   if (first_error) return first_error->second;
+  progress.finish();
   return {};
 }
 

@@ -55,6 +55,10 @@ class MeshReader {
   /// Triangles the file declares, where the format says so before the data (binary STL); nullopt otherwise.
   virtual std::optional<std::uint64_t> declared_triangles() const = 0;
 
+  /// Bytes of the input parsed so far (the offset of the next unparsed byte, at most the input's size), for
+  /// progress reports. Never decreases. Cheap (no I/O).
+  virtual std::uint64_t bytes_consumed() const = 0;
+
   MeshFormat format() const { return format_; }
   const MeshReadStats& stats() const { return stats_; }
   /// The name used in messages (the path, or the name given for an in-memory buffer).

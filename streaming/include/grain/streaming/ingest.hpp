@@ -13,6 +13,7 @@
 
 #include "grain/core/status.hpp"
 #include "grain/streaming/manifest.hpp"
+#include "grain/streaming/progress.hpp"
 
 namespace grain::streaming {
 
@@ -35,6 +36,9 @@ struct IngestOptions {
   bool drop_nonfinite = false;        ///< drop and count triangles with NaN/Inf instead of failing
   /// Called after each pass with its name ("scan", "partition", "distribute", "weld", "encode") and seconds.
   std::function<void(std::string_view pass, double seconds)> on_pass_done;
+  /// Progress of the passes: "scan" and "distribute" in "bytes" of the input file read (and handed on), "weld"
+  /// and "encode" in "tiles"; "partition" (in memory, short) reports none (progress.hpp).
+  ProgressCallback on_progress;
 };
 
 struct IngestReport {

@@ -15,6 +15,7 @@
 
 #include "grain/core/geometry.hpp"
 #include "grain/core/status.hpp"
+#include "grain/streaming/progress.hpp"
 
 namespace grain::streaming {
 
@@ -95,6 +96,8 @@ struct NormalsOptions {
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
   /// Asked once per tile; true stops the stage with ErrorCode::Cancelled (nothing is marked done).
   std::function<bool()> is_cancelled;
+  /// Progress of the same phases as on_phase_done, each in "tiles" (progress.hpp).
+  ProgressCallback on_progress;
 };
 
 /// What the stage counted. Stored in DIR/tiles/normals.json beside the tiles it describes.

@@ -16,6 +16,7 @@
 #include "grain/core/geometry.hpp"
 #include "grain/core/height_map.hpp"
 #include "grain/core/status.hpp"
+#include "grain/streaming/progress.hpp"
 #include "grain/streaming/regions.hpp"
 
 namespace grain::streaming {
@@ -66,8 +67,13 @@ struct PlanOptions {
   /// of the band (the region's texture would be smeared there); degrees in (0, 90].
   double crease_angle_deg = 30;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
+  /// Called after each phase ("index", "seeds", "bands", "write"; not the label stage's, see label) with its seconds.
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
+  /// Asked once per tile and once per region of phase "bands"; true stops the stage with ErrorCode::Cancelled.
   std::function<bool()> is_cancelled;
+  /// Progress of the same phases: "index", "seeds" and "write" in "tiles", "bands" in "regions" (progress.hpp).
+  /// The label stage underneath reports through label.on_progress.
+  ProgressCallback on_progress;
 };
 
 /// What decides the plan besides the labels; a finished plan with the same ones and the same labels is kept.

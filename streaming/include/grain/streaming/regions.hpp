@@ -17,6 +17,7 @@
 #include "grain/core/geometry.hpp"
 #include "grain/core/normal_bins.hpp"
 #include "grain/core/status.hpp"
+#include "grain/streaming/progress.hpp"
 
 namespace grain::streaming {
 
@@ -65,6 +66,10 @@ struct LabelOptions {
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
   /// Asked once per tile; true stops the stage with ErrorCode::Cancelled (nothing is marked done).
   std::function<bool()> is_cancelled;
+  /// Progress of each pass over the tiles, in "tiles": "ghosts", "shared" (both within phase "ghosts"), "label",
+  /// "centre" (projection paper) or "cones" (projection minimax, in "regions"; both within "frames"), "extent" and
+  /// "split" (max_extent_mm only), "write" (progress.hpp).
+  ProgressCallback on_progress;
 };
 
 /// The parameters that decide the result; a finished stage with the same ones is not redone.
