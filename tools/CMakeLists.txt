@@ -1,4 +1,12 @@
 # The grain command: one file per subcommand, thin over the libraries.
+# What the commands share that the tests use too: the progress display and the stage meter.
+add_library(grain_tools_support STATIC
+  progress.cpp
+  stage_meter.cpp
+)
+target_include_directories(grain_tools_support PUBLIC ${PROJECT_SOURCE_DIR})  # as "tools/progress.hpp" in tests
+target_link_libraries(grain_tools_support PUBLIC grain::streaming PRIVATE grain_options)
+
 add_executable(grain
   main.cpp
   command.cpp
@@ -13,4 +21,4 @@ add_executable(grain
   synth_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)
-target_link_libraries(grain PRIVATE grain::streaming TBB::tbb)
+target_link_libraries(grain PRIVATE grain::streaming grain_tools_support TBB::tbb)

@@ -1,4 +1,4 @@
-// What the subcommands share: error codes mapped to exit codes, and the parsing of --memory sizes.
+// What the subcommands share: error codes mapped to exit codes, the parsing of --memory sizes, --threads, --quiet.
 #include <cctype>
 #include <cstdio>
 #include <string>
@@ -47,6 +47,10 @@ Result<std::uint64_t> parse_byte_size(const std::string& text) {
   }
   if (value > (std::uint64_t{1} << (63 - shift))) return bad;
   return value << shift;
+}
+
+void add_quiet_option(CLI::App* cmd, bool& quiet) {
+  cmd->add_flag("-q,--quiet", quiet, "Print no progress on stderr (errors still; the summary on stdout stays)");
 }
 
 std::unique_ptr<tbb::global_control> limit_threads(int threads) {

@@ -43,6 +43,10 @@ Result<std::uint64_t> parse_byte_size(const std::string& text);
 /// For --threads N: caps TBB's worker threads at N while the returned object lives; N <= 0 leaves all cores.
 std::unique_ptr<tbb::global_control> limit_threads(int threads);
 
+/// Adds the stage commands' --quiet flag to `cmd`, setting `quiet`: no progress on stderr (errors still are; the
+/// summary on stdout stays). With progress_mode(quiet) (progress.hpp) it picks how the progress is shown.
+void add_quiet_option(CLI::App* cmd, bool& quiet);
+
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);
 /// Prints "grain: MESSAGE" on stderr and returns exit_code_for(error).

@@ -6,6 +6,8 @@
 
 #include "command.hpp"
 #include "grain/streaming/export.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
 
 namespace grain::tools {
 
@@ -15,6 +17,7 @@ struct ExportArgs {
   std::string work;
   std::string output;
   bool normals = false;
+  bool quiet = false;
 };
 
 // Export reads each tile once per pass in order, so the cache needs to hold little more than one tile.
@@ -26,8 +29,14 @@ int run_export(const ExportArgs& args) {
   if (!format.ok()) return report_error(format.error());
   auto store = streaming::TileStore::open(args.work, kExportCacheBytes);
   if (!store.ok()) return report_error(store.error());
-  auto report = streaming::export_mesh(store.value(),
-                                       {.output = args.output, .format = format.value(), .normals = args.normals});
+  ProgressDisplay display("export", progress_mode(args.quiet));
+  const StageMeter meter("export");
+  auto report = streaming::export_mesh(store.value(), {.output = args.output,
+                                                       .format = format.value(),
+                                                       .normals = args.normals,
+                                                       .on_progress = display.callback()});
+  const StageFigures figures = meter.stop();
+  display.close();
   if (!report.ok()) return report_error(report.error());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("wrote %s: %llu triangles", args.output.c_str(), static_cast<unsigned long long>(report.value().triangles));
@@ -35,7 +44,7 @@ int run_export(const ExportArgs& args) {
     std::printf(", %llu vertices", static_cast<unsigned long long>(report.value().vertices));
   }
   if (report.value().normal_stream != nullptr) std::printf(", normals from '%s'", report.value().normal_stream);
-  std::printf(", %.2f s\n", seconds);
+  std::printf(", %.2f s\n  resources: %s\n", seconds, describe(figures).c_str());
   return kExitOk;
 }
 
@@ -48,6 +57,7 @@ void register_export(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", args->output, "Output file: .stl (binary) or .ply (binary, indexed)")->required();
   cmd->add_flag("--normals", args->normals,
                 "PLY: add nx ny nz from the tiles' smoothed_normal (or normal) vertex stream");
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_export(*args); }; });
 }
 

@@ -8,6 +8,8 @@
 
 #include "command.hpp"
 #include "grain/streaming/ingest.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
 
 namespace grain::tools {
 
@@ -23,6 +25,7 @@ struct IngestArgs {
   std::uint32_t tile_triangles = streaming::kDefaultTileTriangles;
   bool drop_nonfinite = false;
   int threads = 0;
+  bool quiet = false;
 };
 
 
@@ -39,10 +42,13 @@ int run_ingest(const IngestArgs& args) {
   options.memory_budget_bytes = memory.value();
   options.tile_triangles = args.tile_triangles;
   options.drop_nonfinite = args.drop_nonfinite;
-  options.on_pass_done = [](std::string_view pass, double seconds) {
-    std::fprintf(stderr, "ingest: %-10s %8.2f s\n", std::string(pass).c_str(), seconds);
-  };
+  ProgressDisplay display("ingest", progress_mode(args.quiet));
+  options.on_progress = display.callback();
+  options.on_pass_done = display.phase_done_callback();
+  const StageMeter meter("ingest");
   auto report = streaming::ingest_mesh(options);
+  const StageFigures figures = meter.stop();
+  display.close();
   if (!report.ok()) return report_error(report.error());
   const streaming::WorkManifest& m = report.value().manifest;
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
@@ -61,6 +67,7 @@ int run_ingest(const IngestArgs& args) {
               u(m.counts.merged_corners), m.tiles.size(), u(bytes),
               m.counts.triangles ? static_cast<double>(bytes) / static_cast<double>(m.counts.triangles) : 0.0, seconds,
               seconds > 0 ? static_cast<double>(m.counts.triangles) / seconds : 0.0);
+  std::printf("  resources: %s\n", describe(figures).c_str());
   return kExitOk;
 }
 
@@ -87,6 +94,7 @@ void register_ingest(CLI::App& app, Action& action) {
   cmd->add_flag("--drop-nonfinite", args->drop_nonfinite,
                 "Drop and count triangles with NaN/Inf coordinates instead of rejecting the file");
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_ingest(*args); }; });
 }
 

@@ -10,6 +10,8 @@
 #include "command.hpp"
 #include "grain/streaming/regions.hpp"
 #include "label_options.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
 
 namespace grain::tools {
 
@@ -20,6 +22,7 @@ struct LabelCommandArgs {
   LabelArgs label;
   std::string memory = "1G";
   int threads = 0;
+  bool quiet = false;
 };
 
 void print_summary(const LabelCommandArgs& args, const streaming::RegionsRecord& r) {
@@ -58,10 +61,13 @@ int run_label(const LabelCommandArgs& args) {
   streaming::LabelOptions options = std::move(label).value();
   options.work_dir = args.work;
   options.memory_budget_bytes = memory.value();
-  options.on_phase_done = [](std::string_view phase, double seconds) {
-    std::fprintf(stderr, "label: %-8s %8.2f s\n", std::string(phase).c_str(), seconds);
-  };
+  ProgressDisplay display("label", progress_mode(args.quiet));
+  options.on_progress = display.callback();
+  options.on_phase_done = display.phase_done_callback();
+  const StageMeter meter("label");
   auto report = streaming::label_regions(options);
+  const StageFigures figures = meter.stop();
+  display.close();
   if (!report.ok()) return report_error(report.error());
   if (report.value().already_done) {
     std::printf("work folder %s: regions with these parameters already labelled (%llu regions); nothing to do\n",
@@ -69,6 +75,7 @@ int run_label(const LabelCommandArgs& args) {
     return kExitOk;
   }
   print_summary(args, report.value().record);
+  std::printf("  resources: %s\n", describe(figures).c_str());
   return kExitOk;
 }
 
@@ -81,6 +88,7 @@ void register_label(CLI::App& app, Action& action) {
   add_label_options(cmd, args->label, "Split regions whose projection does not fit in a square of this side (mm)");
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_label(*args); }; });
 }
 

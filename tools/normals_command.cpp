@@ -8,6 +8,8 @@
 
 #include "command.hpp"
 #include "grain/streaming/normals.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
 
 namespace grain::tools {
 
@@ -18,6 +20,7 @@ struct NormalsArgs {
   std::uint32_t smoothing_passes = streaming::kDefaultSmoothingPasses;
   std::string memory = "1G";
   int threads = 0;
+  bool quiet = false;
 };
 
 
@@ -29,10 +32,13 @@ int run_normals(const NormalsArgs& args) {
   options.work_dir = args.work;
   options.smoothing_passes = args.smoothing_passes;
   options.memory_budget_bytes = memory.value();
-  options.on_phase_done = [](std::string_view phase, double seconds) {
-    std::fprintf(stderr, "normals: %-10s %8.2f s\n", std::string(phase).c_str(), seconds);
-  };
+  ProgressDisplay display("normals", progress_mode(args.quiet));
+  options.on_progress = display.callback();
+  options.on_phase_done = display.phase_done_callback();
+  const StageMeter meter("normals");
   auto report = streaming::compute_normals(options);
+  const StageFigures figures = meter.stop();
+  display.close();
   if (!report.ok()) return report_error(report.error());
   const streaming::NormalsRecord& r = report.value().record;
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
@@ -46,6 +52,7 @@ int run_normals(const NormalsArgs& args) {
               args.work.c_str(), u(r.counts.vertices), u(r.counts.triangles), u(r.counts.degenerate_triangles),
               u(r.counts.isolated_vertices), u(r.counts.cancelled_vertices), r.smoothing_passes, r.seconds,
               static_cast<double>(r.peak_rss_bytes) / 1e6);
+  std::printf("  resources: %s\n", describe(figures).c_str());
   return kExitOk;
 }
 
@@ -60,6 +67,7 @@ void register_normals(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_normals(*args); }; });
 }
 

@@ -9,6 +9,8 @@
 #include "command.hpp"
 #include "grain/streaming/plan.hpp"
 #include "label_options.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
 
 namespace grain::tools {
 
@@ -24,6 +26,7 @@ struct PlanArgs {
   std::uint64_t seed = 1;
   std::string memory = "1G";
   int threads = 0;
+  bool quiet = false;
 };
 
 std::string percent_or_dash(const std::optional<double>& x) {
@@ -66,9 +69,9 @@ int run_plan(const PlanArgs& args) {
   options.texture = args.texture;
   options.pixel_size_mm = args.pixel_size_mm;
   options.label = std::move(label).value();
-  options.label.on_phase_done = [](std::string_view phase, double seconds) {
-    std::fprintf(stderr, "label: %-8s %8.2f s\n", std::string(phase).c_str(), seconds);
-  };
+  ProgressDisplay label_display("label", progress_mode(args.quiet));
+  options.label.on_progress = label_display.callback();
+  options.label.on_phase_done = label_display.phase_done_callback();
   options.loops = args.loops;
   options.blend_loops = args.blend_loops;
   options.band = band.value();
@@ -77,10 +80,14 @@ int run_plan(const PlanArgs& args) {
   options.seed = args.seed;
   options.crease_angle_deg = args.crease_angle_deg;
   options.memory_budget_bytes = memory.value();
-  options.on_phase_done = [](std::string_view phase, double seconds) {
-    std::fprintf(stderr, "plan: %-8s %8.2f s\n", std::string(phase).c_str(), seconds);
-  };
+  ProgressDisplay display("plan", progress_mode(args.quiet));
+  options.on_progress = display.callback();
+  options.on_phase_done = display.phase_done_callback();
+  const StageMeter meter("plan");  // the label stage it runs first included
   auto report = streaming::plan_quilting(options);
+  const StageFigures figures = meter.stop();
+  label_display.close();
+  display.close();
   if (!report.ok()) return report_error(report.error());
   if (report.value().already_done) {
     std::printf("work folder %s: already planned with these parameters (%llu regions); nothing to do\n",
@@ -88,6 +95,7 @@ int run_plan(const PlanArgs& args) {
     return kExitOk;
   }
   print_summary(args, report.value().record);
+  std::printf("  resources (label stage included): %s\n", describe(figures).c_str());
   return kExitOk;
 }
 
@@ -119,6 +127,7 @@ void register_plan(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_plan(*args); }; });
 }
 

@@ -82,12 +82,14 @@ class PlyBinaryDecoder {
                              std::to_string(source_.remaining()) + " bytes after the last element");
   }
 
- private:
+  /// Offset in the file of the next byte to decode.
   std::uint64_t position() const { return window_offset_ + static_cast<std::uint64_t>(p_ - begin_); }
 
+ private:
   void sync() {
     source_.advance(static_cast<std::size_t>(p_ - begin_));
     begin_ = p_;
+    window_offset_ = source_.position();  // position() stays right after a sync
   }
 
   template <class Describe>
@@ -147,6 +149,9 @@ class PlyAsciiDecoder {
  public:
   static constexpr bool kBinary = false;
   explicit PlyAsciiDecoder(TextScanner& scanner) : scanner_(scanner) {}
+
+  /// Offset in the file of the next byte to scan.
+  std::uint64_t position() const { return scanner_.position(); }
 
   void begin_record() { at_record_start_ = true; }
 

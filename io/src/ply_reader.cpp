@@ -28,7 +28,7 @@ class PlyReader final : public StickyMeshReader {
   }
 
   std::optional<std::uint64_t> declared_triangles() const override { return std::nullopt; }
-  std::uint64_t bytes_consumed() const override { return scanner_ ? scanner_->position() : source_->position(); }
+  std::uint64_t bytes_consumed() const override { return decoder_.position(); }
 
  protected:
   Result<std::size_t> read_chunk(std::span<Triangle> out) override {

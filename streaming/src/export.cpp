@@ -8,6 +8,7 @@
 
 #include "grain/io/ply_writer.hpp"
 #include "grain/io/stl_writer.hpp"
+#include "stage_support.hpp"
 
 namespace grain::streaming {
 
@@ -24,6 +25,7 @@ Result<ExportReport> export_stl(TileStore& store, const ExportOptions& options) 
   GRAIN_TRY(writer);
   std::vector<Triangle> chunk;
   chunk.reserve(kStlChunk);
+  detail::PhaseProgress progress(options.on_progress, "write", store.tile_count(), "tiles");
   for (TileId id = 0; id < store.tile_count(); ++id) {
     auto tile = store.tile(id);
     GRAIN_TRY(tile);
@@ -35,9 +37,11 @@ Result<ExportReport> export_stl(TileStore& store, const ExportOptions& options) 
         chunk.clear();
       }
     }
+    progress.advance();
   }
   GRAIN_TRY(writer.value().write(chunk));
   GRAIN_TRY(writer.value().finish());
+  progress.finish();
   return ExportReport{.triangles = writer.value().triangles_written(), .vertices = 0, .normal_stream = nullptr};
 }
 
@@ -52,7 +56,9 @@ Result<const char*> choose_normal_stream(TileStore& store) {
                   "--normals: the tiles carry no 'smoothed_normal' or 'normal' vertex stream (run grain normals first)");
 }
 
-Status write_ply_vertices(TileStore& store, io::PlyWriter& writer, const char* normal_stream) {
+Status write_ply_vertices(TileStore& store, io::PlyWriter& writer, const char* normal_stream,
+                          const ProgressCallback& on_progress) {
+  detail::PhaseProgress progress(on_progress, "vertices", store.tile_count(), "tiles");
   for (TileId id = 0; id < store.tile_count(); ++id) {
     auto tile = store.tile(id);
     GRAIN_TRY(tile);
@@ -74,11 +80,16 @@ Status write_ply_vertices(TileStore& store, io::PlyWriter& writer, const char* n
         GRAIN_TRY(writer.write_vertex(t.owned_positions[v]));
       }
     }
+    progress.advance();
   }
+  progress.finish();
   return {};
 }
 
-Status write_ply_faces(TileStore& store, io::PlyWriter& writer, const std::vector<std::uint64_t>& first_index) {
+// The faces, then the file's finish (flush, sync, rename) within the same phase.
+Status write_ply_faces(TileStore& store, io::PlyWriter& writer, const std::vector<std::uint64_t>& first_index,
+                       const ProgressCallback& on_progress) {
+  detail::PhaseProgress progress(on_progress, "faces", store.tile_count(), "tiles");
   for (TileId id = 0; id < store.tile_count(); ++id) {
     auto tile = store.tile(id);
     GRAIN_TRY(tile);
@@ -88,7 +99,10 @@ Status write_ply_faces(TileStore& store, io::PlyWriter& writer, const std::vecto
       return static_cast<std::uint32_t>(first_index[g.tile()] + g.local());
     };
     for (const auto& refs : t.triangles) GRAIN_TRY(writer.write_face({global(refs[0]), global(refs[1]), global(refs[2])}));
+    progress.advance();
   }
+  GRAIN_TRY(writer.finish());
+  progress.finish();
   return {};
 }
 
@@ -111,9 +125,8 @@ Result<ExportReport> export_ply(TileStore& store, const ExportOptions& options) 
   ply.comments.push_back("exported from work folder " + store.work_dir().filename().string());
   auto writer = io::PlyWriter::create(options.output, std::move(ply));
   GRAIN_TRY(writer);
-  GRAIN_TRY(write_ply_vertices(store, writer.value(), normal_stream));
-  GRAIN_TRY(write_ply_faces(store, writer.value(), first_index));
-  GRAIN_TRY(writer.value().finish());
+  GRAIN_TRY(write_ply_vertices(store, writer.value(), normal_stream, options.on_progress));
+  GRAIN_TRY(write_ply_faces(store, writer.value(), first_index, options.on_progress));
   return ExportReport{.triangles = writer.value().faces_written(), .vertices = writer.value().vertices_written(),
                       .normal_stream = normal_stream};
 }

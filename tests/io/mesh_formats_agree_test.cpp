@@ -1,4 +1,5 @@
-// The same mesh through binary STL, ASCII STL, the three PLY encodings and OBJ gives identical triangles.
+// The same mesh through binary STL, ASCII STL, the three PLY encodings and OBJ gives identical triangles, and each
+// reader's bytes_consumed() walks from the header to the end of the file.
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -107,6 +108,36 @@ TEST(MeshFormatsAgree, InchScalingAgreesWithinEachFamilyOfFormats) {
         EXPECT_TRUE(a == b || std::nextafter(a, b) == b) << a << " vs " << b;
       }
     }
+  }
+}
+
+TEST(MeshFormatsAgree, BytesConsumedGrowsWithEveryChunkToTheEndOfTheFile) {
+  const auto mesh = test::grid_triangles(40, 40, 0.1f);  // 3200 triangles
+  const struct {
+    MeshFormat format;
+    const char* name;
+  } cases[] = {{MeshFormat::StlBinary, "m.stl"}, {MeshFormat::StlAscii, "m.stl"},
+               {MeshFormat::PlyAscii, "m.ply"},  {MeshFormat::PlyBinaryLittleEndian, "m.ply"},
+               {MeshFormat::PlyBinaryBigEndian, "m.ply"}, {MeshFormat::Obj, "m.obj"}};
+  for (const auto& c : cases) {
+    const std::string bytes = test::encode_triangles(mesh, c.format);
+    auto reader = open_mesh_reader(test::byte_span(bytes), c.name);
+    ASSERT_TRUE(reader.ok()) << reader.error().message;
+    std::vector<Triangle> chunk(100);
+    std::uint64_t previous = reader.value()->bytes_consumed();
+    int grew = 0;
+    for (;;) {
+      auto n = reader.value()->read(chunk);
+      ASSERT_TRUE(n.ok()) << n.error().message;
+      const std::uint64_t now = reader.value()->bytes_consumed();
+      EXPECT_GE(now, previous) << mesh_format_name(c.format);
+      EXPECT_LE(now, bytes.size()) << mesh_format_name(c.format);
+      grew += now > previous ? 1 : 0;
+      previous = now;
+      if (n.value() == 0) break;
+    }
+    EXPECT_EQ(previous, bytes.size()) << mesh_format_name(c.format);
+    EXPECT_GE(grew, 10) << mesh_format_name(c.format) << ": progress in steps of a chunk, not all at the end";
   }
 }
 

@@ -20,3 +20,5 @@ grain_add_test(grain_normals_tests SOURCES normals_test.cpp LIBS grain::streamin
 grain_add_test(grain_regions_tests SOURCES regions_test.cpp LIBS grain::streaming grain::io TBB::tbb)
 # The plan stage (TBB for the thread-count runs).
 grain_add_test(grain_plan_tests SOURCES plan_test.cpp LIBS grain::streaming grain::io TBB::tbb)
+# The progress reports of every stage (TBB for the thread counts).
+grain_add_test(grain_progress_tests SOURCES progress_test.cpp LIBS grain::streaming grain::io TBB::tbb)

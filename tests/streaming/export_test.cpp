@@ -38,7 +38,8 @@ class ExportTest : public ::testing::Test {
 
 TEST_F(ExportTest, PlyHoldsTheSameTrianglesAsStlWithEveryVertexOnce) {
   TileStore store = open_store();
-  auto ply = export_mesh(store, {.output = dir_ / "out.ply", .format = ExportFormat::Ply, .normals = false});
+  auto ply = export_mesh(store, {.output = dir_ / "out.ply", .format = ExportFormat::Ply,
+                                 .normals = false, .on_progress = {}});
   ASSERT_TRUE(ply.ok()) << ply.error().message;
   EXPECT_EQ(ply.value().vertices, store.manifest().counts.vertices);
   auto from_ply = test::read_all_triangles(dir_ / "out.ply");
@@ -74,7 +75,8 @@ TEST_F(ExportTest, PlyCarriesTheTilesNormalsWrittenBackThroughTheStore) {
   EXPECT_TRUE(reopened.value().manifest().is_stage_done("normals"));
   EXPECT_EQ(reopened.value().manifest().tiles, store.manifest().tiles) << "tile byte counts persisted";
 
-  auto ply = export_mesh(reopened.value(), {.output = dir_ / "n.ply", .format = ExportFormat::Ply, .normals = true});
+  auto ply = export_mesh(reopened.value(), {.output = dir_ / "n.ply", .format = ExportFormat::Ply,
+                                            .normals = true, .on_progress = {}});
   ASSERT_TRUE(ply.ok()) << ply.error().message;
   EXPECT_STREQ(ply.value().normal_stream, "normal");
   const std::string bytes = test::read_bytes(dir_ / "n.ply");
@@ -89,10 +91,12 @@ TEST_F(ExportTest, PlyCarriesTheTilesNormalsWrittenBackThroughTheStore) {
 
 TEST_F(ExportTest, NormalsNeedAPlyOutputAndANormalStream) {
   TileStore store = open_store();
-  auto stl = export_mesh(store, {.output = dir_ / "n.stl", .format = ExportFormat::Stl, .normals = true});
+  auto stl = export_mesh(store, {.output = dir_ / "n.stl", .format = ExportFormat::Stl,
+                                 .normals = true, .on_progress = {}});
   ASSERT_FALSE(stl.ok());
   EXPECT_EQ(stl.error().code, ErrorCode::InvalidArgument);
-  auto ply = export_mesh(store, {.output = dir_ / "n.ply", .format = ExportFormat::Ply, .normals = true});
+  auto ply = export_mesh(store, {.output = dir_ / "n.ply", .format = ExportFormat::Ply,
+                                 .normals = true, .on_progress = {}});
   ASSERT_FALSE(ply.ok());
   EXPECT_NE(ply.error().message.find("run grain normals first"), std::string::npos) << ply.error().message;
   EXPECT_FALSE(std::filesystem::exists(dir_ / "n.ply")) << "no partial output";

@@ -101,7 +101,8 @@ inline std::vector<Triangle> exported_triangles(const std::filesystem::path& wor
   auto store = TileStore::open(work, 16 << 20);
   EXPECT_TRUE(store.ok()) << (store.ok() ? "" : store.error().message);
   if (!store.ok()) return {};
-  auto report = export_mesh(store.value(), {.output = out, .format = ExportFormat::Stl, .normals = false});
+  auto report = export_mesh(store.value(), {.output = out, .format = ExportFormat::Stl,
+                                            .normals = false, .on_progress = {}});
   EXPECT_TRUE(report.ok()) << (report.ok() ? "" : report.error().message);
   auto triangles = test::read_all_triangles(out);
   EXPECT_TRUE(triangles.ok());

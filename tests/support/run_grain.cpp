@@ -35,4 +35,8 @@ CommandOutput run_grain(const std::string& args) {
 
 CommandOutput run_grain_stdout(const std::string& args) { return run_shell(grain_executable().string() + " " + args); }
 
+CommandOutput run_grain_stderr(const std::string& args) {
+  return run_shell(grain_executable().string() + " " + args + " 2>&1 >/dev/null");
+}
+
 }  // namespace grain::test

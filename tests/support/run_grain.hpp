@@ -20,4 +20,7 @@ CommandOutput run_grain(const std::string& args);
 /// Runs `grain ARGS` and keeps only stdout (stderr goes to the test log), e.g. for --json output.
 CommandOutput run_grain_stdout(const std::string& args);
 
+/// Runs `grain ARGS` and keeps only stderr (stdout is dropped), e.g. to see what --quiet leaves.
+CommandOutput run_grain_stderr(const std::string& args);
+
 }  // namespace grain::test

@@ -6,4 +6,7 @@ grain_add_test(grain_tools_tests
     label_command_test.cpp
     plan_command_test.cpp
     synth_test.cpp
-  LIBS grain::io grain_openmesh nlohmann_json::nlohmann_json)
+    quiet_test.cpp
+    progress_test.cpp
+    stage_meter_test.cpp
+  LIBS grain::io grain_openmesh nlohmann_json::nlohmann_json grain_tools_support)

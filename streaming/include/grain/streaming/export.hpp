@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "grain/core/status.hpp"
+#include "grain/streaming/progress.hpp"
 #include "grain/streaming/tile_store.hpp"
 
 namespace grain::streaming {
@@ -18,6 +19,9 @@ struct ExportOptions {
   /// PLY only: add nx, ny, nz float vertex properties from the tiles' "smoothed_normal" vertex stream (Vec3f), or
   /// "normal" when there is no smoothed one.
   bool normals = false;
+  /// Progress in "tiles": phase "write" (STL), or "vertices" and "faces" (PLY); the last phase ends when the file
+  /// is complete (progress.hpp).
+  ProgressCallback on_progress;
 };
 
 struct ExportReport {
