@@ -318,7 +318,7 @@ Status run_tiles(const Context& ctx, TileRange range, ApplyReport& report) {
   const auto start = Clock::now();
   GRAIN_TRY(detail::for_each_tile(arena, count, [&](TileId i) -> Status {
     return todo[i] ? apply_tile(ctx, range.first + i, figures[i]) : Status{};
-  }));
+  }, ctx.options.on_progress, "displace"));
   if (ctx.options.on_phase_done) ctx.options.on_phase_done("displace", detail::seconds_since(start));
   for (std::uint32_t i = 0; i < count; ++i) {
     report.tiles_applied += todo[i];

@@ -10,6 +10,7 @@
 #include "export_internal.hpp"
 #include "grain/io/ply_writer.hpp"
 #include "grain/io/stl_writer.hpp"
+#include "stage_support.hpp"
 
 namespace grain::streaming {
 
@@ -33,6 +34,7 @@ Result<ExportReport> write_stl(const TileSource& source, const MeshWriteOptions&
   GRAIN_TRY(writer);
   std::vector<Triangle> chunk;
   chunk.reserve(kStlChunk);
+  PhaseProgress progress(options.on_progress, "write", source.tile_count, "tiles");
   for (TileId id = 0; id < source.tile_count; ++id) {
     GRAIN_TRY(check_cancelled(options));
     auto tile = source.load(id);
@@ -46,9 +48,11 @@ Result<ExportReport> write_stl(const TileSource& source, const MeshWriteOptions&
       }
     }
     if (options.on_tile) options.on_tile(t);
+    progress.advance();
   }
   GRAIN_TRY(writer.value().write(chunk));
   GRAIN_TRY(writer.value().finish());
+  progress.finish();
   return ExportReport{.triangles = writer.value().triangles_written(), .vertices = 0, .normal_stream = nullptr};
 }
 
@@ -60,6 +64,7 @@ Error missing_stream(const TileSource& source, TileId id, const char* name, cons
 
 Status write_ply_vertices(const TileSource& source, const MeshWriteOptions& options, io::PlyWriter& writer) {
   std::vector<io::PlyValue> values;
+  PhaseProgress progress(options.on_progress, "vertices", source.tile_count, "tiles");
   for (TileId id = 0; id < source.tile_count; ++id) {
     GRAIN_TRY(check_cancelled(options));
     auto tile = source.load(id);
@@ -81,12 +86,16 @@ Status write_ply_vertices(const TileSource& source, const MeshWriteOptions& opti
       if (heights) values.emplace_back((*heights)[v]);
       GRAIN_TRY(writer.write_vertex(t.owned_positions[v], values));
     }
+    progress.advance();
   }
+  progress.finish();
   return {};
 }
 
+// The faces, then the file's finish (flush, sync, rename) within the same phase.
 Status write_ply_faces(const TileSource& source, const MeshWriteOptions& options, io::PlyWriter& writer,
                        const std::vector<std::uint64_t>& first_index) {
+  PhaseProgress progress(options.on_progress, "faces", source.tile_count, "tiles");
   for (TileId id = 0; id < source.tile_count; ++id) {
     GRAIN_TRY(check_cancelled(options));
     auto tile = source.load(id);
@@ -108,7 +117,10 @@ Status write_ply_faces(const TileSource& source, const MeshWriteOptions& options
                                   regions ? std::span<const io::PlyValue>(region) : std::span<const io::PlyValue>()));
     }
     if (options.on_tile) options.on_tile(t);
+    progress.advance();
   }
+  GRAIN_TRY(writer.finish());
+  progress.finish();
   return {};
 }
 
@@ -136,7 +148,6 @@ Result<ExportReport> write_ply(const TileSource& source, const MeshWriteOptions&
   GRAIN_TRY(writer);
   GRAIN_TRY(write_ply_vertices(source, options, writer.value()));
   GRAIN_TRY(write_ply_faces(source, options, writer.value(), first_index));
-  GRAIN_TRY(writer.value().finish());
   return ExportReport{.triangles = writer.value().faces_written(), .vertices = writer.value().vertices_written(),
                       .normal_stream = options.normal_stream};
 }
@@ -189,6 +200,7 @@ Result<ExportReport> export_mesh(TileStore& store, const ExportOptions& options)
   detail::MeshWriteOptions write;
   write.output = options.output;
   write.format = options.format;
+  write.on_progress = options.on_progress;
   if (options.normals) {
     if (options.format == ExportFormat::Stl) {
       return error_in(ErrorCode::InvalidArgument, options.output.string(),

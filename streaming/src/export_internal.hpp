@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "grain/streaming/export.hpp"
+#include "grain/streaming/progress.hpp"
 
 namespace grain::streaming::detail {
 
@@ -30,6 +31,9 @@ struct MeshWriteOptions {
   const char* height_stream = nullptr;  ///< PLY: Float32 vertex stream written as "height"
   const char* region_stream = nullptr;  ///< PLY: Int32 triangle stream written as face "region"
   std::function<void(const Tile&)> on_tile;  ///< every tile once, in order, as its triangles are written
+  /// Progress in "tiles": phase "write" (STL), or "vertices" and "faces" (PLY); the last phase ends when the file
+  /// is complete.
+  ProgressCallback on_progress;
   std::function<bool()> is_cancelled;
 };
 

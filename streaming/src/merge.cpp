@@ -73,6 +73,7 @@ Result<MergeReport> merge_applied(const MergeOptions& options) {
       .height_stream = options.height_attribute ? kDisplacementStream.data() : nullptr,
       .region_stream = options.region_attribute ? kRegionStream.data() : nullptr,
       .on_tile = options.on_tile,
+      .on_progress = options.on_progress,
       .is_cancelled = options.is_cancelled};
   auto written = detail::write_mesh(source, write);
   GRAIN_TRY(written);

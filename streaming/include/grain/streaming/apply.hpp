@@ -13,6 +13,7 @@
 #include "grain/core/displacement.hpp"
 #include "grain/core/status.hpp"
 #include "grain/streaming/export.hpp"
+#include "grain/streaming/progress.hpp"
 #include "grain/streaming/tile.hpp"
 
 namespace grain::streaming {
@@ -42,6 +43,8 @@ struct ApplyOptions {
   std::optional<TileRange> tiles;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
+  /// Phase "displace" in "tiles" of the range (progress.hpp).
+  ProgressCallback on_progress;
   std::function<bool()> is_cancelled;
 };
 
@@ -116,6 +119,8 @@ struct MergeOptions {
   bool height_attribute = false, region_attribute = false;
   /// Called with every displaced tile in tile order as it is written (the preview draws from it).
   std::function<void(const Tile&)> on_tile;
+  /// Phase "write" (STL), or "vertices" and "faces" (PLY), in "tiles" (progress.hpp).
+  ProgressCallback on_progress;
   std::function<bool()> is_cancelled;
 };
 
