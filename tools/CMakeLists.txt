@@ -23,6 +23,7 @@ add_executable(grain
   merge_command.cpp
   mesh_check.cpp
   preview_output.cpp
+  run_command.cpp
   synth_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

@@ -6,6 +6,8 @@
 
 #include "command.hpp"
 #include "grain/streaming/apply.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
 #include "stage_options.hpp"
 
 namespace grain::tools {
@@ -17,9 +19,10 @@ struct ApplyCommandArgs {
   ApplyArgs apply;
   std::string memory = "1G";
   int threads = 0;
+  bool quiet = false;
 };
 
-void print_summary(const std::string& work, const streaming::ApplyReport& r) {
+void print_summary(const std::string& work, const streaming::ApplyReport& r, const StageFigures& figures) {
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const streaming::ApplyFigures& f = r.figures;
   std::printf("applied %s: %llu tiles displaced, %llu already done; %llu vertices moved %.4f to %.4f mm (mean %.4f)\n",
@@ -32,7 +35,7 @@ void print_summary(const std::string& work, const streaming::ApplyReport& r) {
   } else {
     std::printf("  draft rule off: full depth everywhere\n");
   }
-  std::printf("  %.2f s, peak RSS %.1f MB\n", r.seconds, static_cast<double>(r.peak_rss_bytes) / 1e6);
+  std::printf("  resources: %s\n", describe(figures).c_str());
 }
 
 int run_apply(const ApplyCommandArgs& args) {
@@ -50,13 +53,15 @@ int run_apply(const ApplyCommandArgs& args) {
     if (!range.ok()) return report_error(range.error());
     options.tiles = range.value();
   }
-  options.on_phase_done = [](std::string_view phase, double seconds) {
-    std::fprintf(stderr, "apply: %-8s %8.2f s\n", std::string(phase).c_str(), seconds);
-  };
+  ProgressDisplay display("apply", progress_mode(args.quiet));
+  options.on_progress = display.callback();
+  options.on_phase_done = display.phase_done_callback();
   const auto threads = limit_threads(args.threads);
+  const StageMeter meter("apply");
   auto report = streaming::apply_displacement(options);
+  display.close();
   if (!report.ok()) return report_error(report.error());
-  print_summary(args.work, report.value());
+  print_summary(args.work, report.value(), meter.stop());
   return kExitOk;
 }
 
@@ -73,6 +78,7 @@ void register_apply(CLI::App& app, Action& action) {
   add_apply_options(cmd, args->apply);
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_apply(*args); }; });
 }
 

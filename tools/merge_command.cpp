@@ -9,6 +9,7 @@
 #include "command.hpp"
 #include "grain/streaming/apply.hpp"
 #include "preview_output.hpp"
+#include "progress.hpp"
 
 namespace grain::tools {
 
@@ -18,6 +19,7 @@ struct MergeArgs {
   std::string work, output;
   std::vector<std::string> attributes;
   PreviewArgs preview;
+  bool quiet = false;
 };
 
 Status parse_attributes(const std::vector<std::string>& names, streaming::MergeOptions& options) {
@@ -50,11 +52,13 @@ int run_merge(const MergeArgs& args) {
     preview.emplace(std::move(made).value());
     options.on_tile = [&preview](const streaming::Tile& tile) { preview->draw_tile(tile); };
   }
+  ProgressDisplay display("merge", progress_mode(args.quiet));
+  options.on_progress = display.callback();
   auto report = streaming::merge_applied(options);
+  display.close();
   if (!report.ok()) return report_error(report.error());
   if (preview) {
     if (Status s = preview->write(args.preview.path); !s.ok()) return report_error(s.error());
-    std::printf("wrote %s: %d x %d px preview\n", args.preview.path.c_str(), preview->width_px(), preview->height_px());
   }
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const streaming::MergeReport& r = report.value();
@@ -62,6 +66,9 @@ int run_merge(const MergeArgs& args) {
   if (format.value() == streaming::ExportFormat::Ply) std::printf(", %llu vertices", u(r.written.vertices));
   std::printf(", offsets %.4f to %.4f mm (mean %.4f), %.2f s\n", r.figures.offset_min_mm, r.figures.offset_max_mm,
               r.figures.offset_mean_mm(), r.seconds);
+  if (preview) {
+    std::printf("wrote %s: %d x %d px preview\n", args.preview.path.c_str(), preview->width_px(), preview->height_px());
+  }
   return kExitOk;
 }
 
@@ -76,6 +83,7 @@ void register_merge(CLI::App& app, Action& action) {
                   "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
       ->delimiter(',');
   add_preview_options(cmd, args->preview);
+  add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_merge(*args); }; });
 }
 

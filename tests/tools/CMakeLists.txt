@@ -5,6 +5,7 @@ grain_add_test(grain_tools_tests
     ingest_export_test.cpp
     label_command_test.cpp
     plan_command_test.cpp
+    run_command_test.cpp
     synth_test.cpp
     quiet_test.cpp
     progress_test.cpp

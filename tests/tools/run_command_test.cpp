@@ -1,0 +1,180 @@
+// `grain run`, `grain apply` and `grain merge` end to end: the whole job with the built-in leather, its report, preview
+// and check; resuming from the work folder; tile ranges; and refusals that name the option and write nothing.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "support/run_grain.hpp"
+#include "support/test_paths.hpp"
+
+namespace grain::test {
+namespace {
+
+nlohmann::json read_json(const std::filesystem::path& path) {
+  std::ifstream file(path);
+  return nlohmann::json::parse(file, nullptr, false);
+}
+
+std::string png_signature(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  std::string head(4, '\0');
+  file.read(head.data(), 4);
+  return head;
+}
+
+void make_box(const ScratchDir& dir) {
+  const auto out = run_grain("gen part --shape box --edge 2 -o " + quoted(dir / "box.stl"));
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+}
+
+constexpr const char* kSmall = " --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 64M --tile-triangles 1024";
+
+TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
+  ScratchDir dir;
+  make_box(dir);
+  const auto out_path = dir / "grained.stl";
+  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmall +
+                                " --check --report " + quoted(dir / "report.json") + " --preview " +
+                                quoted(dir / "preview.png") + " --preview-width 400");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("grained"), std::string::npos) << result.output;
+  EXPECT_TRUE(std::filesystem::exists(out_path));
+  EXPECT_FALSE(std::filesystem::exists(dir / "grained.stl.grain-work")) << "the work folder is removed on success";
+  EXPECT_EQ(png_signature(dir / "preview.png"), "\x89PNG");
+
+  const nlohmann::json report = read_json(dir / "report.json");
+  ASSERT_FALSE(report.is_discarded());
+  std::vector<std::string> stages;
+  for (const auto& s : report.at("stages")) {
+    stages.push_back(s.at("stage"));
+    for (const char* key : {"wall_seconds", "cpu_seconds", "peak_rss_bytes", "bytes_read", "bytes_written"}) {
+      EXPECT_TRUE(s.contains(key)) << key;
+    }
+    EXPECT_FALSE(s.at("already_done").get<bool>());
+  }
+  EXPECT_EQ(stages, (std::vector<std::string>{"ingest", "texture", "normals", "plan", "apply", "merge", "check"}));
+  const auto& output = report.at("output");
+  EXPECT_EQ(output.at("triangles"), report.at("check").at("triangles"));
+  EXPECT_EQ(output.at("depth_mm"), 0.1);
+  EXPECT_GT(output.at("displacement_max_mm").get<double>(), 0.05);
+  EXPECT_LE(output.at("displacement_max_mm").get<double>(), 0.1 + 1e-6);
+  EXPECT_GT(output.at("reduced_depth_area_mm2").get<double>(), 0.0) << "the box's walls are vertical";
+  EXPECT_TRUE(report.at("check").at("closed_manifold").get<bool>());
+  EXPECT_EQ(report.at("check").at("boundary_edges"), 0);
+  EXPECT_GT(report.at("plan").at("regions").size(), 4u);
+  EXPECT_EQ(report.at("texture").at("pixel_size_mm"), 0.05);
+}
+
+TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
+  ScratchDir dir;
+  make_box(dir);
+  const auto out_path = dir / "grained.ply";
+  // A first job that stopped after ingest: its folder is the default one, beside the output.
+  const auto ingest = run_grain("ingest " + quoted(dir / "box.stl") + " --work " +
+                                quoted(dir / "grained.ply.grain-work") + " --memory 64M --tile-triangles 1024");
+  ASSERT_EQ(ingest.exit_code, 0) << ingest.output;
+  const auto texture = run_grain("gen texture --size 256 --pitch 0.2 --cell 2 -o " + quoted(dir / "grain.png"));
+  ASSERT_EQ(texture.exit_code, 0) << texture.output;
+  const std::string run = "run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmall + " --texture " +
+                          quoted(dir / "grain.png") + " --pixel-size 0.2 --keep-work --attributes height,region "
+                          "--report " + quoted(dir / "r.json");
+  const auto first = run_grain(run);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  nlohmann::json report = read_json(dir / "r.json");
+  EXPECT_TRUE(report.at("stages")[0].at("already_done").get<bool>()) << "ingest was done";
+  EXPECT_FALSE(report.at("stages")[1].at("already_done").get<bool>());
+  EXPECT_TRUE(std::filesystem::exists(dir / "grained.ply.grain-work" / "manifest.json"));
+  const std::string bytes = [&] {
+    std::ifstream f(out_path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  }();
+  EXPECT_NE(bytes.find("property float height"), std::string::npos);
+  EXPECT_NE(bytes.find("property int region"), std::string::npos);
+
+  const auto second = run_grain(run);
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  report = read_json(dir / "r.json");
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(report.at("stages")[i].at("already_done").get<bool>()) << i;
+  const std::string again = [&] {
+    std::ifstream f(out_path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  }();
+  EXPECT_EQ(again, bytes);
+}
+
+TEST(RunCommand, RefusesBadOptionsBeforeAnyWorkAndWritesNothing) {
+  ScratchDir dir;
+  make_box(dir);
+  const std::string input = quoted(dir / "box.stl");
+  const std::pair<std::string, const char*> bad[] = {
+      {"run " + input + " -o " + quoted(dir / "o.obj"), ".stl or .ply"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --depth 0", "--depth"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --draft-rule steep", "--draft-rule"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --base up", "--base"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --attributes height", "--attributes"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --band loops", "--band"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --preview p.png --view top", "--view"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --texture " + quoted(dir / "box.stl"), "--pixel-size"},
+  };
+  for (const auto& [command, needle] : bad) {
+    const auto out = run_grain(command);
+    EXPECT_NE(out.exit_code, 0) << command;
+    EXPECT_NE(out.output.find(needle), std::string::npos) << command << ": " << out.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.stl"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.stl.grain-work")) << "refused before the work folder was made";
+  // A broken input: exit 3, naming the file; no output, and the work folder kept for nothing else.
+  {
+    std::ofstream broken(dir / "broken.stl", std::ios::binary);
+    broken << "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\n";
+  }
+  const auto broken = run_grain("run " + quoted(dir / "broken.stl") + " -o " + quoted(dir / "o.stl"));
+  EXPECT_EQ(broken.exit_code, 3) << broken.output;
+  EXPECT_NE(broken.output.find("broken.stl"), std::string::npos) << broken.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.stl"));
+}
+
+TEST(ApplyMergeCommands, ApplyTileRangesThenMergeOnceAllAreDone) {
+  ScratchDir dir;
+  make_box(dir);
+  const auto work = dir / "w";
+  for (const std::string& command :
+       {"ingest " + quoted(dir / "box.stl") + " --work " + quoted(work) + " --tile-triangles 1024 --memory 64M",
+        "normals --work " + quoted(work) + " --memory 64M",
+        "gen texture --size 256 --pitch 0.2 --cell 2 -o " + quoted(dir / "grain.png"),
+        "plan --work " + quoted(work) + " --texture " + quoted(dir / "grain.png") +
+            " --pixel-size 0.2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 64M"}) {
+    const auto out = run_grain(command);
+    ASSERT_EQ(out.exit_code, 0) << command << ": " << out.output;
+  }
+  const auto part = run_grain("apply --work " + quoted(work) + " --tiles 0-0 --depth 0.08 --memory 64M");
+  ASSERT_EQ(part.exit_code, 0) << part.output;
+  EXPECT_NE(part.output.find("1 tiles displaced"), std::string::npos) << part.output;
+  const auto early = run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "out.stl"));
+  EXPECT_EQ(early.exit_code, 2) << early.output;
+  EXPECT_NE(early.output.find("not applied"), std::string::npos) << early.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
+  const auto rest = run_grain("apply --work " + quoted(work) + " --depth 0.08 --memory 64M");
+  ASSERT_EQ(rest.exit_code, 0) << rest.output;
+  EXPECT_NE(rest.output.find("1 already done"), std::string::npos) << rest.output;
+  const auto merged = run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "out.stl") + " --preview " +
+                                quoted(dir / "p.png") + " --view iso --preview-overlay --preview-width 300");
+  ASSERT_EQ(merged.exit_code, 0) << merged.output;
+  EXPECT_EQ(png_signature(dir / "p.png"), "\x89PNG");
+  const auto inspect = run_grain("inspect " + quoted(dir / "out.stl"));
+  ASSERT_EQ(inspect.exit_code, 0) << inspect.output;
+  EXPECT_NE(inspect.output.find("closed manifold      yes"), std::string::npos) << inspect.output;
+  const auto bad_range = run_grain("apply --work " + quoted(work) + " --tiles 9-3");
+  EXPECT_EQ(bad_range.exit_code, 2);
+  EXPECT_NE(bad_range.output.find("--tiles"), std::string::npos) << bad_range.output;
+  const auto attributes = run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "o.stl") +
+                                    " --attributes height");
+  EXPECT_EQ(attributes.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.stl"));
+}
+
+}  // namespace
+}  // namespace grain::test

@@ -1,0 +1,403 @@
+// `grain run INPUT -o OUTPUT`: the whole job: ingest, normals, plan, apply, merge (and the preview, the check and
+// the report), in a work folder beside the output that a second run with the same arguments resumes.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "grain/core/procedural_grain.hpp"
+#include "grain/io/atomic_file.hpp"
+#include "grain/io/height_map_io.hpp"
+#include "grain/streaming/apply.hpp"
+#include "grain/streaming/ingest.hpp"
+#include "grain/streaming/normals.hpp"
+#include "grain/streaming/plan.hpp"
+#include "mesh_check.hpp"
+#include "preview_output.hpp"
+#include "progress.hpp"
+#include "stage_meter.hpp"
+#include "stage_options.hpp"
+
+namespace grain::tools {
+
+namespace {
+
+using nlohmann::ordered_json;
+
+/// The embedded default grain: the procedural leather at 0.05 mm a pixel, 2048 px (102 mm) square.
+constexpr double kDefaultPixelMm = 0.05;
+constexpr std::int32_t kDefaultTexturePx = 2048;
+
+struct RunArgs {
+  std::string input, output, work, report, memory = "1G";
+  IngestArgs ingest;
+  std::uint32_t smoothing_passes = streaming::kDefaultSmoothingPasses;
+  PlanArgs plan;
+  ApplyArgs apply;
+  std::vector<std::string> attributes;
+  PreviewArgs preview;
+  bool keep_work = false, check = false, quiet = false;
+  int threads = 0;
+};
+
+/// One stage as the report gives it.
+struct StageResult {
+  StageFigures figures;
+  bool already_done = false;
+};
+
+/// What the run gathered for its summary and report.
+struct RunRecord {
+  std::filesystem::path work, texture;
+  double pixel_size_mm = 0;
+  bool default_texture = false;
+  std::vector<StageResult> stages;
+  std::optional<streaming::MergeReport> merged;
+  std::optional<MeshFileReport> check;
+};
+
+// OUT.stl -> OUT.stl.grain-work beside it: the same arguments find the same folder, so a killed run resumes.
+std::filesystem::path default_work_dir(const std::filesystem::path& output) {
+  std::filesystem::path dir = output;
+  dir += ".grain-work";
+  return dir;
+}
+
+// The built-in leather in WORK/inputs (a folder ingest leaves alone), made once: true when it was already there.
+Result<bool> make_default_texture(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) return true;
+  std::filesystem::create_directories(path.parent_path(), ec);
+  if (ec) return io_error(path.parent_path(), "cannot create the folder", ec.value());
+  ProceduralGrainOptions o;
+  o.kind = ProceduralGrainKind::Leather;
+  o.size_px = kDefaultTexturePx;
+  o.pixel_pitch_mm = kDefaultPixelMm;
+  o.seed = 1;
+  auto map = make_procedural_grain(o);
+  GRAIN_TRY(map);
+  GRAIN_TRY(io::write_height_map(path, map.value()));
+  return false;
+}
+
+// Runs one stage under a meter and a progress display; `body` gets the display and returns already_done.
+template <class Body>
+Status run_stage(const RunArgs& args, RunRecord& record, const char* name, Body body) {
+  ProgressDisplay display(name, progress_mode(args.quiet));
+  StageMeter meter(name);
+  auto done = body(display);
+  display.close();
+  GRAIN_TRY(done);
+  record.stages.push_back({meter.stop(), done.value()});
+  if (done.value()) display.note("already done with these inputs and parameters; kept");
+  return {};
+}
+
+Status run_ingest(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+  return run_stage(args, record, "ingest", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::IngestOptions o = ingest_options(args.ingest);
+    o.input = args.input;
+    o.work_dir = record.work;
+    o.memory_budget_bytes = memory;
+    o.on_progress = display.callback();
+    o.on_pass_done = display.phase_done_callback();
+    auto r = streaming::ingest_mesh(o);
+    GRAIN_TRY(r);
+    return r.value().already_done;
+  });
+}
+
+Status run_normals(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+  return run_stage(args, record, "normals", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::NormalsOptions o;
+    o.work_dir = record.work;
+    o.smoothing_passes = args.smoothing_passes;
+    o.memory_budget_bytes = memory;
+    o.on_progress = display.callback();
+    o.on_phase_done = display.phase_done_callback();
+    auto r = streaming::compute_normals(o);
+    GRAIN_TRY(r);
+    return r.value().already_done;
+  });
+}
+
+Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+  return run_stage(args, record, "plan", [&](ProgressDisplay& display) -> Result<bool> {
+    auto o = plan_options(args.plan);
+    GRAIN_TRY(o);
+    o.value().work_dir = record.work;
+    o.value().texture = record.texture;
+    o.value().pixel_size_mm = record.pixel_size_mm;
+    o.value().memory_budget_bytes = memory;
+    ProgressDisplay label_display("label", progress_mode(args.quiet));
+    o.value().label.on_progress = label_display.callback();
+    o.value().label.on_phase_done = label_display.phase_done_callback();
+    o.value().on_progress = display.callback();
+    o.value().on_phase_done = display.phase_done_callback();
+    auto r = streaming::plan_quilting(o.value());
+    label_display.close();
+    GRAIN_TRY(r);
+    return r.value().already_done;
+  });
+}
+
+Status run_apply(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
+  return run_stage(args, record, "apply", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::ApplyOptions o;
+    o.work_dir = record.work;
+    o.rule = rule;
+    o.memory_budget_bytes = memory;
+    o.on_progress = display.callback();
+    o.on_phase_done = display.phase_done_callback();
+    auto r = streaming::apply_displacement(o);
+    GRAIN_TRY(r);
+    return r.value().tiles_applied == 0;
+  });
+}
+
+Status run_merge(const RunArgs& args, streaming::ExportFormat format, RunRecord& record) {
+  return run_stage(args, record, "merge", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::MergeOptions o;
+    o.work_dir = record.work;
+    o.output = args.output;
+    o.format = format;
+    o.height_attribute = std::find(args.attributes.begin(), args.attributes.end(), "height") != args.attributes.end();
+    o.region_attribute = std::find(args.attributes.begin(), args.attributes.end(), "region") != args.attributes.end();
+    o.on_progress = display.callback();
+    std::optional<PreviewOutput> preview;
+    if (!args.preview.path.empty()) {
+      auto made = make_preview(args.preview, record.work);
+      GRAIN_TRY(made);
+      preview.emplace(std::move(made).value());
+      o.on_tile = [&preview](const streaming::Tile& tile) { preview->draw_tile(tile); };
+    }
+    auto r = streaming::merge_applied(o);
+    GRAIN_TRY(r);
+    if (preview) GRAIN_TRY(preview->write(args.preview.path));
+    record.merged = r.value();
+    return false;
+  });
+}
+
+Status run_check(const RunArgs& args, RunRecord& record) {
+  return run_stage(args, record, "check", [&](ProgressDisplay&) -> Result<bool> {
+    auto r = analyze_mesh_file(args.output, {});
+    GRAIN_TRY(r);
+    record.check = r.value();
+    return false;
+  });
+}
+
+ordered_json stage_json(const StageResult& s) {
+  const StageFigures& f = s.figures;
+  return {{"stage", f.stage},
+          {"already_done", s.already_done},
+          {"wall_seconds", f.wall_seconds},
+          {"cpu_seconds", f.cpu_seconds},
+          {"peak_rss_bytes", f.peak_rss_bytes},
+          {"peak_is_process_peak", f.peak_is_process_peak},
+          {"bytes_read", f.bytes_read},
+          {"bytes_written", f.bytes_written}};
+}
+
+ordered_json output_json(const RunArgs& args, const streaming::MergeReport& m) {
+  const streaming::ApplyFigures& f = m.figures;
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(args.output, ec);
+  return {{"path", args.output},
+          {"bytes", ec ? 0 : bytes},
+          {"triangles", m.written.triangles},
+          {"vertices", f.vertices},
+          {"displacement_min_mm", f.offset_min_mm},
+          {"displacement_max_mm", f.offset_max_mm},
+          {"displacement_mean_mm", f.offset_mean_mm()},
+          {"area_mm2", f.area_mm2},
+          {"reduced_depth_area_mm2", f.reduced_area_mm2},
+          {"reduced_depth_vertices", f.reduced_vertices},
+          {"depth_mm", m.parameters.depth_mm},
+          {"base", std::string(grain_base_name(m.parameters.base))},
+          {"invert", m.parameters.invert},
+          {"draft_deg_per_mm", m.parameters.draft_deg_per_mm ? ordered_json(*m.parameters.draft_deg_per_mm)
+                                                             : ordered_json(nullptr)}};
+}
+
+ordered_json check_json(const std::optional<MeshFileReport>& check) {
+  if (!check) return nullptr;
+  const MeshStatistics& s = check->stats;
+  return {{"triangles", s.triangle_count},
+          {"vertices", s.vertex_count},
+          {"boundary_edges", s.boundary_edge_count},
+          {"non_manifold_edges", s.non_manifold_edge_count},
+          {"orientation_inconsistent_edges", s.orientation_inconsistent_edge_count},
+          {"boundary_loops", s.boundary_loop_count},
+          {"components", s.component_count},
+          {"closed_manifold", s.is_closed_manifold()}};
+}
+
+// The report: stages, the plan (plan.json as it is: parameters, totals, the region table), the output, the check.
+Status write_report(const RunArgs& args, const RunRecord& record) {
+  ordered_json stages = ordered_json::array();
+  for (const StageResult& s : record.stages) stages.push_back(stage_json(s));
+  ordered_json plan = nullptr;
+  {
+    std::ifstream in(streaming::plan_path(record.work));
+    plan = ordered_json::parse(in, nullptr, false);
+    if (plan.is_discarded()) plan = nullptr;
+  }
+  const ordered_json root = {
+      {"grain_report", 1},
+      {"input", args.input},
+      {"work", record.work.string()},
+      {"texture", {{"path", record.default_texture ? "built-in leather" : record.texture.string()},
+                   {"pixel_size_mm", record.pixel_size_mm}}},
+      {"stages", stages},
+      {"plan", plan},
+      {"output", record.merged ? output_json(args, *record.merged) : ordered_json(nullptr)},
+      {"check", check_json(record.check)}};
+  auto file = io::AtomicFile::create(args.report);
+  GRAIN_TRY(file);
+  const std::string text = root.dump(1) + "\n";
+  GRAIN_TRY(file.value().write(text));
+  return file.value().commit();
+}
+
+void print_summary(const RunArgs& args, const RunRecord& record) {
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  double wall = 0;
+  std::uint64_t peak = 0;
+  for (const StageResult& s : record.stages) {
+    wall += s.figures.wall_seconds;
+    peak = std::max(peak, s.figures.peak_rss_bytes);
+  }
+  const streaming::MergeReport& m = *record.merged;
+  const streaming::ApplyFigures& f = m.figures;
+  std::printf("grained %s -> %s: %llu triangles, %llu vertices, displacement %.4f to %.4f mm (mean %.4f)\n",
+              args.input.c_str(), args.output.c_str(), u(m.written.triangles), u(f.vertices), f.offset_min_mm,
+              f.offset_max_mm, f.offset_mean_mm());
+  if (m.parameters.draft_deg_per_mm) {
+    std::printf("  draft rule %g deg/mm: depth reduced on %.1f of %.1f mm2 (%.2f %%)\n", *m.parameters.draft_deg_per_mm,
+                f.reduced_area_mm2, f.area_mm2, f.area_mm2 > 0 ? 100.0 * f.reduced_area_mm2 / f.area_mm2 : 0.0);
+  }
+  if (record.check) {
+    const MeshStatistics& s = record.check->stats;
+    std::printf("  check: %llu boundary edges, %llu non-manifold edges (%s)\n", u(s.boundary_edge_count),
+                u(s.non_manifold_edge_count), s.is_closed_manifold() ? "closed manifold" : "not closed");
+  }
+  std::printf("  %.1f s in all, peak RSS %.1f MB", wall, static_cast<double>(peak) / 1e6);
+  if (!args.preview.path.empty()) std::printf("; preview %s", args.preview.path.c_str());
+  if (!args.report.empty()) std::printf("; report %s", args.report.c_str());
+  std::printf("\n");
+  if (args.keep_work) std::printf("  work folder kept: %s\n", record.work.string().c_str());
+}
+
+// Refusals that would otherwise come only after hours of work: the output's format, PLY attributes, the report.
+Result<streaming::ExportFormat> check_outputs(const RunArgs& args) {
+  auto format = streaming::export_format_for(args.output);
+  GRAIN_TRY(format);
+  for (const std::string& a : args.attributes) {
+    if (a != "height" && a != "region") {
+      return error_in(ErrorCode::InvalidArgument, "--attributes", "'" + a + "' is not one of height, region");
+    }
+  }
+  if (!args.attributes.empty() && format.value() != streaming::ExportFormat::Ply) {
+    return error_in(ErrorCode::InvalidArgument, "--attributes", "need a .ply output");
+  }
+  if (!args.preview.path.empty()) GRAIN_TRY(parse_preview_view(args.preview.view));
+  const std::filesystem::path folder = std::filesystem::absolute(args.output).parent_path();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec)) {
+    return error_in(ErrorCode::Io, args.output, "its folder does not exist");
+  }
+  return format;
+}
+
+Status run_all(const RunArgs& args, RunRecord& record) {
+  auto format = check_outputs(args);
+  GRAIN_TRY(format);
+  auto memory = parse_byte_size(args.memory);
+  GRAIN_TRY(memory);
+  auto rule = displacement_rule(args.apply);
+  GRAIN_TRY(rule);
+  GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
+  record.work = args.work.empty() ? default_work_dir(args.output) : std::filesystem::path(args.work);
+  GRAIN_TRY(run_ingest(args, memory.value(), record));
+  if (args.plan.texture.empty()) {
+    record.texture = record.work / "inputs" / "default-leather.exr";
+    record.pixel_size_mm = kDefaultPixelMm;
+    record.default_texture = true;
+    GRAIN_TRY(run_stage(args, record, "texture",
+                        [&](ProgressDisplay&) { return make_default_texture(record.texture); }));
+  } else {
+    record.texture = args.plan.texture;
+    record.pixel_size_mm = args.plan.pixel_size_mm;
+  }
+  GRAIN_TRY(run_normals(args, memory.value(), record));
+  GRAIN_TRY(run_plan(args, memory.value(), record));
+  GRAIN_TRY(run_apply(args, memory.value(), rule.value(), record));
+  GRAIN_TRY(run_merge(args, format.value(), record));
+  if (args.check) GRAIN_TRY(run_check(args, record));
+  if (!args.report.empty()) GRAIN_TRY(write_report(args, record));
+  return {};
+}
+
+int run_job(const RunArgs& args) {
+  const auto threads = limit_threads(args.threads);
+  RunRecord record;
+  if (Status s = run_all(args, record); !s.ok()) {
+    if (!record.work.empty()) {
+      std::fprintf(stderr, "grain: the work folder %s is kept; the same command resumes from it\n",
+                   record.work.string().c_str());
+    }
+    return report_error(s.error());
+  }
+  print_summary(args, record);
+  if (!args.keep_work) {
+    std::error_code ec;
+    std::filesystem::remove_all(record.work, ec);
+    if (ec) std::fprintf(stderr, "grain: could not remove the work folder %s\n", record.work.string().c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void register_run(CLI::App& app, Action& action) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "The whole job: ingest, normals, plan, apply and merge a part into a grained STL or PLY");
+  cmd->add_option("input", args->input, "The part's surface mesh (STL, PLY, OBJ)")->required();
+  cmd->add_option("-o,--output", args->output, "The grained mesh: .stl (binary) or .ply (binary, indexed)")
+      ->required();
+  add_ingest_options(cmd, args->ingest);
+  cmd->add_option("--smoothing-passes", args->smoothing_passes, "Laplacian smoothing passes of the normal field")
+      ->check(CLI::Range(0u, streaming::kMaxSmoothingPasses))
+      ->capture_default_str();
+  add_plan_options(cmd, args->plan, false);
+  cmd->get_option("--texture")
+      ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
+  add_apply_options(cmd, args->apply);
+  cmd->add_option("--attributes", args->attributes,
+                  "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
+      ->delimiter(',');
+  add_preview_options(cmd, args->preview);
+  cmd->add_option("--report", args->report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
+                                            "output's counts and displacement; the check");
+  cmd->add_flag("--check", args->check,
+                "Read the output back, weld it and count boundary and non-manifold edges (memory: ~30 B a triangle)");
+  cmd->add_option("--work", args->work, "Work folder (default: OUTPUT.grain-work beside the output); a killed run "
+                                        "resumes from it");
+  cmd->add_flag("--keep-work", args->keep_work, "Keep the work folder after success (it is removed by default)");
+  cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  add_quiet_option(cmd, args->quiet);
+  cmd->callback([args, &action] { action = [args] { return run_job(*args); }; });
+}
+
+}  // namespace grain::tools
