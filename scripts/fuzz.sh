@@ -21,7 +21,7 @@ shared=$root/../shared/data
 for target in stl ply obj image tile record; do
   mkdir -p "$corpus/$target"
 done
-# The JSON records of a small planned work folder seed the record reader (when the Release tool exists).
+# The JSON records of a small planned and applied work folder seed the record reader (when the Release tool exists).
 grain=$root/build/release/tools/grain
 if [ -x "$grain" ]; then
   seed=$build/record_seed
@@ -31,8 +31,9 @@ if [ -x "$grain" ]; then
      "$grain" gen texture --size 128 --pitch 0.5 --cell 3 -o "$seed/grain.png" >/dev/null &&
      "$grain" normals --work "$seed/w" --memory 64M >/dev/null 2>&1 &&
      "$grain" plan --work "$seed/w" --texture "$seed/grain.png" --pixel-size 0.5 --loops 5 --blend-loops 1 \
-       --memory 64M >/dev/null 2>&1; then
-    for f in manifest.json tiles/normals.json tiles/regions.json tiles/plan.json; do
+       --memory 64M >/dev/null 2>&1 &&
+     "$grain" apply --work "$seed/w" --memory 64M >/dev/null 2>&1; then
+    for f in manifest.json tiles/normals.json tiles/regions.json tiles/plan.json tiles/applied/000000.json; do
       cp "$seed/w/$f" "$corpus/record/$(basename "$f")"
     done
   fi

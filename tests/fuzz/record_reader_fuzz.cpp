@@ -1,5 +1,6 @@
 // libFuzzer target: the strict readers of a work folder's JSON records (manifest.json, tiles/normals.json,
-// tiles/regions.json, tiles/plan.json) over arbitrary bytes; each must refuse or accept, never crash.
+// tiles/regions.json, tiles/plan.json, tiles/applied/NNNNNN.json) over arbitrary bytes; each must refuse or accept,
+// never crash.
 #include <unistd.h>
 
 #include <cstddef>
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "grain/streaming/apply.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
@@ -21,7 +23,7 @@ const std::filesystem::path& scratch() {
   static const std::filesystem::path dir = [] {
     std::string pattern = (std::filesystem::temp_directory_path() / "grain_record_fuzz_XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr) std::abort();
-    std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles");
+    std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles" / "applied");
     return std::filesystem::path(pattern);
   }();
   return dir;
@@ -41,9 +43,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   write(s::normals_record_path(dir), data, size);
   write(s::regions_path(dir), data, size);
   write(s::plan_path(dir), data, size);
+  write(s::applied_tile_path(dir, 0).replace_extension(".json"), data, size);
   (void)s::read_manifest(dir);
   (void)s::read_normals_record(dir);
   (void)s::read_regions(dir);
   (void)s::read_plan(dir);
+  (void)s::read_applied_record(dir, 0);
   return 0;
 }

@@ -435,6 +435,43 @@ TEST_F(ApplyParts, RefusesBadOptionsAnUnplannedFolderAndAnotherTexture) {
   EXPECT_NE(wrong.error().message.find("other.exr"), std::string::npos);
 }
 
+TEST_F(ApplyParts, TheTileRecordsAreReadStrictlyNamingTheFileAndKeyAndABrokenOneIsRedone) {
+  write_stl(path("strict.stl"), flat_grid(8, 8, 0.5f));
+  prepare(path("strict.stl"), path("strict"), texture_);
+  apply(apply_options(path("strict"), 0.1, std::nullopt));
+  const std::filesystem::path record = applied_tile_path(path("strict"), 0).replace_extension(".json");
+  const std::string good = test::read_bytes(record);
+  ASSERT_TRUE(read_applied_record(path("strict"), 0).ok());
+  // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed records).
+  struct Edit {
+    std::string from, to, key;
+  };
+  const Edit edits[] = {{"\"version\": 1", "\"version\": 7", "version"},
+                        {"\"tile\": 0", "\"tile\": 3", "tile"},
+                        {"\"plan_hash\": \"", "\"plan_hash\": \"q", "plan_hash"},
+                        {"\"base\": \"", "\"base\": \"x", "base"},
+                        {"\"eject\": [", "\"eject\": [1, ", "eject"},
+                        {"\"vertices\": ", "\"vertices\": -", "vertices"},
+                        {"\"offset_sum_mm\": ", "\"offset_sum_mm\": \"x\", \"y\": ", "offset_sum_mm"},
+                        {"\"invert\": ", "\"invert\": 0, \"x\": ", "invert"},
+                        {"{", "[", "invalid JSON"}};
+  for (const Edit& edit : edits) {
+    std::string text = good;
+    const std::size_t at = text.find(edit.from);
+    ASSERT_NE(at, std::string::npos) << edit.from;
+    text.replace(at, edit.from.size(), edit.to);
+    test::write_bytes(record, text);
+    auto read = read_applied_record(path("strict"), 0);
+    ASSERT_FALSE(read.ok()) << edit.to;
+    EXPECT_NE(read.error().message.find(edit.key), std::string::npos) << read.error().message;
+    EXPECT_NE(read.error().message.find("000000.json"), std::string::npos) << read.error().message;
+  }
+  // A broken record means the tile is not done: apply does it again.
+  const ApplyReport again = apply(apply_options(path("strict"), 0.1, std::nullopt));
+  EXPECT_EQ(again.tiles_applied, 1u);
+  EXPECT_EQ(test::read_bytes(record), good);
+}
+
 TEST(TileRangeText, ParsesRangesAndSingleIdsAndRefusesTheRest) {
   auto r = parse_tile_range("3-17");
   ASSERT_TRUE(r.ok());
