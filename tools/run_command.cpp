@@ -34,6 +34,9 @@ using nlohmann::ordered_json;
 /// The embedded default grain: the procedural leather at 0.05 mm a pixel, 2048 px (102 mm) square.
 constexpr double kDefaultPixelMm = 0.05;
 constexpr std::int32_t kDefaultTexturePx = 2048;
+/// Without --edge, triangles are refined to this many texture pixels: a vertex every two pixels or closer, so the
+/// displaced surface carries the grain rather than a few samples of it on a coarse CAD triangulation.
+constexpr double kDefaultEdgePixels = 2.0;
 
 struct RunArgs {
   std::string input, output, work, report, memory = "1G";
@@ -57,6 +60,7 @@ struct StageResult {
 struct RunRecord {
   std::filesystem::path work, texture;
   double pixel_size_mm = 0;
+  double edge_mm = 0;  ///< the edge length ingest refines to
   bool default_texture = false;
   std::vector<StageResult> stages;
   std::optional<streaming::MergeReport> merged;
@@ -103,6 +107,7 @@ Status run_stage(const RunArgs& args, RunRecord& record, const char* name, Body 
 Status run_ingest(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "ingest", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::IngestOptions o = ingest_options(args.ingest);
+    o.edge_length_mm = record.edge_mm;
     o.input = args.input;
     o.work_dir = record.work;
     o.memory_budget_bytes = memory;
@@ -257,6 +262,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
       {"work", record.work.string()},
       {"texture", {{"path", record.default_texture ? "built-in leather" : record.texture.string()},
                    {"pixel_size_mm", record.pixel_size_mm}}},
+      {"edge_mm", record.edge_mm},
       {"stages", stages},
       {"plan", plan},
       {"output", record.merged ? output_json(args, *record.merged) : ordered_json(nullptr)},
@@ -327,16 +333,15 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   GRAIN_TRY(rule);
   GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
   record.work = args.work.empty() ? default_work_dir(args.output) : std::filesystem::path(args.work);
+  record.default_texture = args.plan.texture.empty();
+  record.texture = record.default_texture ? record.work / "inputs" / "default-leather.exr"
+                                          : std::filesystem::path(args.plan.texture);
+  record.pixel_size_mm = record.default_texture ? kDefaultPixelMm : args.plan.pixel_size_mm;
+  record.edge_mm = args.ingest.edge_mm.value_or(kDefaultEdgePixels * record.pixel_size_mm);
   GRAIN_TRY(run_ingest(args, memory.value(), record));
-  if (args.plan.texture.empty()) {
-    record.texture = record.work / "inputs" / "default-leather.exr";
-    record.pixel_size_mm = kDefaultPixelMm;
-    record.default_texture = true;
+  if (record.default_texture) {
     GRAIN_TRY(run_stage(args, record, "texture",
                         [&](ProgressDisplay&) { return make_default_texture(record.texture); }));
-  } else {
-    record.texture = args.plan.texture;
-    record.pixel_size_mm = args.plan.pixel_size_mm;
   }
   GRAIN_TRY(run_normals(args, memory.value(), record));
   GRAIN_TRY(run_plan(args, memory.value(), record));
@@ -376,6 +381,9 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", args->output, "The grained mesh: .stl (binary) or .ply (binary, indexed)")
       ->required();
   add_ingest_options(cmd, args->ingest);
+  cmd->get_option("--edge")->description(
+      "Refine to triangle edges of at most this many mm (default: two texture pixels, 0.1 mm for the built-in "
+      "leather, so the mesh can carry the grain)");
   cmd->add_option("--smoothing-passes", args->smoothing_passes, "Laplacian smoothing passes of the normal field")
       ->check(CLI::Range(0u, streaming::kMaxSmoothingPasses))
       ->capture_default_str();

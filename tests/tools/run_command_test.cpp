@@ -30,7 +30,8 @@ void make_box(const ScratchDir& dir) {
   ASSERT_EQ(out.exit_code, 0) << out.output;
 }
 
-constexpr const char* kSmall = " --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 64M --tile-triangles 1024";
+constexpr const char* kSmall =
+    " --edge 2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 64M --tile-triangles 1024";
 
 TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
   ScratchDir dir;
@@ -66,6 +67,7 @@ TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
   EXPECT_EQ(report.at("check").at("boundary_edges"), 0);
   EXPECT_GT(report.at("plan").at("regions").size(), 4u);
   EXPECT_EQ(report.at("texture").at("pixel_size_mm"), 0.05);
+  EXPECT_EQ(report.at("edge_mm"), 2.0);
 }
 
 TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
@@ -74,7 +76,7 @@ TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
   const auto out_path = dir / "grained.ply";
   // A first job that stopped after ingest: its folder is the default one, beside the output.
   const auto ingest = run_grain("ingest " + quoted(dir / "box.stl") + " --work " +
-                                quoted(dir / "grained.ply.grain-work") + " --memory 64M --tile-triangles 1024");
+                                quoted(dir / "grained.ply.grain-work") + " --edge 2 --memory 64M --tile-triangles 1024");
   ASSERT_EQ(ingest.exit_code, 0) << ingest.output;
   const auto texture = run_grain("gen texture --size 256 --pitch 0.2 --cell 2 -o " + quoted(dir / "grain.png"));
   ASSERT_EQ(texture.exit_code, 0) << texture.output;
