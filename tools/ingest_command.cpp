@@ -7,6 +7,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "stage_options.hpp"
 #include "grain/streaming/ingest.hpp"
 #include "progress.hpp"
 #include "stage_meter.hpp"
@@ -15,33 +16,23 @@ namespace grain::tools {
 
 namespace {
 
-struct IngestArgs {
+struct IngestCommandArgs {
   std::string input;
   std::string work;
-  std::optional<double> edge_mm;
-  std::string units = "mm";
-  double weld_tolerance_mm = 0.0;
+  IngestArgs ingest;
   std::string memory = "1G";
-  std::uint32_t tile_triangles = streaming::kDefaultTileTriangles;
-  bool drop_nonfinite = false;
   int threads = 0;
   bool quiet = false;
 };
 
-
-int run_ingest(const IngestArgs& args) {
+int run_ingest(const IngestCommandArgs& args) {
   auto memory = parse_byte_size(args.memory);
   if (!memory.ok()) return report_error(memory.error());
   const auto threads = limit_threads(args.threads);
-  streaming::IngestOptions options;
+  streaming::IngestOptions options = ingest_options(args.ingest);
   options.input = args.input;
   options.work_dir = args.work;
-  options.edge_length_mm = args.edge_mm;
-  options.units = args.units;
-  options.weld_tolerance_mm = args.weld_tolerance_mm;
   options.memory_budget_bytes = memory.value();
-  options.tile_triangles = args.tile_triangles;
-  options.drop_nonfinite = args.drop_nonfinite;
   ProgressDisplay display("ingest", progress_mode(args.quiet));
   options.on_progress = display.callback();
   options.on_pass_done = display.phase_done_callback();
@@ -74,25 +65,12 @@ int run_ingest(const IngestArgs& args) {
 }  // namespace
 
 void register_ingest(CLI::App& app, Action& action) {
-  auto args = std::make_shared<IngestArgs>();
+  auto args = std::make_shared<IngestCommandArgs>();
   CLI::App* cmd = app.add_subcommand("ingest", "Split a mesh (STL, PLY, OBJ) into a work folder of welded tiles");
   cmd->add_option("input", args->input, "The mesh file")->required();
   cmd->add_option("--work", args->work, "Work folder (created; resumed when it holds a finished ingest)")->required();
-  cmd->add_option("--edge", args->edge_mm, "Refine to triangle edges of at most this many mm")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--units", args->units, "Length unit of the input: mm, in or m (scaled to mm)")
-      ->check(CLI::IsMember({"mm", "in", "m"}))
-      ->capture_default_str();
-  cmd->add_option("--weld-tolerance", args->weld_tolerance_mm,
-                  "Snap corners to a lattice of this step in mm before welding (0: bitwise-equal positions only)")
-      ->check(CLI::Range(0.0, 1000.0))
-      ->capture_default_str();
+  add_ingest_options(cmd, args->ingest);
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
-  cmd->add_option("--tile-triangles", args->tile_triangles, "Target triangles per tile")
-      ->check(CLI::Range(streaming::kMinTileTriangles, streaming::kMaxTileTriangles))
-      ->capture_default_str();
-  cmd->add_flag("--drop-nonfinite", args->drop_nonfinite,
-                "Drop and count triangles with NaN/Inf coordinates instead of rejecting the file");
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_ingest(*args); }; });

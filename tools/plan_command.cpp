@@ -8,7 +8,7 @@
 
 #include "command.hpp"
 #include "grain/streaming/plan.hpp"
-#include "label_options.hpp"
+#include "stage_options.hpp"
 #include "progress.hpp"
 #include "stage_meter.hpp"
 
@@ -16,14 +16,9 @@ namespace grain::tools {
 
 namespace {
 
-struct PlanArgs {
-  std::string work, texture;
-  double pixel_size_mm = 0;
-  LabelArgs label;
-  std::int32_t loops = 21, blend_loops = 3;
-  std::string band = "rings", seam = "graphcut";
-  double tolerance = 0.1, crease_angle_deg = 30;
-  std::uint64_t seed = 1;
+struct PlanCommandArgs {
+  std::string work;
+  PlanArgs plan;
   std::string memory = "1G";
   int threads = 0;
   bool quiet = false;
@@ -36,7 +31,7 @@ std::string percent_or_dash(const std::optional<double>& x) {
   return text;
 }
 
-void print_summary(const PlanArgs& args, const streaming::PlanRecord& r) {
+void print_summary(const PlanCommandArgs& args, const streaming::PlanRecord& r) {
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const streaming::PlanTotals& t = r.totals;
   std::printf("planned %s: %llu regions in %llu parts (%llu initial), band %s, seam %s, %llu height overrides\n",
@@ -54,31 +49,17 @@ void print_summary(const PlanArgs& args, const streaming::PlanRecord& r) {
               static_cast<double>(t.peak_rss_bytes) / 1e6, streaming::plan_path(args.work).string().c_str());
 }
 
-int run_plan(const PlanArgs& args) {
+int run_plan(const PlanCommandArgs& args) {
   auto memory = parse_byte_size(args.memory);
   if (!memory.ok()) return report_error(memory.error());
-  auto label = label_options(args.label);
-  if (!label.ok()) return report_error(label.error());
-  auto band = streaming::parse_band_mode(args.band);
-  if (!band.ok()) return report_error(band.error());
-  auto seam = streaming::parse_seam_mode(args.seam);
-  if (!seam.ok()) return report_error(seam.error());
+  auto planned = plan_options(args.plan);
+  if (!planned.ok()) return report_error(planned.error());
   const auto threads = limit_threads(args.threads);
-  streaming::PlanOptions options;
+  streaming::PlanOptions options = std::move(planned).value();
   options.work_dir = args.work;
-  options.texture = args.texture;
-  options.pixel_size_mm = args.pixel_size_mm;
-  options.label = std::move(label).value();
   ProgressDisplay label_display("label", progress_mode(args.quiet));
   options.label.on_progress = label_display.callback();
   options.label.on_phase_done = label_display.phase_done_callback();
-  options.loops = args.loops;
-  options.blend_loops = args.blend_loops;
-  options.band = band.value();
-  options.seam = seam.value();
-  options.tolerance = args.tolerance;
-  options.seed = args.seed;
-  options.crease_angle_deg = args.crease_angle_deg;
   options.memory_budget_bytes = memory.value();
   ProgressDisplay display("plan", progress_mode(args.quiet));
   options.on_progress = display.callback();
@@ -102,29 +83,10 @@ int run_plan(const PlanArgs& args) {
 }  // namespace
 
 void register_plan(CLI::App& app, Action& action) {
-  auto args = std::make_shared<PlanArgs>();
+  auto args = std::make_shared<PlanCommandArgs>();
   CLI::App* cmd = app.add_subcommand("plan", "Plan the texturing of a work folder: 3D image quilting region by region");
   cmd->add_option("--work", args->work, "The work folder (with smoothed normals: grain normals)")->required();
-  cmd->add_option("--texture", args->texture, "The grain height map (PNG, EXR, TIFF, ...)")->required();
-  cmd->add_option("--pixel-size", args->pixel_size_mm, "Size of one texture pixel on the part (mm)")
-      ->required()
-      ->check(CLI::PositiveNumber);
-  add_label_options(cmd, args->label,
-                    "Split regions whose projection does not fit in a square of this side (mm; default: 2/3 of the "
-                    "texture's shorter side)");
-  cmd->add_option("--loops", args->loops, "Loops of the overlap band (paper: 21)")->capture_default_str();
-  cmd->add_option("--blend-loops", args->blend_loops, "Loops blended on each side of the seam (paper: 3)")
-      ->capture_default_str();
-  cmd->add_option("--band", args->band, "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")->capture_default_str();
-  cmd->add_option("--seam", args->seam, "Seam: graphcut (minimum cut), paper (loop tracing; needs --band paper) or none (hard cut at the region border)")
-      ->capture_default_str();
-  cmd->add_option("--tolerance", args->tolerance, "Placement: choose among offsets within (1 + t) x the best error")
-      ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Seed of the random choices")->capture_default_str();
-  cmd->add_option("--crease-angle", args->crease_angle_deg,
-                  "Band vertices whose normal is further than this from the region's are left out; vertices where "
-                  "faces meet at more than this are creases, where seams are cheap (degrees)")
-      ->capture_default_str();
+  add_plan_options(cmd, args->plan, true);
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   add_quiet_option(cmd, args->quiet);

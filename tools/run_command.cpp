@@ -398,7 +398,8 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("--report", args->report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
                                             "output's counts and displacement; the check");
   cmd->add_flag("--check", args->check,
-                "Read the output back, weld it and count boundary and non-manifold edges (memory: ~30 B a triangle)");
+                "Read the output back, weld it and count boundary and non-manifold edges (in memory, about 40 B a "
+                "triangle, beyond --memory)");
   cmd->add_option("--work", args->work, "Work folder (default: OUTPUT.grain-work beside the output); a killed run "
                                         "resumes from it");
   cmd->add_flag("--keep-work", args->keep_work, "Keep the work folder after success (it is removed by default)");
