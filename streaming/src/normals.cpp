@@ -49,7 +49,9 @@ class TileRunner {
     return detail::for_each_tile(
         arena_, tiles_,
         [&](TileId id) -> Status {
-          if (is_cancelled()) return error_in(ErrorCode::Cancelled, options_.work_dir.string(), "normals stage cancelled");
+          if (is_cancelled()) {
+            return error_in(ErrorCode::Cancelled, options_.work_dir.string(), "normals stage cancelled");
+          }
           return body(id);
         },
         options_.on_progress, phase);

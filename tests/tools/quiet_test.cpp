@@ -75,7 +75,8 @@ TEST(QuietOption, WithoutItALogGetsWholeLinesForEveryPhaseOfEveryStage) {
       const std::string line = log.output.substr(begin, end - begin);
       begin = end + 1;
       // The plan command runs the label stage first and shows it as such.
-      const bool ours = line.rfind(stage.name + ": ", 0) == 0 || (stage.name == "plan" && line.rfind("label: ", 0) == 0);
+      const bool ours =
+          line.rfind(stage.name + ": ", 0) == 0 || (stage.name == "plan" && line.rfind("label: ", 0) == 0);
       EXPECT_TRUE(ours) << stage.name << ": " << line;
       starts += line.find(" to do") != std::string::npos ? 1 : 0;
       ends += line.find(" done in ") != std::string::npos ? 1 : 0;
