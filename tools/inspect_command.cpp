@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "grain/core/mesh_analysis.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/mesh_reader.hpp"
+#include "grain/streaming/apply.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/regions.hpp"
@@ -152,6 +154,34 @@ int inspect_height_map(const InspectArgs& args) {
 }
 
 // A work folder (a directory with manifest.json): what its manifest says, without decoding tiles.
+// The displaced tiles so far: how many, with which rule, and their figures (tiles applied with other parameters than
+// tile 0's are counted apart).
+void print_applied(const std::string& dir, const streaming::WorkManifest& m) {
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::optional<streaming::ApplyParameters> first;
+  streaming::ApplyFigures figures;
+  std::uint64_t other = 0;
+  for (streaming::TileId id = 0; id < m.tiles.size(); ++id) {
+    auto record = streaming::read_applied_record(dir, id);
+    if (!record.ok()) continue;
+    if (!first) first = record.value().parameters;
+    if (record.value().parameters == *first) {
+      figures.add(record.value().figures);
+    } else {
+      ++other;
+    }
+  }
+  if (!first) return;
+  char draft[32] = "off";
+  if (first->draft_deg_per_mm) std::snprintf(draft, sizeof draft, "%g deg/mm", *first->draft_deg_per_mm);
+  std::printf("  applied              %llu of %zu tiles (depth %g mm, base %s%s, draft rule %s), offsets %.4g to %.4g "
+              "mm, depth reduced on %.1f of %.1f mm2\n",
+              u(figures.tiles), m.tiles.size(), first->depth_mm, std::string(grain_base_name(first->base)).c_str(),
+              first->invert ? ", inverted" : "", draft, figures.offset_min_mm, figures.offset_max_mm,
+              figures.reduced_area_mm2, figures.area_mm2);
+  if (other > 0) std::printf("  applied otherwise    %llu tiles (other parameters or plan)\n", u(other));
+}
+
 int inspect_work_folder(const InspectArgs& args) {
   auto manifest = streaming::read_manifest(args.path);
   if (!manifest.ok()) return report_error(manifest.error());
@@ -217,6 +247,7 @@ int inspect_work_folder(const InspectArgs& args) {
                 std::string(streaming::seam_mode_name(p.parameters.seam)).c_str(), u(p.totals.overrides),
                 p.totals.seam_rms_before.value_or(0.0), p.totals.seam_rms_after.value_or(0.0));
   }
+  print_applied(args.path, m);
   return kExitOk;
 }
 

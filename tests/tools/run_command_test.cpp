@@ -155,6 +155,9 @@ TEST(ApplyMergeCommands, ApplyTileRangesThenMergeOnceAllAreDone) {
   const auto part = run_grain("apply --work " + quoted(work) + " --tiles 0-0 --depth 0.08 --memory 64M");
   ASSERT_EQ(part.exit_code, 0) << part.output;
   EXPECT_NE(part.output.find("1 tiles displaced"), std::string::npos) << part.output;
+  const auto folder = run_grain("inspect " + quoted(work));
+  EXPECT_NE(folder.output.find("applied              1 of "), std::string::npos) << folder.output;
+  EXPECT_NE(folder.output.find("depth 0.08 mm, base raise, draft rule 60 deg/mm"), std::string::npos) << folder.output;
   const auto early = run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "out.stl"));
   EXPECT_EQ(early.exit_code, 2) << early.output;
   EXPECT_NE(early.output.find("not applied"), std::string::npos) << early.output;
