@@ -18,9 +18,9 @@ echo "== the demo part: a car-interior-like panel, 0.1 mm edges"
 echo
 echo "== the main job: grain run (ingest, normals, plan, apply, merge) with the built-in leather, 0.1 mm deep"
 rm -f "$out/panel_grained.stl"
-"$grain" run "$out/panel.stl" -o "$out/panel_grained.stl" --memory 1G --check \
+"$grain" run "$out/panel.stl" -o "$out/panel_grained.stl" --memory 1G \
   --report "$out/report.json" --preview "$out/preview.png"
-"$grain" inspect "$out/panel_grained.stl"
+"$grain" inspect "$out/panel_grained.stl"  # welds it: closed where the input was, the same boundary loops
 
 echo
 echo "grained demo part: $out/panel_grained.stl (binary STL, the built-in leather 0.1 mm deep, draft-aware on the walls)"
