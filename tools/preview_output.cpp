@@ -26,13 +26,16 @@ void PreviewOutput::draw_tile(const streaming::Tile& tile) {
   for (std::uint32_t i = 0; i < tile.triangle_count(); ++i) {
     const auto& refs = tile.triangles[i];
     triangles_.push_back({{tile.position(refs[0]), tile.position(refs[1]), tile.position(refs[2])}});
-    regions_.push_back(regions && (*regions)[i] >= 0 ? static_cast<std::uint32_t>((*regions)[i]) : PreviewRenderer::kNoRegion);
+    regions_.push_back(regions && (*regions)[i] >= 0 ? static_cast<std::uint32_t>((*regions)[i])
+                                                     : PreviewRenderer::kNoRegion);
     seam_.push_back(seam && (*seam)[i] != 0 ? 1 : 0);
   }
   renderer_.draw(triangles_, regions_, seam_);
 }
 
-Status PreviewOutput::write(const std::filesystem::path& path) const { return io::write_rgb_png(path, renderer_.finish()); }
+Status PreviewOutput::write(const std::filesystem::path& path) const {
+  return io::write_rgb_png(path, renderer_.finish());
+}
 
 Result<PreviewOutput> preview_of_work_folder(const std::filesystem::path& work_dir, PreviewOptions options) {
   auto manifest = streaming::read_manifest(work_dir);

@@ -49,8 +49,9 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
   cmd->add_option("--loops", args.loops, "Loops of the overlap band (paper: 21)")->capture_default_str();
   cmd->add_option("--blend-loops", args.blend_loops, "Loops blended on each side of the seam (paper: 3)")
       ->capture_default_str();
-  cmd->add_option("--band", args.band,
-                  "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")
+  cmd->add_option(
+         "--band", args.band,
+         "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")
       ->capture_default_str();
   cmd->add_option("--seam", args.seam,
                   "Seam: graphcut (minimum cut), paper (loop tracing; needs --band paper) or none (hard cut at the "

@@ -81,7 +81,8 @@ Status check_options(const ApplyOptions& o) {
 
 // The plan's texture, from options.texture or the recorded path; it must be the one the plan was made with.
 Result<HeightMap> load_plan_texture(const ApplyOptions& o, const PlanRecord& plan) {
-  const std::filesystem::path path = o.texture.empty() ? std::filesystem::path(plan.parameters.texture_path) : o.texture;
+  const std::filesystem::path path =
+      o.texture.empty() ? std::filesystem::path(plan.parameters.texture_path) : o.texture;
   auto loaded = io::read_height_map(path);
   GRAIN_TRY(loaded);
   HeightMap& texture = loaded.value().map;
@@ -133,7 +134,8 @@ Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, con
                     "vertex " + std::to_string(local) + " has plan region " + std::to_string(region) +
                         ", beyond the plan's " + std::to_string(ctx.plan.regions.size()));
   }
-  const double h = plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_at(in.overrides, local), p);
+  const double h =
+      plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_at(in.overrides, local), p);
   return displace_vertex(ctx.rule, p, in.normals[local], h);
 }
 
@@ -159,7 +161,8 @@ Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<Displ
   // Ghosts grouped by owner, so each owner tile is fetched once.
   std::vector<std::uint32_t> order(tile.ghost_count());
   for (std::uint32_t g = 0; g < order.size(); ++g) order[g] = g;
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return tile.ghosts[a] < tile.ghosts[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return tile.ghosts[a] < tile.ghosts[b]; });
   std::shared_ptr<const Tile> owner;
   VertexInputs owner_in;
   for (const std::uint32_t g : order) {
@@ -173,8 +176,9 @@ Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<Displ
       owner_in = in.value();
     }
     if (ghost.owner_local >= owner->owned_count()) {
-      return error_in(ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
-                      "ghost " + std::to_string(g) + " refers past the owned vertices of tile " + std::to_string(ghost.owner));
+      return error_in(
+          ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
+          "ghost " + std::to_string(g) + " refers past the owned vertices of tile " + std::to_string(ghost.owner));
     }
     auto d = displace_owned(ctx, *owner, owner_in, ghost.owner_local);
     GRAIN_TRY(d);
@@ -258,7 +262,8 @@ std::optional<ApplyFigures> done_figures(const std::filesystem::path& work_dir, 
 }
 
 Status apply_tile(const Context& ctx, TileId id, ApplyFigures& figures) {
-  if (ctx.options.is_cancelled && ctx.options.is_cancelled()) return Error{ErrorCode::Cancelled, "apply stage cancelled"};
+  if (ctx.options.is_cancelled && ctx.options.is_cancelled())
+    return Error{ErrorCode::Cancelled, "apply stage cancelled"};
   const std::filesystem::path& dir = ctx.store.work_dir();
   auto loaded = ctx.store.tile(id);
   GRAIN_TRY(loaded);
@@ -276,8 +281,11 @@ Status apply_tile(const Context& ctx, TileId id, ApplyFigures& figures) {
 Result<ApplyParameters> apply_parameters(const ApplyOptions& o, const TileStore& store, const PlanRecord& plan) {
   auto plan_hash = hash_file_contents(plan_path(store.work_dir()));
   GRAIN_TRY(plan_hash);
-  return ApplyParameters{.depth_mm = o.rule.depth_mm, .base = o.rule.base, .invert = o.rule.invert,
-                         .draft_deg_per_mm = o.rule.draft_deg_per_mm, .eject = normalized(plan.label.eject),
+  return ApplyParameters{.depth_mm = o.rule.depth_mm,
+                         .base = o.rule.base,
+                         .invert = o.rule.invert,
+                         .draft_deg_per_mm = o.rule.draft_deg_per_mm,
+                         .eject = normalized(plan.label.eject),
                          .plan_hash = plan_hash.value()};
 }
 
@@ -314,11 +322,13 @@ Status run_tiles(const Context& ctx, TileRange range, ApplyReport& report) {
   std::error_code ec;
   std::filesystem::create_directories(applied_dir(ctx.store.work_dir()), ec);
   if (ec) return io_error(applied_dir(ctx.store.work_dir()), "cannot create the folder", ec.value());
-  tbb::task_arena arena(detail::tiles_in_flight(ctx.store, ctx.options.memory_budget_bytes / 4, kBytesPerTriangleInFlight));
+  tbb::task_arena arena(
+      detail::tiles_in_flight(ctx.store, ctx.options.memory_budget_bytes / 4, kBytesPerTriangleInFlight));
   const auto start = Clock::now();
-  GRAIN_TRY(detail::for_each_tile(arena, count, [&](TileId i) -> Status {
-    return todo[i] ? apply_tile(ctx, range.first + i, figures[i]) : Status{};
-  }, ctx.options.on_progress, "displace"));
+  GRAIN_TRY(detail::for_each_tile(
+      arena, count,
+      [&](TileId i) -> Status { return todo[i] ? apply_tile(ctx, range.first + i, figures[i]) : Status{}; },
+      ctx.options.on_progress, "displace"));
   if (ctx.options.on_phase_done) ctx.options.on_phase_done("displace", detail::seconds_since(start));
   for (std::uint32_t i = 0; i < count; ++i) {
     report.tiles_applied += todo[i];
@@ -335,7 +345,8 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
   if (!store.value().manifest().is_stage_done(std::string(kPlanStage))) {
-    return error_in(ErrorCode::InvalidArgument, options.work_dir.string(), "has no finished plan; run grain plan first");
+    return error_in(ErrorCode::InvalidArgument, options.work_dir.string(),
+                    "has no finished plan; run grain plan first");
   }
   auto plan = read_plan(options.work_dir);
   GRAIN_TRY(plan);
@@ -353,8 +364,8 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   report.seconds = detail::seconds_since(start);
   report.peak_rss_bytes = detail::peak_rss_bytes();
   if (all_tiles_applied(store.value(), parameters.value())) {
-    GRAIN_TRY(store.value().mark_stage_done(std::string(kApplyStage), {.done = true, .seconds = report.seconds,
-                                                                        .peak_rss_bytes = report.peak_rss_bytes}));
+    GRAIN_TRY(store.value().mark_stage_done(
+        std::string(kApplyStage), {.done = true, .seconds = report.seconds, .peak_rss_bytes = report.peak_rss_bytes}));
   }
   return report;
 }

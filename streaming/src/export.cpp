@@ -125,11 +125,14 @@ Status write_ply_faces(const TileSource& source, const MeshWriteOptions& options
 }
 
 io::PlyWriteOptions ply_layout(const TileSource& source, const MeshWriteOptions& options, std::uint64_t vertices) {
-  io::PlyWriteOptions ply{.vertex_count = vertices, .face_count = source.triangles, .vertex_properties = {},
-                          .face_properties = {}, .comments = {}};
+  io::PlyWriteOptions ply{.vertex_count = vertices,
+                          .face_count = source.triangles,
+                          .vertex_properties = {},
+                          .face_properties = {},
+                          .comments = {}};
   if (options.normal_stream != nullptr) {
-    ply.vertex_properties = {{"nx", io::PlyValueType::Float32}, {"ny", io::PlyValueType::Float32},
-                             {"nz", io::PlyValueType::Float32}};
+    ply.vertex_properties = {
+        {"nx", io::PlyValueType::Float32}, {"ny", io::PlyValueType::Float32}, {"nz", io::PlyValueType::Float32}};
   }
   if (options.height_stream != nullptr) ply.vertex_properties.push_back({"height", io::PlyValueType::Float32});
   if (options.region_stream != nullptr) ply.face_properties.push_back({"region", io::PlyValueType::Int32});
@@ -148,7 +151,8 @@ Result<ExportReport> write_ply(const TileSource& source, const MeshWriteOptions&
   GRAIN_TRY(writer);
   GRAIN_TRY(write_ply_vertices(source, options, writer.value()));
   GRAIN_TRY(write_ply_faces(source, options, writer.value(), first_index));
-  return ExportReport{.triangles = writer.value().faces_written(), .vertices = writer.value().vertices_written(),
+  return ExportReport{.triangles = writer.value().faces_written(),
+                      .vertices = writer.value().vertices_written(),
                       .normal_stream = options.normal_stream};
 }
 
@@ -170,8 +174,9 @@ Result<const char*> choose_normal_stream(TileStore& store) {
   for (const char* name : {"smoothed_normal", "normal"}) {
     if (first.value()->vertex_attribute<Vec3f>(name)) return name;
   }
-  return error_in(ErrorCode::InvalidArgument, store.work_dir().string(),
-                  "--normals: the tiles carry no 'smoothed_normal' or 'normal' vertex stream (run grain normals first)");
+  return error_in(
+      ErrorCode::InvalidArgument, store.work_dir().string(),
+      "--normals: the tiles carry no 'smoothed_normal' or 'normal' vertex stream (run grain normals first)");
 }
 
 detail::TileSource store_source(TileStore& store) {
@@ -190,7 +195,8 @@ detail::TileSource store_source(TileStore& store) {
 
 Result<ExportFormat> export_format_for(const std::filesystem::path& output) {
   std::string ext = output.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".stl") return ExportFormat::Stl;
   if (ext == ".ply") return ExportFormat::Ply;
   return error_in(ErrorCode::InvalidArgument, output.string(), "output must end in .stl or .ply");

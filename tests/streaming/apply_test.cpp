@@ -44,8 +44,8 @@ std::filesystem::path write_texture(const std::filesystem::path& dir) {
 }
 
 // Ingest (small tiles), normals, a plan on coarse bins: a folder ready for apply.
-void prepare(const std::filesystem::path& input, const std::filesystem::path& work, const std::filesystem::path& texture,
-             std::uint32_t tile_triangles = kMinTileTriangles) {
+void prepare(const std::filesystem::path& input, const std::filesystem::path& work,
+             const std::filesystem::path& texture, std::uint32_t tile_triangles = kMinTileTriangles) {
   ingest_and_normals(input, work, tile_triangles);
   PlanOptions o;
   o.work_dir = work;

@@ -37,9 +37,9 @@ TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
   ScratchDir dir;
   make_box(dir);
   const auto out_path = dir / "grained.stl";
-  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmall +
-                                " --check --report " + quoted(dir / "report.json") + " --preview " +
-                                quoted(dir / "preview.png") + " --preview-width 400");
+  const auto result =
+      run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmall + " --check --report " +
+                quoted(dir / "report.json") + " --preview " + quoted(dir / "preview.png") + " --preview-width 400");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_NE(result.output.find("grained"), std::string::npos) << result.output;
   EXPECT_TRUE(std::filesystem::exists(out_path));
@@ -75,14 +75,15 @@ TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
   make_box(dir);
   const auto out_path = dir / "grained.ply";
   // A first job that stopped after ingest: its folder is the default one, beside the output.
-  const auto ingest = run_grain("ingest " + quoted(dir / "box.stl") + " --work " +
-                                quoted(dir / "grained.ply.grain-work") + " --edge 2 --memory 64M --tile-triangles 1024");
+  const auto ingest =
+      run_grain("ingest " + quoted(dir / "box.stl") + " --work " + quoted(dir / "grained.ply.grain-work") +
+                " --edge 2 --memory 64M --tile-triangles 1024");
   ASSERT_EQ(ingest.exit_code, 0) << ingest.output;
   const auto texture = run_grain("gen texture --size 256 --pitch 0.2 --cell 2 -o " + quoted(dir / "grain.png"));
   ASSERT_EQ(texture.exit_code, 0) << texture.output;
   const std::string run = "run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmall + " --texture " +
-                          quoted(dir / "grain.png") + " --pixel-size 0.2 --keep-work --attributes height,region "
-                          "--report " + quoted(dir / "r.json");
+                          quoted(dir / "grain.png") + " --pixel-size 0.2 --keep-work --attributes height,region" +
+                          " --report " + quoted(dir / "r.json");
   const auto first = run_grain(run);
   ASSERT_EQ(first.exit_code, 0) << first.output;
   nlohmann::json report = read_json(dir / "r.json");
@@ -175,8 +176,8 @@ TEST(ApplyMergeCommands, ApplyTileRangesThenMergeOnceAllAreDone) {
   const auto bad_range = run_grain("apply --work " + quoted(work) + " --tiles 9-3");
   EXPECT_EQ(bad_range.exit_code, 2);
   EXPECT_NE(bad_range.output.find("--tiles"), std::string::npos) << bad_range.output;
-  const auto attributes = run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "o.stl") +
-                                    " --attributes height");
+  const auto attributes =
+      run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "o.stl") + " --attributes height");
   EXPECT_EQ(attributes.exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "o.stl"));
 }
