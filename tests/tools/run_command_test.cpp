@@ -1,5 +1,7 @@
 // `grain run`, `grain apply` and `grain merge` end to end: the whole job with the built-in leather, its report, preview
 // and check; resuming from the work folder; tile ranges; and refusals that name the option and write nothing.
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -138,6 +140,36 @@ TEST(RunCommand, RefusesBadOptionsBeforeAnyWorkAndWritesNothing) {
   EXPECT_EQ(broken.exit_code, 3) << broken.output;
   EXPECT_NE(broken.output.find("broken.stl"), std::string::npos) << broken.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "o.stl"));
+}
+
+// counter_mm.stl (six closed shells, 120 mm CAD triangles) refined to 5 mm and grained: our weld (grain inspect) and
+// OpenMesh's reader both find it closed. 120 k triangles: Release only, the sanitizer build stays fast.
+TEST(RunCommand, ARealClosedCadPartComesOutClosed) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "a 120 k-triangle job: run in the Release suite";
+#endif
+  const auto input = shared_data_file("meshes/counter_mm.stl");
+  if (!input) GTEST_SKIP() << "../shared/data is not here";
+  ScratchDir dir;
+  const auto texture = run_grain("gen texture --size 256 --pitch 0.2 --cell 2 -o " + quoted(dir / "grain.png"));
+  ASSERT_EQ(texture.exit_code, 0) << texture.output;
+  const auto out = dir / "counter.stl";
+  const auto result = run_grain("run " + quoted(*input) + " -o " + quoted(out) + " --edge 5 --texture " +
+                                quoted(dir / "grain.png") + " --pixel-size 0.2 --bins latlong:4x8 --loops 7 " +
+                                "--blend-loops 2 --memory 64M --check -q");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("check: 0 boundary edges, 0 non-manifold edges (closed manifold)"), std::string::npos)
+      << result.output;
+  const auto inspect = run_grain("inspect " + quoted(out));
+  EXPECT_NE(inspect.output.find("closed manifold      yes"), std::string::npos) << inspect.output;
+  EXPECT_NE(inspect.output.find("components           6"), std::string::npos) << inspect.output;
+  OpenMesh::TriMesh_ArrayKernelT<> mesh;
+  OpenMesh::IO::Options options;
+  ASSERT_TRUE(OpenMesh::IO::read_mesh(mesh, out.string(), options));
+  std::uint64_t boundary = 0;
+  for (const auto h : mesh.halfedges()) boundary += mesh.is_boundary(h) ? 1 : 0;
+  EXPECT_EQ(boundary, 0u);
+  EXPECT_GT(mesh.n_faces(), 100000u);
 }
 
 TEST(ApplyMergeCommands, ApplyTileRangesThenMergeOnceAllAreDone) {
