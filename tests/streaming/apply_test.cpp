@@ -31,18 +31,6 @@ using namespace test_util;
 
 constexpr double kPixelMm = 0.2;
 
-std::filesystem::path write_texture(const std::filesystem::path& dir) {
-  ProceduralGrainOptions o;
-  o.size_px = 256;
-  o.pixel_pitch_mm = kPixelMm;
-  o.cell_size_mm = 2.0;
-  auto map = make_procedural_grain(o);
-  EXPECT_TRUE(map.ok());
-  const std::filesystem::path path = dir / "grain.exr";
-  EXPECT_TRUE(io::write_height_map(path, map.value()).ok());
-  return path;
-}
-
 // Ingest (small tiles), normals, a plan on coarse bins: a folder ready for apply.
 void prepare(const std::filesystem::path& input, const std::filesystem::path& work,
              const std::filesystem::path& texture, std::uint32_t tile_triangles = kMinTileTriangles) {
@@ -134,7 +122,7 @@ class ApplyParts : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new ScratchDir();
-    texture_ = write_texture(dir_->path());
+    texture_ = write_test_texture(dir_->path(), 256, kPixelMm);
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::filesystem::path path(const std::string& name) { return dir_->path() / name; }
@@ -443,29 +431,16 @@ TEST_F(ApplyParts, TheTileRecordsAreReadStrictlyNamingTheFileAndKeyAndABrokenOne
   const std::string good = test::read_bytes(record);
   ASSERT_TRUE(read_applied_record(path("strict"), 0).ok());
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed records).
-  struct Edit {
-    std::string from, to, key;
-  };
-  const Edit edits[] = {{"\"version\": 1", "\"version\": 7", "version"},
-                        {"\"tile\": 0", "\"tile\": 3", "tile"},
-                        {"\"plan_hash\": \"", "\"plan_hash\": \"q", "plan_hash"},
-                        {"\"base\": \"", "\"base\": \"x", "base"},
-                        {"\"eject\": [", "\"eject\": [1, ", "eject"},
-                        {"\"vertices\": ", "\"vertices\": -", "vertices"},
-                        {"\"offset_sum_mm\": ", "\"offset_sum_mm\": \"x\", \"y\": ", "offset_sum_mm"},
-                        {"\"invert\": ", "\"invert\": 0, \"x\": ", "invert"},
-                        {"{", "[", "invalid JSON"}};
-  for (const Edit& edit : edits) {
-    std::string text = good;
-    const std::size_t at = text.find(edit.from);
-    ASSERT_NE(at, std::string::npos) << edit.from;
-    text.replace(at, edit.from.size(), edit.to);
-    test::write_bytes(record, text);
-    auto read = read_applied_record(path("strict"), 0);
-    ASSERT_FALSE(read.ok()) << edit.to;
-    EXPECT_NE(read.error().message.find(edit.key), std::string::npos) << read.error().message;
-    EXPECT_NE(read.error().message.find("000000.json"), std::string::npos) << read.error().message;
-  }
+  const RecordEdit edits[] = {{"\"version\": 1", "\"version\": 7", "version"},
+                              {"\"tile\": 0", "\"tile\": 3", "tile"},
+                              {"\"plan_hash\": \"", "\"plan_hash\": \"q", "plan_hash"},
+                              {"\"base\": \"", "\"base\": \"x", "base"},
+                              {"\"eject\": [", "\"eject\": [1, ", "eject"},
+                              {"\"vertices\": ", "\"vertices\": -", "vertices"},
+                              {"\"offset_sum_mm\": ", "\"offset_sum_mm\": \"x\", \"y\": ", "offset_sum_mm"},
+                              {"\"invert\": ", "\"invert\": 0, \"x\": ", "invert"},
+                              {"{", "[", "invalid JSON"}};
+  expect_each_edit_refused(record, good, edits, "000000.json", [&] { return read_applied_record(path("strict"), 0); });
   // A broken record means the tile is not done: apply does it again.
   const ApplyReport again = apply(apply_options(path("strict"), 0.1, std::nullopt));
   EXPECT_EQ(again.tiles_applied, 1u);

@@ -82,15 +82,7 @@ TEST(PlanOrder, ARegionSharingNothingWithTheTexturedSetStartsAgain) {
 constexpr double kPixelMm = 0.2;
 
 std::filesystem::path write_texture(const ScratchDir& dir, std::int32_t size_px = 256) {
-  ProceduralGrainOptions o;
-  o.size_px = size_px;
-  o.pixel_pitch_mm = kPixelMm;
-  o.cell_size_mm = 2.0;
-  auto map = make_procedural_grain(o);
-  EXPECT_TRUE(map.ok());
-  const std::filesystem::path path = dir.path() / ("grain" + std::to_string(size_px) + ".exr");
-  EXPECT_TRUE(io::write_height_map(path, map.value()).ok());
-  return path;
+  return write_test_texture(dir.path(), size_px, kPixelMm);
 }
 
 PlanOptions plan_options(const std::filesystem::path& work, const std::filesystem::path& texture) {
@@ -401,29 +393,16 @@ TEST_F(PlanOctant, ThePlanIsReadStrictlyNamingTheFileAndKey) {
   const std::string good = test::read_bytes(plan_path(w));
   ASSERT_TRUE(read_plan(w).ok());
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed plans).
-  struct Edit {
-    std::string from, to, key;
-  };
-  const Edit edits[] = {{"\"version\": 1", "\"version\": 9", "version"},
-                        {"\"texture_hash\": \"", "\"texture_hash\": \"z", "texture_hash"},
-                        {"\"offset_px\": [", "\"offset_px\": [\"x\", ", "offset_px"},
-                        {"\"order\": ", "\"order\": -", "order"},
-                        {"\"seam\": \"", "\"seam\": \"x", "seam"},
-                        {"\"regions_count\": ", "\"regions_count\": 1", "regions_count"},
-                        {"\"initial\": ", "\"initial\": 1, \"x\": ", "initial"},
-                        {"\"tolerance\": ", "\"tolerance\": 1e999, \"x\": ", "invalid JSON"},
-                        {"{", "[", "invalid JSON"}};
-  for (const Edit& edit : edits) {
-    std::string text = good;
-    const std::size_t at = text.find(edit.from);
-    ASSERT_NE(at, std::string::npos) << edit.from;
-    text.replace(at, edit.from.size(), edit.to);
-    test::write_bytes(plan_path(w), text);
-    auto read = read_plan(w);
-    ASSERT_FALSE(read.ok()) << edit.to;
-    EXPECT_NE(read.error().message.find(edit.key), std::string::npos) << read.error().message;
-    EXPECT_NE(read.error().message.find("plan.json"), std::string::npos) << read.error().message;
-  }
+  const RecordEdit edits[] = {{"\"version\": 1", "\"version\": 9", "version"},
+                              {"\"texture_hash\": \"", "\"texture_hash\": \"z", "texture_hash"},
+                              {"\"offset_px\": [", "\"offset_px\": [\"x\", ", "offset_px"},
+                              {"\"order\": ", "\"order\": -", "order"},
+                              {"\"seam\": \"", "\"seam\": \"x", "seam"},
+                              {"\"regions_count\": ", "\"regions_count\": 1", "regions_count"},
+                              {"\"initial\": ", "\"initial\": 1, \"x\": ", "initial"},
+                              {"\"tolerance\": ", "\"tolerance\": 1e999, \"x\": ", "invalid JSON"},
+                              {"{", "[", "invalid JSON"}};
+  expect_each_edit_refused(plan_path(w), good, edits, "plan.json", [&] { return read_plan(w); });
 }
 
 TEST_F(PlanOctant, ARegionLargerThanTheTextureIsSplitToFit) {

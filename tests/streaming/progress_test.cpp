@@ -187,23 +187,11 @@ TEST(StageProgress, NormalsReportsEveryPassInTilesAndWritesTheSameTiles) {
   expect_same_tiles(dir / "plain", dir / "reported");
 }
 
-std::filesystem::path write_texture(const ScratchDir& dir) {
-  ProceduralGrainOptions o;
-  o.size_px = 256;
-  o.pixel_pitch_mm = 0.2;
-  o.cell_size_mm = 2.0;
-  auto map = make_procedural_grain(o);
-  EXPECT_TRUE(map.ok());
-  const std::filesystem::path path = dir / "grain.exr";
-  EXPECT_TRUE(io::write_height_map(path, map.value()).ok());
-  return path;
-}
-
 TEST(StageProgress, LabelAndPlanReportTheirPassesAndTheBandsInRegionsAndWriteTheSameTiles) {
   ScratchDir dir;
   write_demo_part(dir / "octant.stl", DemoShape::Octant, 1.0);
   for (const char* work : {"plain", "reported"}) ingest_and_normals(dir / "octant.stl", dir / work);
-  const std::filesystem::path texture = write_texture(dir);
+  const std::filesystem::path texture = write_test_texture(dir.path());
   const tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
   PlanOptions o;
   o.texture = texture;
