@@ -20,6 +20,9 @@ add_library(grain_openmesh INTERFACE)
 target_include_directories(grain_openmesh SYSTEM INTERFACE ${OPENMESH_INCLUDE_DIR})
 target_link_libraries(grain_openmesh INTERFACE ${OPENMESH_CORE_LIBRARY})
 target_compile_definitions(grain_openmesh INTERFACE _USE_MATH_DEFINES)
+# GCC 12 at -O1 (the sanitizer build) warns falsely that OpenMesh's VectorT "may be used uninitialized" where
+# std::vector copies it into a property; only the tests that read meshes back with OpenMesh use this target.
+target_compile_options(grain_openmesh INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
 if(GRAIN_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -7,6 +7,7 @@ seconds=${1:-20}
 build=$root/build/fuzz
 targets="stl_reader_fuzz ply_reader_fuzz obj_reader_fuzz image_reader_fuzz tile_reader_fuzz record_reader_fuzz"
 CC=clang CXX=clang++ GRAIN_TARGET="$targets" "$root/scripts/build.sh" "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DGRAIN_BUILD_FUZZ=ON -DGRAIN_BUILD_TESTS=OFF -DGRAIN_BUILD_BENCH=OFF -DGRAIN_SANITIZE=address,undefined
 
 corpus=$build/corpus
