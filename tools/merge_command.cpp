@@ -10,6 +10,7 @@
 #include "grain/streaming/apply.hpp"
 #include "preview_output.hpp"
 #include "progress.hpp"
+#include "stage_options.hpp"
 
 namespace grain::tools {
 
@@ -21,21 +22,6 @@ struct MergeArgs {
   PreviewArgs preview;
   bool quiet = false;
 };
-
-Status parse_attributes(const std::vector<std::string>& names, streaming::MergeOptions& options) {
-  for (const std::string& name : names) {
-    if (name == "height") {
-      options.height_attribute = true;
-    } else if (name == "region") {
-      options.region_attribute = true;
-    } else {
-      std::string message(1, '\'');
-      message.append(name).append("' is not one of height, region");
-      return error_in(ErrorCode::InvalidArgument, "--attributes", message);
-    }
-  }
-  return {};
-}
 
 int run_merge(const MergeArgs& args) {
   auto format = streaming::export_format_for(args.output);
@@ -79,9 +65,7 @@ void register_merge(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand("merge", "Write an applied work folder's displaced tiles as one STL or PLY file");
   cmd->add_option("--work", args->work, "The work folder (every tile applied: grain apply)")->required();
   cmd->add_option("-o,--output", args->output, "Output file: .stl (binary) or .ply (binary, indexed)")->required();
-  cmd->add_option("--attributes", args->attributes,
-                  "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
-      ->delimiter(',');
+  add_attributes_option(cmd, args->attributes);
   add_preview_options(cmd, args->preview);
   add_quiet_option(cmd, args->quiet);
   cmd->callback([args, &action] { action = [args] { return run_merge(*args); }; });

@@ -173,8 +173,7 @@ Status run_merge(const RunArgs& args, streaming::ExportFormat format, RunRecord&
     o.work_dir = record.work;
     o.output = args.output;
     o.format = format;
-    o.height_attribute = std::find(args.attributes.begin(), args.attributes.end(), "height") != args.attributes.end();
-    o.region_attribute = std::find(args.attributes.begin(), args.attributes.end(), "region") != args.attributes.end();
+    GRAIN_TRY(parse_attributes(args.attributes, o));
     o.on_progress = display.callback();
     std::optional<PreviewOutput> preview;
     if (!args.preview.path.empty()) {
@@ -307,11 +306,8 @@ void print_summary(const RunArgs& args, const RunRecord& record) {
 Result<streaming::ExportFormat> check_outputs(const RunArgs& args) {
   auto format = streaming::export_format_for(args.output);
   GRAIN_TRY(format);
-  for (const std::string& a : args.attributes) {
-    if (a != "height" && a != "region") {
-      return error_in(ErrorCode::InvalidArgument, "--attributes", "'" + a + "' is not one of height, region");
-    }
-  }
+  streaming::MergeOptions attributes;
+  GRAIN_TRY(parse_attributes(args.attributes, attributes));
   if (!args.attributes.empty() && format.value() != streaming::ExportFormat::Ply) {
     return error_in(ErrorCode::InvalidArgument, "--attributes", "need a .ply output");
   }
@@ -391,9 +387,7 @@ void register_run(CLI::App& app, Action& action) {
   cmd->get_option("--texture")
       ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
   add_apply_options(cmd, args->apply);
-  cmd->add_option("--attributes", args->attributes,
-                  "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
-      ->delimiter(',');
+  add_attributes_option(cmd, args->attributes);
   add_preview_options(cmd, args->preview);
   cmd->add_option("--report", args->report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
                                             "output's counts and displacement; the check");

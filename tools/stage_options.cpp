@@ -125,4 +125,25 @@ Result<DisplacementRule> displacement_rule(const ApplyArgs& args) {
   return rule;
 }
 
+void add_attributes_option(CLI::App* cmd, std::vector<std::string>& names) {
+  cmd->add_option("--attributes", names,
+                  "PLY: height (per-vertex offset applied, mm) and/or region (per-face label region)")
+      ->delimiter(',');
+}
+
+Status parse_attributes(const std::vector<std::string>& names, streaming::MergeOptions& options) {
+  for (const std::string& name : names) {
+    if (name == "height") {
+      options.height_attribute = true;
+    } else if (name == "region") {
+      options.region_attribute = true;
+    } else {
+      std::string message(1, '\'');
+      message.append(name).append("' is not one of height, region");
+      return error_in(ErrorCode::InvalidArgument, "--attributes", message);
+    }
+  }
+  return {};
+}
+
 }  // namespace grain::tools

@@ -4,9 +4,11 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "command.hpp"
 #include "grain/core/displacement.hpp"
+#include "grain/streaming/apply.hpp"
 #include "grain/streaming/ingest.hpp"
 #include "grain/streaming/plan.hpp"
 #include "label_options.hpp"
@@ -51,5 +53,10 @@ struct ApplyArgs {
 void add_apply_options(CLI::App* cmd, ApplyArgs& args);
 /// The displacement rule (its ejection direction is the plan's). Errors: InvalidArgument naming the option.
 Result<DisplacementRule> displacement_rule(const ApplyArgs& args);
+
+/// --attributes NAME,...: the PLY output's extra properties, height and region.
+void add_attributes_option(CLI::App* cmd, std::vector<std::string>& names);
+/// Sets options.height_attribute and region_attribute from the names. Errors: InvalidArgument naming --attributes.
+Status parse_attributes(const std::vector<std::string>& names, streaming::MergeOptions& options);
 
 }  // namespace grain::tools

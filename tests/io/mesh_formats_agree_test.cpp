@@ -32,15 +32,18 @@ bool same_bits(const std::vector<Triangle>& a, const std::vector<Triangle>& b) {
   return true;
 }
 
+// Every format the readers take, with a file name of its extension.
+struct FormatCase {
+  MeshFormat format;
+  const char* name;
+};
+constexpr FormatCase kFormatCases[] = {{MeshFormat::StlBinary, "m.stl"}, {MeshFormat::StlAscii, "m.stl"},
+                                       {MeshFormat::PlyAscii, "m.ply"},  {MeshFormat::PlyBinaryLittleEndian, "m.ply"},
+                                       {MeshFormat::PlyBinaryBigEndian, "m.ply"}, {MeshFormat::Obj, "m.obj"}};
+
 TEST(MeshFormatsAgree, EveryFormatGivesTheSameFloatBits) {
   const auto mesh = awkward_mesh();
-  const struct {
-    MeshFormat format;
-    const char* name;
-  } cases[] = {{MeshFormat::StlBinary, "m.stl"}, {MeshFormat::StlAscii, "m.stl"},
-               {MeshFormat::PlyAscii, "m.ply"},  {MeshFormat::PlyBinaryLittleEndian, "m.ply"},
-               {MeshFormat::PlyBinaryBigEndian, "m.ply"}, {MeshFormat::Obj, "m.obj"}};
-  for (const auto& c : cases) {
+  for (const auto& c : kFormatCases) {
     const std::string bytes = test::encode_triangles(mesh, c.format);
     auto reader = open_mesh_reader(test::byte_span(bytes), c.name);
     ASSERT_TRUE(reader.ok()) << reader.error().message;
@@ -113,13 +116,7 @@ TEST(MeshFormatsAgree, InchScalingAgreesWithinEachFamilyOfFormats) {
 
 TEST(MeshFormatsAgree, BytesConsumedGrowsWithEveryChunkToTheEndOfTheFile) {
   const auto mesh = test::grid_triangles(40, 40, 0.1f);  // 3200 triangles
-  const struct {
-    MeshFormat format;
-    const char* name;
-  } cases[] = {{MeshFormat::StlBinary, "m.stl"}, {MeshFormat::StlAscii, "m.stl"},
-               {MeshFormat::PlyAscii, "m.ply"},  {MeshFormat::PlyBinaryLittleEndian, "m.ply"},
-               {MeshFormat::PlyBinaryBigEndian, "m.ply"}, {MeshFormat::Obj, "m.obj"}};
-  for (const auto& c : cases) {
+  for (const auto& c : kFormatCases) {
     const std::string bytes = test::encode_triangles(mesh, c.format);
     auto reader = open_mesh_reader(test::byte_span(bytes), c.name);
     ASSERT_TRUE(reader.ok()) << reader.error().message;
