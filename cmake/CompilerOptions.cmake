@@ -5,8 +5,8 @@ target_compile_options(grain_options INTERFACE
   # No fused multiply-add contraction: the same source gives the same bits on every machine and at any -O level.
   -ffp-contract=off)
 
-# Debug invariant checks (GRAIN_ASSERT) stay on in the tests of every build type.
-if(GRAIN_BUILD_TESTS)
+# Invariant checks (GRAIN_ASSERT): on in Debug and sanitizer builds, off in Release, whatever else is built.
+if(GRAIN_ASSERTS)
   target_compile_definitions(grain_options INTERFACE GRAIN_ENABLE_ASSERTS=1)
 endif()
 

@@ -13,20 +13,20 @@ find_package(nlohmann_json 3 REQUIRED)
 # Eigen (libeigen3-dev): its unsupported FFT module computes the quilting search's correlations.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
-# OpenMesh (Debian's libopenmesh-dev) ships no CMake package; its headers and libraries are found directly.
-find_path(OPENMESH_INCLUDE_DIR OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh REQUIRED)
-find_library(OPENMESH_CORE_LIBRARY NAMES OpenMeshCore REQUIRED)
-add_library(grain_openmesh INTERFACE)
-target_include_directories(grain_openmesh SYSTEM INTERFACE ${OPENMESH_INCLUDE_DIR})
-target_link_libraries(grain_openmesh INTERFACE ${OPENMESH_CORE_LIBRARY})
-target_compile_definitions(grain_openmesh INTERFACE _USE_MATH_DEFINES)
-# GCC 12 at -O1 (the sanitizer build) warns falsely that OpenMesh's VectorT "may be used uninitialized" where
-# std::vector copies it into a property; only the tests that read meshes back with OpenMesh use this target.
-target_compile_options(grain_openmesh INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-
+# Only the tests need OpenMesh (an independent reader of our outputs) and GoogleTest.
 if(GRAIN_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # OpenMesh (Debian's libopenmesh-dev) ships no CMake package; its headers and libraries are found directly.
+  find_path(OPENMESH_INCLUDE_DIR OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh REQUIRED)
+  find_library(OPENMESH_CORE_LIBRARY NAMES OpenMeshCore REQUIRED)
+  add_library(grain_openmesh INTERFACE)
+  target_include_directories(grain_openmesh SYSTEM INTERFACE ${OPENMESH_INCLUDE_DIR})
+  target_link_libraries(grain_openmesh INTERFACE ${OPENMESH_CORE_LIBRARY})
+  target_compile_definitions(grain_openmesh INTERFACE _USE_MATH_DEFINES)
+  # GCC 12 at -O1 (the sanitizer build) warns falsely that OpenMesh's VectorT "may be used uninitialized" where
+  # std::vector copies it into a property; only the tests that read meshes back with OpenMesh use this target.
+  target_compile_options(grain_openmesh INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 if(GRAIN_BUILD_BENCH)
   find_package(benchmark REQUIRED)

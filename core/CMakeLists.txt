@@ -31,7 +31,11 @@ add_library(grain_core
   src/preview.cpp
 )
 add_library(grain::core ALIAS grain_core)
-target_include_directories(grain_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grain_core PRIVATE grain_options TBB::tbb)
-# Eigen's FFT module (header-only, MPL2) for the quilting search.
-target_link_libraries(grain_core PRIVATE Eigen3::Eigen)
+set_target_properties(grain_core PROPERTIES EXPORT_NAME core)
+target_include_directories(grain_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(grain_core PRIVATE $<BUILD_INTERFACE:grain_options> TBB::tbb)
+# Eigen's FFT module (header-only, MPL2) for the quilting search: nothing of it to link or install.
+target_link_libraries(grain_core PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_core)

@@ -21,7 +21,11 @@ add_library(grain_io
   src/tiff_image.cpp
 )
 add_library(grain::io ALIAS grain_io)
-target_include_directories(grain_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set_target_properties(grain_io PROPERTIES EXPORT_NAME io)
+target_include_directories(grain_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(grain_io
   PUBLIC grain::core
-  PRIVATE grain_options OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
+  PRIVATE $<BUILD_INTERFACE:grain_options> OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_io)

@@ -1,49 +1,32 @@
-# grain::streaming: the tile store and its on-disk format, the tile cache, ingest, the passes, the planner.
-add_library(grain_streaming
-  src/stage_support.cpp
-  src/tile.cpp
-  src/tile_encode.cpp
-  src/tile_decode.cpp
-  src/tile_file.cpp
-  src/tile_cache.cpp
-  src/partition.cpp
-  src/manifest.cpp
-  src/tile_store.cpp
-  src/ingest.cpp
-  src/ingest_hash.cpp
-  src/ingest_files.cpp
-  src/ingest_scan.cpp
-  src/ingest_distribute.cpp
-  src/ingest_tiles.cpp
-  src/export.cpp
-  src/apply.cpp
-  src/apply_record.cpp
-  src/merge.cpp
-  src/normals.cpp
-  src/normals_files.cpp
-  src/normals_gather.cpp
-  src/normals_kernels.cpp
-  src/normals_record.cpp
-  src/normals_smooth.cpp
-  src/regions.cpp
-  src/regions_tile.cpp
-  src/regions_label.cpp
-  src/regions_frames.cpp
-  src/regions_write.cpp
-  src/regions_record.cpp
-  src/json_record.cpp
-  src/plan.cpp
-  src/plan_order.cpp
-  src/plan_index.cpp
-  src/plan_band.cpp
-  src/plan_region.cpp
-  src/plan_paper.cpp
-  src/plan_write.cpp
-  src/plan_record.cpp
-)
+# grain::streaming: the out-of-core pipeline. The tile store (tile format, codec, cache, partition, manifest, records,
+# the work folder's paths) is a target of its own that knows no stage; each stage is a folder and a target with its
+# public header in include/ and its private files in src/, so one stage can use another only through its header.
+# grain_add_streaming_library(NAME SOURCES... [PUBLIC_LIBS ...] [PRIVATE_LIBS ...])
+function(grain_add_streaming_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_LIBS;PRIVATE_LIBS" ${ARGN})
+  add_library(grain_${name} ${ARG_SOURCES})
+  add_library(grain::${name} ALIAS grain_${name})
+  set_target_properties(grain_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(grain_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(grain_${name} PUBLIC ${ARG_PUBLIC_LIBS} PRIVATE $<BUILD_INTERFACE:grain_options>
+    ${ARG_PRIVATE_LIBS})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_${name})
+endfunction()
+
+add_subdirectory(tile_store)
+add_subdirectory(ingest)
+add_subdirectory(normals)
+add_subdirectory(label)
+add_subdirectory(plan)
+add_subdirectory(export)
+add_subdirectory(apply)
+
+# Every stage and the tile store, for the tools and for consumers of the installed package.
+add_library(grain_streaming INTERFACE)
 add_library(grain::streaming ALIAS grain_streaming)
-target_include_directories(grain_streaming PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# Public headers use core's Status and geometry; io (AtomicFile), zstd and zlib (crc32) stay private.
-target_link_libraries(grain_streaming PUBLIC grain::core PRIVATE grain::io grain_options PkgConfig::ZSTD ZLIB::ZLIB)
-# Ingest and the manifest: JSON and TBB stay private too.
-target_link_libraries(grain_streaming PRIVATE nlohmann_json::nlohmann_json TBB::tbb)
+set_target_properties(grain_streaming PROPERTIES EXPORT_NAME streaming)
+target_link_libraries(grain_streaming INTERFACE grain::tile_store grain::ingest grain::normals grain::label
+  grain::plan grain::export grain::apply)
+set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_streaming)

@@ -1,9 +1,14 @@
 # The GoogleTest suite: tests/ mirrors the source tree; tests/support holds named meshes and checkers.
-# grain_add_test(NAME SOURCES... [LIBS ...]) builds one test executable and registers its tests with CTest.
+# One executable per layer (core, io, the tile store, the stages, the tools): fewer links and one precompiled header
+# each; CTest still runs and names every test on its own (gtest_discover_tests).
+# grain_add_test(NAME SOURCES... [LIBS ...] [PCH headers...]) builds one test executable and registers its tests.
 function(grain_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;PCH" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE grain_test_support ${ARG_LIBS} grain_options GTest::gtest GTest::gtest_main)
+  # What nearly every test file includes, parsed once per executable.
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <algorithm> <cmath> <cstdint> <filesystem> <fstream>
+    <functional> <map> <memory> <optional> <span> <string> <vector> ${ARG_PCH})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -28,3 +28,8 @@ add_executable(grain
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)
 target_link_libraries(grain PRIVATE grain::streaming grain_tools_support TBB::tbb)
+# Every command file includes CLI11 (header-only and heavy), most nlohmann JSON: parse them once.
+target_precompile_headers(grain PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <tbb/global_control.h> <cstdio>
+  <filesystem> <functional> <memory> <optional> <string> <vector>)
+target_compile_definitions(grain PRIVATE GRAIN_VERSION="${PROJECT_VERSION}")
+install(TARGETS grain RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

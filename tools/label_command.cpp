@@ -8,7 +8,7 @@
 #include <string>
 
 #include "command.hpp"
-#include "grain/streaming/regions.hpp"
+#include "grain/streaming/label.hpp"
 #include "label_options.hpp"
 #include "progress.hpp"
 #include "stage_meter.hpp"

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "command.hpp"
-#include "grain/streaming/regions.hpp"
+#include "grain/streaming/label.hpp"
 
 namespace grain::tools {
 

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "command.hpp"
 
@@ -10,7 +11,9 @@ int main(int argc, char** argv) {
   using namespace grain::tools;
   CLI::App app{"grain: puts grain (leather-like micro-relief) onto die surface meshes by 3D image quilting"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "grain 0.1.0");
+  // The version says whether the build checks its invariants, so a benchmark figure shows what it measured.
+  app.set_version_flag("--version", std::string("grain ") + GRAIN_VERSION +
+                                        (grain::asserts_enabled() ? " (asserts on)" : " (asserts off)"));
   Action action;
   register_gen(app, action);
   register_inspect(app, action);

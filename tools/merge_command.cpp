@@ -8,6 +8,7 @@
 
 #include "command.hpp"
 #include "grain/streaming/apply.hpp"
+#include "grain/streaming/merge.hpp"
 #include "preview_output.hpp"
 #include "progress.hpp"
 #include "stage_options.hpp"

@@ -5,7 +5,7 @@
 #include "grain/streaming/apply.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/plan.hpp"
-#include "grain/streaming/regions.hpp"
+#include "grain/streaming/label.hpp"
 
 namespace grain::tools {
 

@@ -16,6 +16,7 @@
 #include "grain/io/atomic_file.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/streaming/apply.hpp"
+#include "grain/streaming/merge.hpp"
 #include "grain/streaming/ingest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"

@@ -9,6 +9,7 @@
 #include "command.hpp"
 #include "grain/core/displacement.hpp"
 #include "grain/streaming/apply.hpp"
+#include "grain/streaming/merge.hpp"
 #include "grain/streaming/ingest.hpp"
 #include "grain/streaming/plan.hpp"
 #include "label_options.hpp"

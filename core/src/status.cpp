@@ -38,6 +38,14 @@ Error io_error(const std::filesystem::path& path, std::string_view what, int err
   return {ErrorCode::Io, path.string() + ": " + std::string(what) + " (" + std::strerror(errno_value) + ")"};
 }
 
+bool asserts_enabled() {
+#if defined(GRAIN_ENABLE_ASSERTS)
+  return true;
+#else
+  return false;
+#endif
+}
+
 namespace detail {
 void assertion_failed(const char* expression, const char* file, int line) {
   std::fprintf(stderr, "grain: internal error: assertion '%s' failed at %s:%d\n", expression, file, line);

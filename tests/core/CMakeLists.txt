@@ -10,24 +10,15 @@ grain_add_test(grain_core_tests
     refine_test.cpp
     displacement_test.cpp
     preview_test.cpp
-  # tbb::task_arena in the thread-count tests
-  LIBS grain::core TBB::tbb)
-# The quilting core and 2D image quilting (grain synth); the FFT search is tested through its private header.
-grain_add_test(grain_quilting_core_tests
-  SOURCES
+    # the quilting core and 2D image quilting (grain synth); the FFT search through its private header
     quilting_test.cpp
     image_quilting_test.cpp
     placement_test.cpp
-  LIBS grain::core TBB::tbb)
-# The Gaussian-sphere bins, the smallest enclosing cone and the small-region merge of the label stage.
-grain_add_test(grain_regions_core_tests
-  SOURCES
+    # the Gaussian-sphere bins, the smallest enclosing cone and the small-region merge of the label stage
     normal_bins_test.cpp
     direction_cone_test.cpp
     region_merge_test.cpp
-  LIBS grain::core)
-# The paper's overlap-band loops and loop-tracing seam on local patches.
-grain_add_test(grain_band_core_tests
-  SOURCES
+    # the paper's overlap-band loops and loop-tracing seam on local patches
     band_loops_test.cpp
-  LIBS grain::core)
+  # tbb::task_arena in the thread-count tests
+  LIBS grain::core TBB::tbb)

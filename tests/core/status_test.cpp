@@ -5,6 +5,12 @@
 namespace grain {
 namespace {
 
+#if defined(GRAIN_ENABLE_ASSERTS)
+constexpr bool kAssertsInThisTest = true;
+#else
+constexpr bool kAssertsInThisTest = false;
+#endif
+
 Result<int> parse_positive(int value) {
   if (value <= 0) return error_in(ErrorCode::InvalidArgument, "value", "must be positive");
   return value;
@@ -34,6 +40,18 @@ TEST(Result, TryPropagatesTheFirstError) {
   ASSERT_FALSE(failed.ok());
   EXPECT_EQ(failed.error().code, ErrorCode::InvalidArgument);
   EXPECT_EQ(failed.error().message, "value: must be positive");
+}
+
+// The library and this test are built with the same GRAIN_ASSERTS setting; scripts/test.sh checks that Release has
+// it off and the sanitizer build on (grain --version).
+TEST(Assert, FiresExactlyWhenTheBuildChecksInvariants) {
+  EXPECT_EQ(asserts_enabled(), kAssertsInThisTest);
+  int evaluated = 0;
+  GRAIN_ASSERT(++evaluated > 0);
+  EXPECT_EQ(evaluated, asserts_enabled() ? 1 : 0);
+  if (asserts_enabled()) {
+    EXPECT_DEATH(GRAIN_ASSERT(evaluated < 0), "assertion 'evaluated < 0' failed");
+  }
 }
 
 }  // namespace

@@ -14,7 +14,7 @@
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
-#include "grain/streaming/regions.hpp"
+#include "grain/streaming/label.hpp"
 
 namespace {
 

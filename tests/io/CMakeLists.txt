@@ -15,4 +15,5 @@ grain_add_test(grain_io_tests
     png_writer_test.cpp
     fuzz_corpus_test.cpp
   # The height-map tests write their own images with the libraries; the real-file tests compare with OpenMesh.
-  LIBS grain::io grain_openmesh OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
+  LIBS grain::io grain_openmesh OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF
+  PCH <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>)

@@ -1,26 +1,25 @@
-# Tests of grain::streaming. The codec tests build hostile files with valid checksums, hence zstd and zlib.
-grain_add_test(grain_streaming_tests
+# The tile store on its own: it builds and passes without any stage. The codec tests build hostile files with valid
+# checksums, hence zstd and zlib.
+grain_add_test(grain_tile_store_tests
   SOURCES
-    tile_test.cpp
-    tile_codec_test.cpp
-    tile_cache_test.cpp
-    tile_corpus_test.cpp
-  LIBS grain::streaming PkgConfig::ZSTD ZLIB::ZLIB Threads::Threads)
-# Ingest, the manifest, the partition, the tile store and export (TBB for the thread-count tests).
-grain_add_test(grain_ingest_tests
+    tile_store/tile_test.cpp
+    tile_store/tile_codec_test.cpp
+    tile_store/tile_cache_test.cpp
+    tile_store/tile_corpus_test.cpp
+    tile_store/partition_test.cpp
+    tile_store/manifest_test.cpp
+  LIBS grain::tile_store PkgConfig::ZSTD ZLIB::ZLIB Threads::Threads)
+
+# The stages: ingest, export, normals (against an in-memory reference), label, plan, apply and merge (OpenMesh reads
+# the outputs back), and the progress reports of every stage; TBB for the thread-count runs.
+grain_add_test(grain_stage_tests
   SOURCES
-    partition_test.cpp
-    manifest_test.cpp
-    ingest_test.cpp
-    export_test.cpp
-  LIBS grain::streaming grain::io TBB::tbb)
-# The normals stage against an in-memory reference (TBB for the thread-count runs; the command test runs grain).
-grain_add_test(grain_normals_tests SOURCES normals_test.cpp LIBS grain::streaming grain::io TBB::tbb)
-# The label stage (TBB for the thread-count runs).
-grain_add_test(grain_regions_tests SOURCES regions_test.cpp LIBS grain::streaming grain::io TBB::tbb)
-# The plan stage (TBB for the thread-count runs).
-grain_add_test(grain_plan_tests SOURCES plan_test.cpp LIBS grain::streaming grain::io TBB::tbb)
-# The apply stage and merge (OpenMesh reads the outputs back; TBB for the thread-count runs).
-grain_add_test(grain_apply_tests SOURCES apply_test.cpp LIBS grain::streaming grain::io grain_openmesh TBB::tbb)
-# The progress reports of every stage (TBB for the thread counts).
-grain_add_test(grain_progress_tests SOURCES progress_test.cpp LIBS grain::streaming grain::io TBB::tbb)
+    ingest/ingest_test.cpp
+    export/export_test.cpp
+    normals/normals_test.cpp
+    label/label_test.cpp
+    plan/plan_test.cpp
+    apply/apply_test.cpp
+    progress_test.cpp
+  LIBS grain::streaming grain::io grain_test_cli grain_openmesh TBB::tbb
+  PCH <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>)

@@ -18,7 +18,7 @@
 #include "grain/io/height_map_io.hpp"
 #include "grain/streaming/export.hpp"
 #include "grain/streaming/plan.hpp"
-#include "stage_test_util.hpp"
+#include "streaming/stage_test_util.hpp"
 #include "support/mesh_files.hpp"
 #include "support/test_paths.hpp"
 

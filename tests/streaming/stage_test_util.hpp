@@ -15,7 +15,7 @@
 #include "grain/io/stl_writer.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/tile_store.hpp"
-#include "ingest_test_util.hpp"
+#include "streaming/ingest_test_util.hpp"
 
 namespace grain::streaming::test_util {
 

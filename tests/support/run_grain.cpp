@@ -4,12 +4,18 @@
 #include <sys/wait.h>
 
 #include <cstdio>
-
-#include "support/test_paths.hpp"
+#include <cstdlib>
 
 namespace grain::test {
 
 namespace {
+
+// The built grain executable (GRAIN_EXE overrides it).
+std::filesystem::path grain_executable() {
+  const char* exe = std::getenv("GRAIN_EXE");
+  return exe != nullptr ? std::filesystem::path(exe) : std::filesystem::path(GRAIN_EXE_PATH);
+}
+
 CommandOutput run_shell(const std::string& command) {
   CommandOutput result;
   FILE* pipe = ::popen(command.c_str(), "r");

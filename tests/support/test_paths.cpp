@@ -24,11 +24,6 @@ std::optional<std::filesystem::path> shared_data_file(const std::string& relativ
   return file;
 }
 
-std::filesystem::path grain_executable() {
-  const char* exe = std::getenv("GRAIN_EXE");
-  return exe != nullptr ? std::filesystem::path(exe) : std::filesystem::path(GRAIN_EXE_PATH);
-}
-
 ScratchDir::ScratchDir() {
   static std::atomic<int> counter{0};
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();

@@ -1,4 +1,4 @@
-// Where tests find the shared real-world data, the grain executable, and a fresh scratch folder.
+// Where tests find the shared real-world data, and a fresh scratch folder.
 #pragma once
 
 #include <filesystem>
@@ -12,9 +12,6 @@ std::optional<std::filesystem::path> shared_data_dir();
 
 /// The path of a file under shared data, or nullopt when shared data or the file is absent.
 std::optional<std::filesystem::path> shared_data_file(const std::string& relative);
-
-/// The built grain executable (GRAIN_EXE), for tests of the command line.
-std::filesystem::path grain_executable();
 
 /// A new empty folder for this test, removed when the object goes out of scope.
 class ScratchDir {

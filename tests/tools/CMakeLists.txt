@@ -10,4 +10,5 @@ grain_add_test(grain_tools_tests
     quiet_test.cpp
     progress_test.cpp
     stage_meter_test.cpp
-  LIBS grain::io grain_openmesh nlohmann_json::nlohmann_json grain_tools_support)
+  LIBS grain_test_cli grain::io grain_openmesh nlohmann_json::nlohmann_json grain_tools_support
+  PCH <nlohmann/json.hpp> <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>)

@@ -18,6 +18,11 @@ TEST(Cli, VersionPrintsTheVersion) {
   const auto out = run_grain("--version");
   EXPECT_EQ(out.exit_code, 0);
   EXPECT_NE(out.output.find("grain 0.1.0"), std::string::npos);
+#if defined(GRAIN_ENABLE_ASSERTS)
+  EXPECT_NE(out.output.find("(asserts on)"), std::string::npos) << out.output;
+#else
+  EXPECT_NE(out.output.find("(asserts off)"), std::string::npos) << out.output;
+#endif
 }
 
 TEST(Cli, HelpListsTheSubcommands) {

@@ -1,0 +1,8 @@
+# The apply stage (displacement by the plan, per tile, resumable) and merge (the displaced tiles as one mesh).
+grain_add_streaming_library(apply
+  SOURCES
+    src/apply.cpp
+    src/apply_record.cpp
+    src/merge.cpp
+  PUBLIC_LIBS grain::export
+  PRIVATE_LIBS grain::plan grain::label grain::normals grain::io TBB::tbb)

@@ -1,0 +1,108 @@
+// The apply stage (DESIGN.md §2.5): every vertex moved along its smoothed normal by the grain's height from the plan,
+// tile by tile, into displaced tiles beside the originals (merge.hpp assembles them into one STL or PLY).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "grain/core/displacement.hpp"
+#include "grain/core/status.hpp"
+#include "grain/streaming/progress.hpp"
+#include "grain/streaming/tile.hpp"
+#include "grain/streaming/work_folder.hpp"
+
+namespace grain::streaming {
+
+inline constexpr std::string_view kApplyStage = "apply";
+inline constexpr std::uint64_t kMinApplyMemoryBytes = std::uint64_t{64} << 20;
+/// The streams of a displaced tile besides its geometry: the offset applied to each owned vertex along its normal
+/// (Float32, mm), the label region of each triangle (Int32, copied) and whether a triangle has a corner with a
+/// height override, i.e. lies in a blended seam band (Int32 0/1).
+inline constexpr std::string_view kDisplacementStream = "displacement";
+inline constexpr std::string_view kSeamBandStream = "seam_band";
+
+/// An inclusive range of tile ids, as --tiles A-B gives it.
+struct TileRange {
+  TileId first = 0, last = 0;
+};
+/// Parses "A-B" or "A" (decimal, A <= B). Errors: InvalidArgument naming --tiles.
+Result<TileRange> parse_tile_range(std::string_view text);
+
+struct ApplyOptions {
+  std::filesystem::path work_dir;  ///< a folder whose plan stage has finished
+  /// The plan's texture; empty: the path plan.json records. Its size and samples must be the plan's.
+  std::filesystem::path texture;
+  /// depth, base, invert and draft rule; `eject` is ignored: the plan's label stage decides it.
+  DisplacementRule rule;
+  /// The tiles to apply; nullopt: all. A cluster job gives each task its own range; merge needs them all.
+  std::optional<TileRange> tiles;
+  std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
+  std::function<void(std::string_view phase, double seconds)> on_phase_done;
+  /// Phase "displace" in "tiles" of the range (progress.hpp).
+  ProgressCallback on_progress;
+  std::function<bool()> is_cancelled;
+};
+
+/// What decides a displaced tile besides the tile itself: the rule and the plan it was applied with.
+struct ApplyParameters {
+  double depth_mm = 0;
+  GrainBase base = GrainBase::Raise;
+  bool invert = false;
+  std::optional<double> draft_deg_per_mm;
+  Vec3d eject{0, 0, 1};
+  std::uint64_t plan_hash = 0;  ///< hash_file_contents() of plan.json
+  friend bool operator==(const ApplyParameters&, const ApplyParameters&) = default;
+};
+
+/// Figures of a set of displaced tiles (one tile's record, or summed over tiles in tile order).
+struct ApplyFigures {
+  std::uint64_t tiles = 0, vertices = 0, triangles = 0;
+  /// Offsets of the owned vertices along their normals, mm (min and max are 0 when there are no vertices).
+  double offset_min_mm = 0, offset_max_mm = 0, offset_sum_mm = 0;
+  std::uint64_t reduced_vertices = 0;  ///< vertices whose depth the draft limit lowered
+  double area_mm2 = 0;                 ///< of the triangles before displacement
+  double reduced_area_mm2 = 0;         ///< of the triangles with a corner of lowered depth
+  double offset_mean_mm() const { return vertices > 0 ? offset_sum_mm / static_cast<double>(vertices) : 0.0; }
+  /// Adds `other` (min / max over both, sums added).
+  void add(const ApplyFigures& other);
+};
+
+struct ApplyReport {
+  std::uint64_t tiles_applied = 0;       ///< displaced in this call
+  std::uint64_t tiles_already_done = 0;  ///< of the range, found done with the same parameters
+  ApplyParameters parameters;
+  ApplyFigures figures;                  ///< over the whole range (done now or before)
+  std::uint64_t peak_rss_bytes = 0;
+  double seconds = 0;
+};
+
+/// Displaces the tiles of options.tiles (all by default). For each tile: every local vertex, owned or ghost, gets
+/// displace_vertex(rule, position, smoothed normal, plan_height(...)) from the data of the tile that owns it (a
+/// ghost's owner is read through the store's cache), so every copy of a vertex has the same bits and the output
+/// welds exactly where the input did. A vertex without a plan region (isolated) and a zero normal do not move.
+/// The displaced tile keeps the tile's ids, ghosts and triangles, with the displaced positions and the streams
+/// kDisplacementStream, the label "region" and kSeamBandStream; it is written atomically, then its record.
+/// Resuming: a tile whose record has the same parameters is skipped (counted in tiles_already_done), so a killed
+/// run continues and ranges may run as separate processes on one shared folder. The manifest's "apply" stage is
+/// marked done when every tile of the folder is applied with one set of parameters.
+/// Deterministic: the same files at any thread count, tile range split or memory budget.
+/// Memory: the texture, a quarter of the budget for the tile cache, and per tile in flight the tile and its copy.
+/// Errors: InvalidArgument (options, a folder without a finished plan, a range beyond the tiles), TooLarge (the
+/// texture does not fit half the budget), Malformed (the texture is not the plan's, naming it), those of the store,
+/// the texture reader and the tile writer (naming the files), Cancelled.
+Result<ApplyReport> apply_displacement(const ApplyOptions& options);
+
+/// The record of displaced tile `id`, when it exists and reads cleanly. Errors: Io, Malformed naming the file.
+struct AppliedTileRecord {
+  TileId tile = 0;
+  ApplyParameters parameters;
+  ApplyFigures figures;
+};
+Result<AppliedTileRecord> read_applied_record(const std::filesystem::path& work_dir, TileId id);
+
+}  // namespace grain::streaming

@@ -1,0 +1,373 @@
+// apply_displacement: options, the plan and its texture, resuming per tile, and the per-tile displacement whose
+// ghosts are computed from their owners' data.
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <system_error>
+
+#include "apply_internal.hpp"
+#include "grain/io/height_map_io.hpp"
+#include "grain/streaming/normals.hpp"
+#include "grain/streaming/plan.hpp"
+#include "grain/streaming/label.hpp"
+#include "grain/streaming/tile_codec.hpp"
+#include "grain/streaming/tile_store.hpp"
+#include "grain/streaming/stage_support.hpp"
+
+namespace grain::streaming {
+
+using Clock = std::chrono::steady_clock;
+
+Result<TileRange> parse_tile_range(std::string_view text) {
+  const auto number = [](std::string_view digits) -> std::optional<TileId> {
+    TileId value = 0;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) return std::nullopt;
+    return value;
+  };
+  const std::size_t dash = text.find('-');
+  const auto first = number(text.substr(0, dash));
+  const auto last = dash == std::string_view::npos ? first : number(text.substr(dash + 1));
+  if (!first || !last || *first > *last) {
+    std::string message(1, '\'');
+    message.append(text).append("' is not a tile range A-B (decimal ids, A <= B) or one tile id");
+    return error_in(ErrorCode::InvalidArgument, "--tiles", message);
+  }
+  return TileRange{*first, *last};
+}
+
+void ApplyFigures::add(const ApplyFigures& other) {
+  if (other.vertices > 0) {
+    offset_min_mm = vertices > 0 ? std::min(offset_min_mm, other.offset_min_mm) : other.offset_min_mm;
+    offset_max_mm = vertices > 0 ? std::max(offset_max_mm, other.offset_max_mm) : other.offset_max_mm;
+  }
+  tiles += other.tiles;
+  vertices += other.vertices;
+  triangles += other.triangles;
+  offset_sum_mm += other.offset_sum_mm;
+  reduced_vertices += other.reduced_vertices;
+  area_mm2 += other.area_mm2;
+  reduced_area_mm2 += other.reduced_area_mm2;
+}
+
+namespace {
+
+/// Per triangle in flight: the decoded tile and its displaced copy (positions, triangles, streams).
+constexpr std::uint64_t kBytesPerTriangleInFlight = 160;
+
+struct Context {
+  const ApplyOptions& options;
+  TileStore& store;
+  const PlanRecord& plan;
+  const HeightMap& texture;
+  DisplacementRule rule;
+  ApplyParameters parameters;
+};
+
+Status check_options(const ApplyOptions& o) {
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
+  if (o.memory_budget_bytes < kMinApplyMemoryBytes) {
+    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64M");
+  }
+  DisplacementRule rule = o.rule;
+  rule.eject = {0, 0, 1};  // checked against the plan's later
+  return validate(rule);
+}
+
+// The plan's texture, from options.texture or the recorded path; it must be the one the plan was made with.
+Result<HeightMap> load_plan_texture(const ApplyOptions& o, const PlanRecord& plan) {
+  const std::filesystem::path path =
+      o.texture.empty() ? std::filesystem::path(plan.parameters.texture_path) : o.texture;
+  auto loaded = io::read_height_map(path);
+  GRAIN_TRY(loaded);
+  HeightMap& texture = loaded.value().map;
+  if (plan_texture_hash(texture) != plan.parameters.texture_hash) {
+    return error_in(ErrorCode::Malformed, path.string(),
+                    "is not the texture the plan was made with (its size or samples differ); give that one with "
+                    "--texture or plan again");
+  }
+  const std::uint64_t bytes = static_cast<std::uint64_t>(texture.pixel_count()) * sizeof(float);
+  if (bytes > o.memory_budget_bytes / 2) {
+    return error_in(ErrorCode::TooLarge, path.string(), "needs more than half of --memory; raise --memory");
+  }
+  return std::move(texture);
+}
+
+// The streams displacement reads from a tile, checked (a tile of the plan always has them).
+struct VertexInputs {
+  std::span<const Vec3f> normals;
+  std::span<const std::int32_t> regions;
+  std::span<const IndexedFloat> overrides;
+};
+
+Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile) {
+  const auto normals = tile.vertex_attribute<Vec3f>(kSmoothedNormalStream);
+  const auto regions = tile.vertex_attribute<std::int32_t>(kPlanRegionStream);
+  const auto overrides = tile.sparse_vertex_attribute(kHeightOverrideStream);
+  if (!normals || !regions || !overrides) {
+    return error_in(ErrorCode::Malformed, store.tile_path(tile.id).string(),
+                    "lacks the smoothed_normal, plan_region or height_override stream of a planned tile");
+  }
+  return VertexInputs{*normals, *regions, *overrides};
+}
+
+std::optional<float> override_at(std::span<const IndexedFloat> overrides, std::uint32_t index) {
+  const auto it = std::lower_bound(overrides.begin(), overrides.end(), index,
+                                   [](const IndexedFloat& e, std::uint32_t i) { return e.index < i; });
+  if (it == overrides.end() || it->index != index) return std::nullopt;
+  return it->value;
+}
+
+// Owned vertex `local` of `tile`, displaced: the one formula every copy of the vertex goes through.
+Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, const VertexInputs& in,
+                                       std::uint32_t local) {
+  const Vec3f p = tile.owned_positions[local];
+  const std::int32_t region = in.regions[local];
+  if (region < 0) return DisplacedVertex{p, 0.0f, false};  // a vertex of no triangle
+  if (static_cast<std::size_t>(region) >= ctx.plan.regions.size()) {
+    return error_in(ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
+                    "vertex " + std::to_string(local) + " has plan region " + std::to_string(region) +
+                        ", beyond the plan's " + std::to_string(ctx.plan.regions.size()));
+  }
+  const double h =
+      plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_at(in.overrides, local), p);
+  return displace_vertex(ctx.rule, p, in.normals[local], h);
+}
+
+struct DisplacedTile {
+  Tile tile;
+  ApplyFigures figures;
+};
+
+// Every local vertex of `tile` displaced (owned from the tile, ghosts from their owners) and whether it has an
+// override; fills the owned figures.
+Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<DisplacedVertex>& out,
+                         std::vector<std::uint8_t>& has_override) {
+  auto own = vertex_inputs(ctx.store, tile);
+  GRAIN_TRY(own);
+  out.resize(tile.vertex_count());
+  has_override.assign(tile.vertex_count(), 0);
+  for (std::uint32_t v = 0; v < tile.owned_count(); ++v) {
+    auto d = displace_owned(ctx, tile, own.value(), v);
+    GRAIN_TRY(d);
+    out[v] = d.value();
+  }
+  for (const IndexedFloat& e : own.value().overrides) has_override[e.index] = 1;
+  // Ghosts grouped by owner, so each owner tile is fetched once.
+  std::vector<std::uint32_t> order(tile.ghost_count());
+  for (std::uint32_t g = 0; g < order.size(); ++g) order[g] = g;
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return tile.ghosts[a] < tile.ghosts[b]; });
+  std::shared_ptr<const Tile> owner;
+  VertexInputs owner_in;
+  for (const std::uint32_t g : order) {
+    const GhostVertex ghost = tile.ghosts[g];
+    if (owner == nullptr || owner->id != ghost.owner) {
+      auto loaded = ctx.store.tile(ghost.owner);
+      GRAIN_TRY(loaded);
+      owner = std::move(loaded).value();
+      auto in = vertex_inputs(ctx.store, *owner);
+      GRAIN_TRY(in);
+      owner_in = in.value();
+    }
+    if (ghost.owner_local >= owner->owned_count()) {
+      return error_in(
+          ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
+          "ghost " + std::to_string(g) + " refers past the owned vertices of tile " + std::to_string(ghost.owner));
+    }
+    auto d = displace_owned(ctx, *owner, owner_in, ghost.owner_local);
+    GRAIN_TRY(d);
+    out[tile.owned_count() + g] = d.value();
+    has_override[tile.owned_count() + g] = override_at(owner_in.overrides, ghost.owner_local) ? 1 : 0;
+  }
+  return {};
+}
+
+ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>& displaced) {
+  ApplyFigures f;
+  f.tiles = 1;
+  f.vertices = tile.owned_count();
+  f.triangles = tile.triangle_count();
+  f.offset_min_mm = std::numeric_limits<double>::infinity();
+  f.offset_max_mm = -std::numeric_limits<double>::infinity();
+  for (std::uint32_t v = 0; v < tile.owned_count(); ++v) {
+    const double offset = displaced[v].offset_mm;
+    f.offset_min_mm = std::min(f.offset_min_mm, offset);
+    f.offset_max_mm = std::max(f.offset_max_mm, offset);
+    f.offset_sum_mm += offset;
+    f.reduced_vertices += displaced[v].reduced ? 1 : 0;
+  }
+  if (f.vertices == 0) f.offset_min_mm = f.offset_max_mm = 0;
+  return f;
+}
+
+Result<DisplacedTile> displace_tile(const Context& ctx, const Tile& tile) {
+  std::vector<DisplacedVertex> displaced;
+  std::vector<std::uint8_t> has_override;
+  GRAIN_TRY(displace_vertices(ctx, tile, displaced, has_override));
+  DisplacedTile out;
+  out.figures = owned_figures(tile, displaced);
+  Tile& t = out.tile;
+  t.id = tile.id;
+  t.ghosts = tile.ghosts;
+  t.triangles = tile.triangles;
+  t.owned_positions.resize(tile.owned_count());
+  t.ghost_positions.resize(tile.ghost_count());
+  std::vector<float> offsets(tile.owned_count());
+  for (std::uint32_t v = 0; v < tile.vertex_count(); ++v) {
+    (v < tile.owned_count() ? t.owned_positions[v] : t.ghost_positions[v - tile.owned_count()]) = displaced[v].position;
+  }
+  for (std::uint32_t v = 0; v < tile.owned_count(); ++v) offsets[v] = displaced[v].offset_mm;
+  // The tile's box grows by the offsets (its owned vertices moved out of the partition's box).
+  t.bounds_min = tile.bounds_min;
+  t.bounds_max = tile.bounds_max;
+  for (const Vec3f& p : t.owned_positions) {
+    t.bounds_min = component_min(t.bounds_min, p);
+    t.bounds_max = component_max(t.bounds_max, p);
+  }
+  std::vector<std::int32_t> seam_band(tile.triangle_count(), 0);
+  for (std::size_t i = 0; i < tile.triangles.size(); ++i) {
+    const auto& refs = tile.triangles[i];
+    const Triangle original{{tile.position(refs[0]), tile.position(refs[1]), tile.position(refs[2])}};
+    const double area = triangle_area(original);
+    out.figures.area_mm2 += area;
+    if (displaced[refs[0]].reduced || displaced[refs[1]].reduced || displaced[refs[2]].reduced) {
+      out.figures.reduced_area_mm2 += area;
+    }
+    seam_band[i] = has_override[refs[0]] | has_override[refs[1]] | has_override[refs[2]];
+  }
+  t.set_vertex_attribute(std::string(kDisplacementStream), std::move(offsets));
+  t.set_triangle_attribute(std::string(kSeamBandStream), std::move(seam_band));
+  if (const auto regions = tile.triangle_attribute<std::int32_t>(kRegionStream)) {
+    t.set_triangle_attribute(std::string(kRegionStream), std::vector<std::int32_t>(regions->begin(), regions->end()));
+  } else {
+    return error_in(ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(), "lacks the label's region stream");
+  }
+  return out;
+}
+
+// The record of tile `id` when it was applied with `parameters` and its tile file is there.
+std::optional<ApplyFigures> done_figures(const std::filesystem::path& work_dir, TileId id,
+                                         const ApplyParameters& parameters) {
+  auto record = read_applied_record(work_dir, id);
+  if (!record.ok() || !(record.value().parameters == parameters)) return std::nullopt;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(applied_tile_path(work_dir, id), ec)) return std::nullopt;
+  return record.value().figures;
+}
+
+Status apply_tile(const Context& ctx, TileId id, ApplyFigures& figures) {
+  if (ctx.options.is_cancelled && ctx.options.is_cancelled())
+    return Error{ErrorCode::Cancelled, "apply stage cancelled"};
+  const std::filesystem::path& dir = ctx.store.work_dir();
+  auto loaded = ctx.store.tile(id);
+  GRAIN_TRY(loaded);
+  auto displaced = displace_tile(ctx, *loaded.value());
+  GRAIN_TRY(displaced);
+  loaded.value().reset();
+  // Record removed first and written last: a record always describes a complete tile file.
+  std::error_code ec;
+  std::filesystem::remove(apply_detail::applied_record_path(dir, id), ec);
+  GRAIN_TRY(write_tile_file(applied_tile_path(dir, id), displaced.value().tile));
+  figures = displaced.value().figures;
+  return apply_detail::write_applied_record(dir, {.tile = id, .parameters = ctx.parameters, .figures = figures});
+}
+
+Result<ApplyParameters> apply_parameters(const ApplyOptions& o, const TileStore& store, const PlanRecord& plan) {
+  auto plan_hash = hash_file_contents(plan_path(store.work_dir()));
+  GRAIN_TRY(plan_hash);
+  return ApplyParameters{.depth_mm = o.rule.depth_mm,
+                         .base = o.rule.base,
+                         .invert = o.rule.invert,
+                         .draft_deg_per_mm = o.rule.draft_deg_per_mm,
+                         .eject = normalized(plan.label.eject),
+                         .plan_hash = plan_hash.value()};
+}
+
+// True when every tile of the folder has a record with `parameters`.
+bool all_tiles_applied(const TileStore& store, const ApplyParameters& parameters) {
+  for (TileId id = 0; id < store.tile_count(); ++id) {
+    if (!done_figures(store.work_dir(), id, parameters)) return false;
+  }
+  return true;
+}
+
+Result<TileRange> chosen_range(const ApplyOptions& o, const TileStore& store) {
+  const TileRange all{0, store.tile_count() - 1};
+  if (!o.tiles) return all;
+  if (o.tiles->last > all.last) {
+    return error_in(ErrorCode::InvalidArgument, "--tiles",
+                    std::to_string(o.tiles->first) + "-" + std::to_string(o.tiles->last) + " goes beyond the " +
+                        std::to_string(store.tile_count()) + " tiles (ids 0-" + std::to_string(all.last) + ")");
+  }
+  return *o.tiles;
+}
+
+Status run_tiles(const Context& ctx, TileRange range, ApplyReport& report) {
+  const std::uint32_t count = range.last - range.first + 1;
+  std::vector<ApplyFigures> figures(count);
+  std::vector<std::uint8_t> todo(count, 1);
+  for (std::uint32_t i = 0; i < count; ++i) {
+    if (auto done = done_figures(ctx.store.work_dir(), range.first + i, ctx.parameters)) {
+      figures[i] = *done;
+      todo[i] = 0;
+      ++report.tiles_already_done;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(applied_dir(ctx.store.work_dir()), ec);
+  if (ec) return io_error(applied_dir(ctx.store.work_dir()), "cannot create the folder", ec.value());
+  tbb::task_arena arena(
+      detail::tiles_in_flight(ctx.store, ctx.options.memory_budget_bytes / 4, kBytesPerTriangleInFlight));
+  const auto start = Clock::now();
+  GRAIN_TRY(detail::for_each_tile(
+      arena, count,
+      [&](TileId i) -> Status { return todo[i] ? apply_tile(ctx, range.first + i, figures[i]) : Status{}; },
+      ctx.options.on_progress, "displace"));
+  if (ctx.options.on_phase_done) ctx.options.on_phase_done("displace", detail::seconds_since(start));
+  for (std::uint32_t i = 0; i < count; ++i) {
+    report.tiles_applied += todo[i];
+    report.figures.add(figures[i]);
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
+  const auto start = Clock::now();
+  GRAIN_TRY(check_options(options));
+  auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
+  GRAIN_TRY(store);
+  if (!store.value().manifest().is_stage_done(std::string(kPlanStage))) {
+    return error_in(ErrorCode::InvalidArgument, options.work_dir.string(),
+                    "has no finished plan; run grain plan first");
+  }
+  auto plan = read_plan(options.work_dir);
+  GRAIN_TRY(plan);
+  auto texture = load_plan_texture(options, plan.value());
+  GRAIN_TRY(texture);
+  auto parameters = apply_parameters(options, store.value(), plan.value());
+  GRAIN_TRY(parameters);
+  auto range = chosen_range(options, store.value());
+  GRAIN_TRY(range);
+  Context ctx{options, store.value(), plan.value(), texture.value(), options.rule, parameters.value()};
+  ctx.rule.eject = parameters.value().eject;
+  ApplyReport report;
+  report.parameters = parameters.value();
+  GRAIN_TRY(run_tiles(ctx, range.value(), report));
+  report.seconds = detail::seconds_since(start);
+  report.peak_rss_bytes = detail::peak_rss_bytes();
+  if (all_tiles_applied(store.value(), parameters.value())) {
+    GRAIN_TRY(store.value().mark_stage_done(
+        std::string(kApplyStage), {.done = true, .seconds = report.seconds, .peak_rss_bytes = report.peak_rss_bytes}));
+  }
+  return report;
+}
+
+}  // namespace grain::streaming

@@ -1,0 +1,188 @@
+// label_regions: options, resuming, the phases in order (ghosts, shared, label, [centre], [extent, split], write),
+// the region table and the manifest's stage.
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <system_error>
+
+#include "grain/streaming/normals.hpp"
+#include "grain/streaming/work_folder.hpp"
+#include "label_internal.hpp"
+#include "grain/streaming/stage_support.hpp"
+
+namespace grain::streaming {
+
+std::string_view projection_rule_name(ProjectionRule rule) {
+  switch (rule) {
+    case ProjectionRule::Paper: return "paper";
+    case ProjectionRule::Mean: return "mean";
+    case ProjectionRule::Minimax: return "minimax";
+  }
+  return "paper";
+}
+
+Result<ProjectionRule> parse_projection_rule(std::string_view name) {
+  return detail::parse_named(name, "--projection",
+                             {ProjectionRule::Paper, ProjectionRule::Mean, ProjectionRule::Minimax},
+                             projection_rule_name);
+}
+
+namespace {
+
+using namespace regions_detail;
+using Clock = std::chrono::steady_clock;
+
+// Per triangle in flight: the decoded copy being rewritten, the half-edges, normals, labels and union-find.
+constexpr std::uint64_t kScratchBytesPerTriangle = 200;
+
+Status check_options(const LabelOptions& o) {
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
+  if (!(o.min_region_area_mm2 >= 0) || !std::isfinite(o.min_region_area_mm2) || o.min_region_area_mm2 > 1e12) {
+    return error_in(ErrorCode::InvalidArgument, "--min-region-area", "must be a finite area >= 0 mm² (at most 1e12)");
+  }
+  if (o.max_extent_mm && (!(*o.max_extent_mm > 0) || !std::isfinite(*o.max_extent_mm))) {
+    return error_in(ErrorCode::InvalidArgument, "--max-extent", "must be a finite length > 0 mm");
+  }
+  if (o.memory_budget_bytes < kMinLabelMemoryBytes) {
+    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB for the label stage");
+  }
+  return {};
+}
+
+
+std::optional<RegionsRecord> finished_record(const TileStore& store, const LabelParameters& parameters) {
+  if (!store.manifest().is_stage_done(std::string(kLabelStage))) return std::nullopt;
+  auto record = read_regions(store.work_dir());
+  if (!record.ok() || !(record.value().parameters == parameters)) return std::nullopt;
+  return std::move(record).value();
+}
+
+Status remove_temporaries(const std::filesystem::path& work_dir) {
+  std::error_code ec;
+  std::filesystem::remove_all(label_tmp_dir(work_dir), ec);
+  if (ec) return io_error(label_tmp_dir(work_dir), "cannot remove the label stage's temporaries", ec.value());
+  std::filesystem::remove(label_tmp_dir(work_dir).parent_path(), ec);  // only when empty; other stages may use it
+  return {};
+}
+
+Status make_fresh_tmp_dir(const std::filesystem::path& work_dir) {
+  std::error_code ec;
+  std::filesystem::remove_all(label_tmp_dir(work_dir), ec);
+  if (ec) return io_error(label_tmp_dir(work_dir), "cannot remove the temporaries of an earlier label run", ec.value());
+  std::filesystem::create_directories(label_tmp_dir(work_dir), ec);
+  if (ec) return io_error(label_tmp_dir(work_dir), "cannot create folder", ec.value());
+  return {};
+}
+
+class Phases {
+ public:
+  Phases(const LabelOptions& options, RegionsRecord& record) : options_(options), record_(record) {}
+  void start() { start_ = Clock::now(); }
+  void done(const std::string& name) {
+    const double seconds = detail::seconds_since(start_);
+    record_.phase_seconds.emplace_back(name, seconds);
+    if (options_.on_phase_done) options_.on_phase_done(name, seconds);
+    start_ = Clock::now();
+  }
+
+ private:
+  const LabelOptions& options_;
+  RegionsRecord& record_;
+  Clock::time_point start_;
+};
+
+Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const NormalBins& bins,
+                              const LabelParameters& parameters, Clock::time_point start) {
+  tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 2, kScratchBytesPerTriangle));
+  Context ctx{store, o, bins, arena, {}, {}, {}};
+  LabelReport report;
+  RegionsRecord& record = report.record;
+  record.parameters = parameters;
+  record.bin_count = bins.bin_count();
+  Phases phases(o, record);
+
+  phases.start();
+  GRAIN_TRY(gather_ghost_normals(ctx));
+  phases.done("ghosts");  // with "shared": the owners answering
+  auto tiles = label_tiles(ctx);
+  GRAIN_TRY(tiles);
+  phases.done("label");
+  MergedRegions merged = merge_components(ctx, tiles.value());
+  auto frames = region_frames(ctx, merged);
+  GRAIN_TRY(frames);
+  phases.done("frames");
+  std::optional<FinalRegions> final_regions;
+  if (o.max_extent_mm) {
+    auto split = split_regions(ctx, merged, frames.value());
+    GRAIN_TRY(split);
+    phases.done("split");
+    if (split.value().split_regions > 0) final_regions = std::move(split).value();
+  }
+  if (!final_regions) final_regions = unsplit_regions(merged, std::move(frames).value(), tiles.value());
+  auto regions = write_regions(ctx, *final_regions);
+  GRAIN_TRY(regions);
+  phases.done("write");
+
+  LabelTotals& t = record.totals;
+  t.triangles = store.manifest().counts.triangles;
+  t.regions = regions.value().size();
+  t.parts = merged.parts;
+  t.bin_components = merged.bin_components;
+  t.merged_regions = merged.bin_components - merged.regions.size() + final_regions->merged_pieces;
+  t.split_regions = final_regions->split_regions;
+  t.boundary_edges = ctx.border.boundary_edges;
+  t.non_manifold_edges = ctx.border.non_manifold_edges;
+  for (const TileComponents& c : tiles.value()) {
+    t.boundary_edges += c.boundary_edges;
+    t.non_manifold_edges += c.non_manifold_edges;
+    t.degenerate_triangles += c.degenerate;
+    t.unbinned_triangles += c.unbinned;
+  }
+  record.regions = std::move(regions).value();
+  t.seconds = detail::seconds_since(start);
+  t.peak_rss_bytes = detail::peak_rss_bytes();
+  GRAIN_TRY(write_regions_record(store.work_dir(), record));
+  GRAIN_TRY(store.mark_stage_done(std::string(kLabelStage),
+                                  {.done = true, .seconds = t.seconds, .peak_rss_bytes = t.peak_rss_bytes}));
+  GRAIN_TRY(remove_temporaries(store.work_dir()));
+  return report;
+}
+
+}  // namespace
+
+Result<LabelReport> label_regions(const LabelOptions& options) {
+  const auto start = Clock::now();
+  GRAIN_TRY(check_options(options));
+  auto bins = NormalBins::create(options.bins, options.eject);
+  GRAIN_TRY(bins);
+  auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
+  GRAIN_TRY(store);
+  if (!store.value().manifest().is_stage_done(std::string(kNormalsStage))) {
+    return error_in(ErrorCode::InvalidArgument, options.work_dir.string(),
+                    "has no smoothed normals yet; run grain normals first");
+  }
+  auto normals = read_normals_record(options.work_dir);
+  GRAIN_TRY(normals);
+  LabelParameters parameters;
+  parameters.bins = bins.value().spec();
+  parameters.eject = bins.value().frame().pole;
+  parameters.projection = options.projection;
+  parameters.min_region_area_mm2 = options.min_region_area_mm2;
+  parameters.max_extent_mm = options.max_extent_mm;
+  parameters.smoothing_passes = normals.value().smoothing_passes;
+  if (auto done = finished_record(store.value(), parameters)) {
+    return LabelReport{.already_done = true, .record = std::move(*done)};
+  }
+  // From here until the new table is written, the folder must not look as if it had these labels.
+  std::error_code ec;
+  std::filesystem::remove(regions_path(options.work_dir), ec);
+  if (ec) return io_error(regions_path(options.work_dir), "cannot remove the old region table", ec.value());
+  // A plan names regions by id: new labels make it meaningless.
+  std::filesystem::remove(plan_path(options.work_dir), ec);
+  if (ec) return io_error(plan_path(options.work_dir), "cannot remove the plan of the old regions", ec.value());
+  GRAIN_TRY(make_fresh_tmp_dir(options.work_dir));
+  return run_stage(store.value(), options, bins.value(), parameters, start);
+}
+
+}  // namespace grain::streaming

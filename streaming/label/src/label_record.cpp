@@ -1,0 +1,220 @@
+// DIR/tiles/regions.json: the label stage's parameters, totals and region table, written atomically and read
+// strictly (the planner's input).
+#include <string>
+
+#include "grain/streaming/records.hpp"
+#include "label_internal.hpp"
+
+namespace grain::streaming {
+
+namespace {
+
+constexpr std::uint32_t kRegionsVersion = 1;
+using detail::optional_json;
+using detail::ordered_json;
+using detail::vec_json;
+using Reader = detail::JsonReader;
+
+ordered_json region_json(const RegionRecord& r) {
+  ordered_json neighbours = ordered_json::array();
+  for (const RegionNeighbour& n : r.neighbours) {
+    neighbours.push_back({{"region", n.region}, {"shared_length_mm", n.shared_length_mm}});
+  }
+  return {{"id", r.id},
+          {"bin", r.bin},
+          {"part", r.part},
+          {"area_mm2", r.area_mm2},
+          {"triangles", r.triangles},
+          {"normal", vec_json(r.normal)},
+          {"u", vec_json(r.u)},
+          {"v", vec_json(r.v)},
+          {"origin_mm", ordered_json::array({r.origin_mm[0], r.origin_mm[1]})},
+          {"extent_mm", ordered_json::array({r.extent_mm[0], r.extent_mm[1]})},
+          {"elongation_bound_percent", optional_json(r.elongation_bound_percent)},
+          {"elongation_bound2_percent", optional_json(r.elongation_bound2_percent)},
+          {"elongation_max_percent", optional_json(r.elongation_max_percent)},
+          {"elongation_mean_percent", optional_json(r.elongation_mean_percent)},
+          {"neighbours", neighbours}};
+}
+
+Status read_parameters(const Reader& in, const ordered_json& root, RegionsRecord& r) {
+  auto bins = in.text(root, "", "bins");
+  GRAIN_TRY(bins);
+  auto spec = parse_bin_spec(bins.value());
+  if (!spec.ok()) return in.bad("bins", "is not a bin scheme: " + spec.error().message);
+  r.parameters.bins = spec.value();
+  auto eject = in.vec(root, "", "eject");
+  GRAIN_TRY(eject);
+  r.parameters.eject = eject.value();
+  auto projection = in.text(root, "", "projection");
+  GRAIN_TRY(projection);
+  auto rule = parse_projection_rule(projection.value());
+  if (!rule.ok()) return in.bad("projection", "is not a projection rule");
+  r.parameters.projection = rule.value();
+  auto area = in.number(root, "", "min_region_area_mm2");
+  GRAIN_TRY(area);
+  r.parameters.min_region_area_mm2 = area.value();
+  auto extent = in.optional_number(root, "", "max_extent_mm");
+  GRAIN_TRY(extent);
+  r.parameters.max_extent_mm = extent.value();
+  auto passes = in.u64(root, "", "smoothing_passes");
+  GRAIN_TRY(passes);
+  r.parameters.smoothing_passes = static_cast<std::uint32_t>(passes.value());
+  auto bin_count = in.u64(root, "", "bin_count");
+  GRAIN_TRY(bin_count);
+  r.bin_count = static_cast<std::uint32_t>(bin_count.value());
+  return {};
+}
+
+Status read_totals(const Reader& in, const ordered_json& root, RegionsRecord& r) {
+  auto totals = in.member(root, "", "totals");
+  GRAIN_TRY(totals);
+  LabelTotals& t = r.totals;
+  const std::pair<const char*, std::uint64_t*> fields[] = {
+      {"triangles", &t.triangles},       {"regions", &t.regions},
+      {"parts", &t.parts},               {"bin_components", &t.bin_components},
+      {"merged_regions", &t.merged_regions}, {"split_regions", &t.split_regions},
+      {"boundary_edges", &t.boundary_edges}, {"non_manifold_edges", &t.non_manifold_edges},
+      {"degenerate_triangles", &t.degenerate_triangles}, {"unbinned_triangles", &t.unbinned_triangles},
+      {"peak_rss_bytes", &t.peak_rss_bytes}};
+  for (const auto& [key, out] : fields) {
+    auto value = in.u64(*totals.value(), "totals", key);
+    GRAIN_TRY(value);
+    *out = value.value();
+  }
+  auto seconds = in.number(*totals.value(), "totals", "seconds");
+  GRAIN_TRY(seconds);
+  t.seconds = seconds.value();
+  auto phases = detail::read_phase_seconds(in, root);
+  GRAIN_TRY(phases);
+  r.phase_seconds = std::move(phases).value();
+  return {};
+}
+
+Result<RegionRecord> read_region(const Reader& in, const ordered_json& j, const std::string& at, std::size_t count) {
+  RegionRecord r;
+  auto id = in.u64(j, at, "id");
+  GRAIN_TRY(id);
+  auto part = in.u64(j, at, "part");
+  GRAIN_TRY(part);
+  auto triangles = in.u64(j, at, "triangles");
+  GRAIN_TRY(triangles);
+  auto bin = in.member(j, at, "bin");
+  GRAIN_TRY(bin);
+  if (!bin.value()->is_number_integer() || bin.value()->get<std::int64_t>() < -1 ||
+      bin.value()->get<std::int64_t>() > std::numeric_limits<std::int32_t>::max()) {
+    return in.bad(at + ".bin", "must be an integer >= -1");
+  }
+  r.id = static_cast<std::uint32_t>(id.value());
+  r.part = static_cast<std::uint32_t>(part.value());
+  r.triangles = triangles.value();
+  r.bin = static_cast<std::int32_t>(bin.value()->get<std::int64_t>());
+  auto area = in.number(j, at, "area_mm2");
+  GRAIN_TRY(area);
+  r.area_mm2 = area.value();
+  const std::pair<const char*, Vec3d*> vectors[] = {{"normal", &r.normal}, {"u", &r.u}, {"v", &r.v}};
+  for (const auto& [key, out] : vectors) {
+    auto v = in.vec(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, std::array<double, 2>*> pairs[] = {{"origin_mm", &r.origin_mm},
+                                                                     {"extent_mm", &r.extent_mm}};
+  for (const auto& [key, out] : pairs) {
+    auto member = in.member(j, at, key);
+    GRAIN_TRY(member);
+    const ordered_json& e = *member.value();
+    if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number()) {
+      return in.bad(at + "." + key, "must be an array of two numbers");
+    }
+    *out = {e[0].get<double>(), e[1].get<double>()};
+  }
+  const std::pair<const char*, std::optional<double>*> optionals[] = {
+      {"elongation_bound_percent", &r.elongation_bound_percent},
+      {"elongation_bound2_percent", &r.elongation_bound2_percent},
+      {"elongation_max_percent", &r.elongation_max_percent},
+      {"elongation_mean_percent", &r.elongation_mean_percent}};
+  for (const auto& [key, out] : optionals) {
+    auto v = in.optional_number(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  auto neighbours = in.member(j, at, "neighbours");
+  GRAIN_TRY(neighbours);
+  if (!neighbours.value()->is_array()) return in.bad(at + ".neighbours", "must be an array");
+  for (std::size_t k = 0; k < neighbours.value()->size(); ++k) {
+    const std::string where = at + ".neighbours[" + std::to_string(k) + "]";
+    auto other = in.u64((*neighbours.value())[k], where, "region");
+    GRAIN_TRY(other);
+    if (other.value() >= count) return in.bad(where + ".region", "names no region");
+    auto length = in.number((*neighbours.value())[k], where, "shared_length_mm");
+    GRAIN_TRY(length);
+    r.neighbours.push_back({static_cast<std::uint32_t>(other.value()), length.value()});
+  }
+  return r;
+}
+
+}  // namespace
+
+
+namespace regions_detail {
+
+Status write_regions_record(const std::filesystem::path& work_dir, const RegionsRecord& r) {
+  const LabelTotals& t = r.totals;
+  const ordered_json phases = detail::phase_seconds_json(r.phase_seconds);
+  ordered_json regions = ordered_json::array();
+  for (const RegionRecord& region : r.regions) regions.push_back(region_json(region));
+  const ordered_json root = {
+      {"version", kRegionsVersion},
+      {"bins", bin_spec_name(r.parameters.bins)},
+      {"bin_count", r.bin_count},
+      {"eject", vec_json(r.parameters.eject)},
+      {"projection", std::string(projection_rule_name(r.parameters.projection))},
+      {"min_region_area_mm2", r.parameters.min_region_area_mm2},
+      {"max_extent_mm", optional_json(r.parameters.max_extent_mm)},
+      {"smoothing_passes", r.parameters.smoothing_passes},
+      {"totals",
+       {{"triangles", t.triangles},
+        {"regions", t.regions},
+        {"parts", t.parts},
+        {"bin_components", t.bin_components},
+        {"merged_regions", t.merged_regions},
+        {"split_regions", t.split_regions},
+        {"boundary_edges", t.boundary_edges},
+        {"non_manifold_edges", t.non_manifold_edges},
+        {"degenerate_triangles", t.degenerate_triangles},
+        {"unbinned_triangles", t.unbinned_triangles},
+        {"peak_rss_bytes", t.peak_rss_bytes},
+        {"seconds", t.seconds}}},
+      {"phases", phases},
+      {"regions", regions}};
+  return detail::write_json_record(regions_path(work_dir), root);
+}
+
+}  // namespace regions_detail
+
+Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir) {
+  const std::filesystem::path path = regions_path(work_dir);
+  auto parsed = detail::read_versioned_record(path, "the region table", kRegionsVersion);
+  GRAIN_TRY(parsed);
+  const ordered_json& root = parsed.value();
+  const Reader in(path);
+  RegionsRecord r;
+  GRAIN_TRY(read_parameters(in, root, r));
+  GRAIN_TRY(read_totals(in, root, r));
+  auto regions = in.member(root, "", "regions");
+  GRAIN_TRY(regions);
+  if (!regions.value()->is_array()) return in.bad("regions", "must be an array");
+  const std::size_t count = regions.value()->size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::string at = "regions[" + std::to_string(i) + "]";
+    auto region = read_region(in, (*regions.value())[i], at, count);
+    GRAIN_TRY(region);
+    if (region.value().id != i) return in.bad(at + ".id", "must be " + std::to_string(i));
+    r.regions.push_back(std::move(region).value());
+  }
+  if (r.totals.regions != count) return in.bad("totals.regions", "differs from the number of regions");
+  return r;
+}
+
+}  // namespace grain::streaming

@@ -1,0 +1,182 @@
+// The plan stage (Miura 2011 §4.2-4.3, DESIGN.md §2.4): regions textured one after another, each placed in the
+// texture to match what is already textured over an overlap band, cut along a seam and blended; the result is the
+// plan (per region its texture offset) and sparse height overrides in the band vertices' tiles, so the height of any
+// vertex is a pure function of the plan (plan_height()).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "grain/core/geometry.hpp"
+#include "grain/core/height_map.hpp"
+#include "grain/core/status.hpp"
+#include "grain/streaming/progress.hpp"
+#include "grain/streaming/label.hpp"
+#include "grain/streaming/work_folder.hpp"
+
+namespace grain::streaming {
+
+/// The vertex streams the stage writes into every tile: the region whose texture a vertex takes (Int32, owned
+/// vertices) and the height overrides of the band vertices (sparse Float32 over owned vertices).
+inline constexpr std::string_view kPlanRegionStream = "plan_region";
+inline constexpr std::string_view kHeightOverrideStream = "height_override";
+inline constexpr std::string_view kPlanStage = "plan";
+inline constexpr std::uint64_t kMinPlanMemoryBytes = std::uint64_t{64} << 20;
+
+/// How the overlap band's loops are built (§4.3.1-4.3.2).
+enum class BandMode {
+  Paper,  ///< the paper's loops: smooth the boundary line, expand to the outer triangles, repeat (falls back to
+          ///< rings for a region where the construction breaks down; counted)
+  Rings,  ///< graph-distance rings from the region: never fails
+};
+/// How the seam through the band is found (§4.3.4).
+enum class SeamMode {
+  GraphCut,  ///< minimum s-t cut on the band graph (Kwatra et al. 2003), closed and open seams alike
+  Paper,     ///< the paper's loop tracing (needs --band paper; a region where it finds no circuit uses the cut)
+  None,      ///< a hard cut at the region's border, no blending: the baseline
+};
+std::string_view band_mode_name(BandMode mode);
+std::string_view seam_mode_name(SeamMode mode);
+/// Errors: InvalidArgument naming --band / --seam and the accepted names.
+Result<BandMode> parse_band_mode(std::string_view name);
+Result<SeamMode> parse_seam_mode(std::string_view name);
+
+/// The share of the texture's shorter side a region may span (the label stage splits larger ones): the rest is
+/// room for the band around it and for the placement search.
+inline constexpr double kRegionTextureShare = 2.0 / 3.0;
+
+struct PlanOptions {
+  std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
+  std::filesystem::path texture;   ///< any height map io::read_height_map reads
+  double pixel_size_mm = 0;        ///< > 0: the texture's pixel pitch on the part
+  /// The label stage the plan runs on (run, or kept when done with the same parameters); its max_extent_mm is set
+  /// from the texture (kRegionTextureShare of its shorter side) unless given.
+  LabelOptions label;
+  std::int32_t loops = 21;        ///< n: loops of the overlap band (paper: 21)
+  std::int32_t blend_loops = 3;   ///< m: loops blended each side of the seam, and loops kept out of the seam
+  BandMode band = BandMode::Rings;
+  SeamMode seam = SeamMode::GraphCut;
+  double tolerance = 0.1;         ///< placement: offsets within (1 + tolerance) × best qualify
+  std::uint64_t seed = 1;
+  /// Band vertices whose geometric normal is further than this from the region's projection normal are left out
+  /// of the band (the region's texture would be smeared there); degrees in (0, 90].
+  double crease_angle_deg = 30;
+  std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
+  /// Called after each phase ("index", "seeds", "bands", "write"; not the label stage's, see label) with its seconds.
+  std::function<void(std::string_view phase, double seconds)> on_phase_done;
+  /// Asked once per tile and once per region of phase "bands"; true stops the stage with ErrorCode::Cancelled.
+  std::function<bool()> is_cancelled;
+  /// Progress of the same phases: "index", "seeds" and "write" in "tiles", "bands" in "regions" (progress.hpp).
+  /// The label stage underneath reports through label.on_progress.
+  ProgressCallback on_progress;
+};
+
+/// What decides the plan besides the labels; a finished plan with the same ones and the same labels is kept.
+struct PlanParameters {
+  std::string texture_path;
+  std::uint64_t texture_hash = 0;  ///< of the decoded values and size (plan_texture_hash())
+  std::int32_t texture_width = 0, texture_height = 0;
+  double pixel_size_mm = 0;
+  std::int32_t loops = 21, blend_loops = 3;
+  BandMode band = BandMode::Rings;
+  SeamMode seam = SeamMode::GraphCut;
+  double tolerance = 0.1;
+  std::uint64_t seed = 1;
+  double crease_angle_deg = 30;
+  friend bool operator==(const PlanParameters&, const PlanParameters&) = default;
+};
+
+/// One region of the plan.
+struct PlannedRegion {
+  std::uint32_t id = 0;
+  std::int32_t bin = -1;
+  std::uint32_t part = 0;
+  double area_mm2 = 0;
+  std::uint64_t triangles = 0;
+  Vec3d normal{0, 0, 1}, u{1, 0, 0}, v{0, 1, 0};
+  std::array<double, 2> origin_mm{0, 0};  ///< projection box low corner (regions.json)
+  std::array<double, 2> extent_mm{0, 0};  ///< projection box size
+  /// Texture pixel coordinates of a point p: ((p·u − origin_u) / pixel + offset_x, (p·v − origin_v) / pixel +
+  /// offset_y), sampled bilinearly (pixel centres at i + 0.5, see HeightMap).
+  std::array<double, 2> offset_px{0, 0};
+  std::uint32_t order = 0;  ///< 0-based position in the texturing order
+  bool initial = false;     ///< textured by plain projection (first of its part, §4.2)
+  std::optional<double> elongation_bound_percent, elongation_bound2_percent, elongation_max_percent,
+      elongation_mean_percent;
+  // Band, placement and seam figures (nullopt for initial regions and regions without a band).
+  std::uint64_t band_vertices = 0;     ///< band nodes in the textured set
+  std::uint64_t excluded_vertices = 0; ///< of those, left out for their normal (creases) or outside the texture
+  std::uint64_t placement_candidates = 0;
+  std::optional<double> placement_rms;    ///< RMS over the band of new − old at the chosen offset
+  std::optional<double> seam_rms_before;  ///< RMS over the band of new − old height (the textures' disagreement)
+  std::optional<double> seam_rms_after;   ///< RMS height jump across the final seam edges after blending
+  std::uint64_t seam_edges = 0;
+  std::uint64_t overrides = 0;  ///< band vertices this region gave a height override (later ones may change it)
+  bool band_fallback = false;   ///< --band paper broke down here; rings were used
+  bool seam_fallback = false;   ///< --seam paper found no circuit here; the graph cut was used
+  std::uint32_t tiles_touched = 0;  ///< distinct tiles this region's band read
+};
+
+struct PlanTotals {
+  std::uint64_t regions = 0, parts = 0, initial_regions = 0;
+  std::uint64_t overrides = 0;  ///< vertices with a height override (a vertex in several bands counts once)
+  std::uint64_t band_fallbacks = 0, seam_fallbacks = 0;
+  std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
+  std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
+  std::uint64_t peak_rss_bytes = 0;
+  double seconds = 0;
+};
+
+struct PlanRecord {
+  PlanParameters parameters;
+  LabelParameters label;
+  std::string bins;  ///< the label stage's bin spec, as text
+  PlanTotals totals;
+  std::vector<std::pair<std::string, double>> phase_seconds;
+  std::vector<PlannedRegion> regions;  ///< regions[i].id == i
+};
+
+struct PlanReport {
+  bool already_done = false;
+  PlanRecord record;
+};
+
+/// Reads DIR/tiles/plan.json strictly. Errors: Io, Malformed naming the key, Unsupported (another version).
+Result<PlanRecord> read_plan(const std::filesystem::path& work_dir);
+
+/// A 64-bit hash of a height map's size and sample bits: the plan's record of which texture it was made with.
+std::uint64_t plan_texture_hash(const HeightMap& texture);
+
+/// The height of a point of region `region` without an override: its projected texture (clamped at the border).
+double region_texture_height(const PlannedRegion& region, const HeightMap& texture, double pixel_size_mm,
+                             Vec3f position);
+/// The height of a vertex: its override when it has one, else its region's projected texture. `region` is the
+/// vertex's plan_region stream value. This is the whole height function apply and the tests use.
+double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32_t region,
+                   std::optional<float> override_value, Vec3f position);
+
+/// The texturing order (§4.2): per connected part, in ascending part id, an initial region (the largest of the
+/// polar cap's bin, else the largest; ties lower id), then always the unprocessed region of that part with the
+/// longest boundary shared with the textured set (ties: larger area, then lower id); a region sharing nothing
+/// with it starts again as an initial region. Returns the region ids in order; initial[id] tells the starts.
+struct RegionOrder {
+  std::vector<std::uint32_t> sequence;
+  std::vector<std::uint8_t> initial;  ///< per region id
+};
+RegionOrder plan_region_order(const std::vector<RegionRecord>& regions);
+
+/// Plans the texturing of options.work_dir (running or reusing the label stage first) and writes the streams and
+/// DIR/tiles/plan.json, then marks the stage done. Deterministic: the same plan and overrides, byte for byte, at any
+/// thread count. Memory: the tiles a band touches (as tile views under a quarter of the budget), 8 B per vertex of
+/// the part (each vertex's region and override), and the band being planned.
+/// Errors: InvalidArgument (options; a region larger than the texture), those of the label stage, the store and
+/// the texture reader (naming the file), Cancelled.
+Result<PlanReport> plan_quilting(const PlanOptions& options);
+
+}  // namespace grain::streaming

@@ -1,0 +1,279 @@
+// plan_quilting: options, the label stage underneath, resuming, the phases in order (index, seeds, bands, write),
+// the plan record and the manifest's stage; and the height function every later stage uses.
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <system_error>
+
+#include "grain/io/height_map_io.hpp"
+#include "plan_internal.hpp"
+#include "grain/streaming/stage_support.hpp"
+
+namespace grain::streaming {
+
+std::string_view band_mode_name(BandMode mode) { return mode == BandMode::Paper ? "paper" : "rings"; }
+
+std::string_view seam_mode_name(SeamMode mode) {
+  switch (mode) {
+    case SeamMode::GraphCut: return "graphcut";
+    case SeamMode::Paper: return "paper";
+    case SeamMode::None: return "none";
+  }
+  return "graphcut";
+}
+
+Result<BandMode> parse_band_mode(std::string_view name) {
+  return detail::parse_named(name, "--band", {BandMode::Paper, BandMode::Rings}, band_mode_name);
+}
+
+Result<SeamMode> parse_seam_mode(std::string_view name) {
+  return detail::parse_named(name, "--seam", {SeamMode::GraphCut, SeamMode::Paper, SeamMode::None}, seam_mode_name);
+}
+
+std::uint64_t plan_texture_hash(const HeightMap& texture) {
+  // splitmix64 steps over the size and the sample bits: order-dependent, fast, no collisions in practice.
+  std::uint64_t h = 0x9e3779b97f4a7c15ull;
+  const auto mix = [&h](std::uint64_t x) {
+    h ^= x + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
+    h = (h ^ (h >> 27)) * 0x94d049bb133111ebull;
+    h ^= h >> 31;
+  };
+  mix(static_cast<std::uint64_t>(texture.width()));
+  mix(static_cast<std::uint64_t>(texture.height()));
+  for (const float value : texture.samples()) {
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &value, sizeof bits);
+    mix(bits);
+  }
+  return h;
+}
+
+double region_texture_height(const PlannedRegion& region, const HeightMap& texture, double pixel_size_mm,
+                             Vec3f position) {
+  const Vec3d p = vec_cast<double>(position);
+  const double x = (dot(p, region.u) - region.origin_mm[0]) / pixel_size_mm + region.offset_px[0];
+  const double y = (dot(p, region.v) - region.origin_mm[1]) / pixel_size_mm + region.offset_px[1];
+  return texture.sample_bilinear_px(x, y, Wrap::Clamp);
+}
+
+double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32_t region,
+                   std::optional<float> override_value, Vec3f position) {
+  if (override_value) return *override_value;
+  GRAIN_ASSERT(region < plan.regions.size());
+  return region_texture_height(plan.regions[region], texture, plan.parameters.pixel_size_mm, position);
+}
+
+namespace {
+
+using namespace plan_detail;
+using Clock = std::chrono::steady_clock;
+
+// Per triangle in flight in the index and write phases: a decoded copy, the rewritten streams.
+constexpr std::uint64_t kScratchBytesPerTriangle = 120;
+
+Status check_options(const PlanOptions& o) {
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
+  if (o.texture.empty()) return error_in(ErrorCode::InvalidArgument, "--texture", "is required");
+  if (!(o.pixel_size_mm > 0) || !std::isfinite(o.pixel_size_mm)) {
+    return error_in(ErrorCode::InvalidArgument, "--pixel-size", "must be a finite length > 0 mm");
+  }
+  if (o.loops < 3 || o.loops > 200) return error_in(ErrorCode::InvalidArgument, "--loops", "must be in 3..200");
+  if (o.blend_loops < 0 || 2 * o.blend_loops + 1 > o.loops) {
+    return error_in(ErrorCode::InvalidArgument, "--blend-loops",
+                    "must be >= 0 and leave a loop for the seam: 2 × blend loops + 1 <= loops");
+  }
+  if (o.seam == SeamMode::Paper && o.band != BandMode::Paper) {
+    return error_in(ErrorCode::InvalidArgument, "--seam", "paper traces the paper's loops: use it with --band paper");
+  }
+  if (!(o.tolerance >= 0) || std::isnan(o.tolerance)) {
+    return error_in(ErrorCode::InvalidArgument, "--tolerance", "must be >= 0");
+  }
+  if (!(o.crease_angle_deg > 0 && o.crease_angle_deg <= 90)) {
+    return error_in(ErrorCode::InvalidArgument, "--crease-angle", "must be in (0, 90] degrees");
+  }
+  if (o.memory_budget_bytes < kMinPlanMemoryBytes) {
+    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB for the plan stage");
+  }
+  return {};
+}
+
+
+std::vector<PlannedRegion> planned_regions(const RegionsRecord& labels, const RegionOrder& order) {
+  std::vector<PlannedRegion> out(labels.regions.size());
+  for (const RegionRecord& r : labels.regions) {
+    PlannedRegion& p = out[r.id];
+    p.id = r.id;
+    p.bin = r.bin;
+    p.part = r.part;
+    p.area_mm2 = r.area_mm2;
+    p.triangles = r.triangles;
+    p.normal = r.normal;
+    p.u = r.u;
+    p.v = r.v;
+    p.origin_mm = r.origin_mm;
+    p.extent_mm = r.extent_mm;
+    p.initial = order.initial[r.id] != 0;
+    p.elongation_bound_percent = r.elongation_bound_percent;
+    p.elongation_bound2_percent = r.elongation_bound2_percent;
+    p.elongation_max_percent = r.elongation_max_percent;
+    p.elongation_mean_percent = r.elongation_mean_percent;
+  }
+  for (std::uint32_t rank = 0; rank < order.sequence.size(); ++rank) out[order.sequence[rank]].order = rank;
+  return out;
+}
+
+class Phases {
+ public:
+  Phases(const PlanOptions& options, PlanRecord& record) : options_(options), record_(record) {}
+  void done(const std::string& name) {
+    const double seconds = detail::seconds_since(start_);
+    record_.phase_seconds.emplace_back(name, seconds);
+    if (options_.on_phase_done) options_.on_phase_done(name, seconds);
+    start_ = Clock::now();
+  }
+
+ private:
+  const PlanOptions& options_;
+  PlanRecord& record_;
+  Clock::time_point start_ = Clock::now();
+};
+
+Status plan_bands(Context& ctx, PlanTotals& totals) {
+  ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 4);
+  SeamSums sums;
+  detail::PhaseProgress progress(ctx.options.on_progress, "bands", ctx.order.sequence.size(), "regions");
+  for (std::uint32_t rank = 0; rank < ctx.order.sequence.size(); ++rank) {
+    if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
+      return Error{ErrorCode::Cancelled, "plan stage cancelled"};
+    }
+    GRAIN_TRY(plan_region(ctx, views, rank, sums));
+    progress.advance();
+  }
+  progress.finish();
+  totals.tiles_paged = views.loads();
+  if (sums.before_count > 0) totals.seam_rms_before = std::sqrt(sums.before_sq / static_cast<double>(sums.before_count));
+  if (sums.after_count > 0) totals.seam_rms_after = std::sqrt(sums.after_sq / static_cast<double>(sums.after_count));
+  return {};
+}
+
+Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, const HeightMap& texture, PlanRecord record,
+                             const RegionsRecord& labels, Clock::time_point start) {
+  tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 4, kScratchBytesPerTriangle));
+  RegionOrder order = plan_region_order(labels.regions);
+  record.regions = planned_regions(labels, order);
+  std::vector<std::uint32_t> rank_of_region(labels.regions.size());
+  for (std::uint32_t rank = 0; rank < order.sequence.size(); ++rank) rank_of_region[order.sequence[rank]] = rank;
+  auto pyramid = PlacementTexture::create(texture);
+  if (!pyramid.ok()) return error_in(pyramid.error().code, o.texture.string(), pyramid.error().message);
+  Context ctx{store, o, texture, pyramid.value(), record.regions, std::move(order), std::move(rank_of_region), arena, {}, {}};
+  Phases phases(o, record);
+  GRAIN_TRY(build_vertex_tables(ctx));
+  phases.done("index");
+  GRAIN_TRY(find_seed_tiles(ctx));
+  phases.done("seeds");
+  PlanTotals& t = record.totals;
+  GRAIN_TRY(plan_bands(ctx, t));
+  phases.done("bands");
+  GRAIN_TRY(write_plan_tiles(ctx));
+  phases.done("write");
+
+  t.regions = record.regions.size();
+  t.parts = labels.totals.parts;
+  for (const PlannedRegion& r : record.regions) {
+    t.initial_regions += r.initial;
+    t.band_fallbacks += r.band_fallback;
+    t.seam_fallbacks += r.seam_fallback;
+  }
+  for (const std::vector<float>& heights : ctx.vertices.override_height) {
+    t.overrides += static_cast<std::uint64_t>(std::count_if(heights.begin(), heights.end(),
+                                                            [](float h) { return !std::isnan(h); }));
+  }
+  t.seconds = detail::seconds_since(start);
+  t.peak_rss_bytes = detail::peak_rss_bytes();
+  GRAIN_TRY(write_plan_record(store.work_dir(), record));
+  GRAIN_TRY(store.mark_stage_done(std::string(kPlanStage),
+                                  {.done = true, .seconds = t.seconds, .peak_rss_bytes = t.peak_rss_bytes}));
+  return PlanReport{.already_done = false, .record = std::move(record)};
+}
+
+PlanParameters plan_parameters(const PlanOptions& o, const HeightMap& texture) {
+  PlanParameters p;
+  p.texture_path = std::filesystem::absolute(o.texture).lexically_normal().string();
+  p.texture_hash = plan_texture_hash(texture);
+  p.texture_width = texture.width();
+  p.texture_height = texture.height();
+  p.pixel_size_mm = o.pixel_size_mm;
+  p.loops = o.loops;
+  p.blend_loops = o.blend_loops;
+  p.band = o.band;
+  p.seam = o.seam;
+  p.tolerance = o.tolerance;
+  p.seed = o.seed;
+  p.crease_angle_deg = o.crease_angle_deg;
+  return p;
+}
+
+// A finished plan with the same parameters on the labels just checked: nothing to do. The texture's path may
+// differ (a moved file); its hash and size may not.
+std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParameters& parameters,
+                                        const LabelParameters& label) {
+  if (!store.manifest().is_stage_done(std::string(kPlanStage))) return std::nullopt;
+  auto record = read_plan(store.work_dir());
+  if (!record.ok()) return std::nullopt;
+  PlanParameters stored = record.value().parameters;
+  stored.texture_path = parameters.texture_path;
+  if (!(stored == parameters) || !(record.value().label == label)) return std::nullopt;
+  return std::move(record).value();
+}
+
+}  // namespace
+
+Result<PlanReport> plan_quilting(const PlanOptions& options) {
+  const auto start = Clock::now();
+  GRAIN_TRY(check_options(options));
+  auto loaded = io::read_height_map(options.texture);
+  GRAIN_TRY(loaded);
+  const HeightMap& texture = loaded.value().map;
+  if (texture.width() < 3 || texture.height() < 3) {
+    return error_in(ErrorCode::InvalidArgument, options.texture.string(), "is smaller than 3 x 3 pixels");
+  }
+  // The texture and its placement pyramid (a third more) stay resident: they must fit half the budget.
+  const std::uint64_t texture_bytes = static_cast<std::uint64_t>(texture.pixel_count()) * sizeof(float) * 4 / 3;
+  if (texture_bytes > options.memory_budget_bytes / 2) {
+    return error_in(ErrorCode::TooLarge, options.texture.string(),
+                    std::to_string(texture.width()) + " x " + std::to_string(texture.height()) +
+                        " pixels need " + std::to_string(texture_bytes >> 20) +
+                        " MiB with their pyramid, more than half of --memory; raise --memory or use a smaller texture");
+  }
+  LabelOptions label = options.label;
+  label.work_dir = options.work_dir;
+  label.memory_budget_bytes = options.memory_budget_bytes;
+  if (!label.max_extent_mm) {
+    label.max_extent_mm = kRegionTextureShare * std::min(texture.width(), texture.height()) * options.pixel_size_mm;
+  }
+  auto labels = label_regions(label);
+  GRAIN_TRY(labels);
+  auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 8);
+  GRAIN_TRY(store);
+  const PlanParameters parameters = plan_parameters(options, texture);
+  const RegionsRecord& regions = labels.value().record;
+  if (labels.value().already_done) {
+    if (auto done = finished_plan(store.value(), parameters, regions.parameters)) {
+      return PlanReport{.already_done = true, .record = std::move(*done)};
+    }
+  }
+  std::error_code ec;
+  std::filesystem::remove(plan_path(options.work_dir), ec);
+  if (ec) return io_error(plan_path(options.work_dir), "cannot remove the old plan", ec.value());
+  PlanRecord record;
+  record.parameters = parameters;
+  record.label = regions.parameters;
+  record.bins = bin_spec_name(regions.parameters.bins);
+  return run_stage(store.value(), options, texture, std::move(record), regions, start);
+}
+
+}  // namespace grain::streaming

@@ -1,0 +1,303 @@
+// DIR/tiles/plan.json: the plan's parameters, the label parameters it was made on, per region its frame, texture
+// offset, order and figures, and the totals; written atomically, read strictly (apply's input).
+#include <string>
+
+#include "grain/streaming/records.hpp"
+#include "plan_internal.hpp"
+
+namespace grain::streaming {
+
+namespace {
+
+constexpr std::uint32_t kPlanVersion = 1;
+using detail::hex64;
+using detail::optional_json;
+using detail::ordered_json;
+using detail::vec_json;
+using Reader = detail::JsonReader;
+
+ordered_json pair_json(const std::array<double, 2>& a) { return ordered_json::array({a[0], a[1]}); }
+
+ordered_json region_json(const PlannedRegion& r) {
+  return {{"id", r.id},
+          {"bin", r.bin},
+          {"part", r.part},
+          {"area_mm2", r.area_mm2},
+          {"triangles", r.triangles},
+          {"normal", vec_json(r.normal)},
+          {"u", vec_json(r.u)},
+          {"v", vec_json(r.v)},
+          {"origin_mm", pair_json(r.origin_mm)},
+          {"extent_mm", pair_json(r.extent_mm)},
+          {"offset_px", pair_json(r.offset_px)},
+          {"order", r.order},
+          {"initial", r.initial},
+          {"elongation_bound_percent", optional_json(r.elongation_bound_percent)},
+          {"elongation_bound2_percent", optional_json(r.elongation_bound2_percent)},
+          {"elongation_max_percent", optional_json(r.elongation_max_percent)},
+          {"elongation_mean_percent", optional_json(r.elongation_mean_percent)},
+          {"band_vertices", r.band_vertices},
+          {"excluded_vertices", r.excluded_vertices},
+          {"placement_candidates", r.placement_candidates},
+          {"placement_rms", optional_json(r.placement_rms)},
+          {"seam_rms_before", optional_json(r.seam_rms_before)},
+          {"seam_rms_after", optional_json(r.seam_rms_after)},
+          {"seam_edges", r.seam_edges},
+          {"overrides", r.overrides},
+          {"band_fallback", r.band_fallback},
+          {"seam_fallback", r.seam_fallback},
+          {"tiles_touched", r.tiles_touched}};
+}
+
+ordered_json parameters_json(const PlanParameters& p) {
+  return {{"texture", p.texture_path},
+          {"texture_hash", hex64(p.texture_hash)},
+          {"texture_size", ordered_json::array({p.texture_width, p.texture_height})},
+          {"pixel_size_mm", p.pixel_size_mm},
+          {"loops", p.loops},
+          {"blend_loops", p.blend_loops},
+          {"band", std::string(band_mode_name(p.band))},
+          {"seam", std::string(seam_mode_name(p.seam))},
+          {"tolerance", p.tolerance},
+          {"seed", p.seed},
+          {"crease_angle_deg", p.crease_angle_deg}};
+}
+
+ordered_json label_json(const LabelParameters& l) {
+  return {{"bins", bin_spec_name(l.bins)},
+          {"eject", vec_json(l.eject)},
+          {"projection", std::string(projection_rule_name(l.projection))},
+          {"min_region_area_mm2", l.min_region_area_mm2},
+          {"max_extent_mm", optional_json(l.max_extent_mm)},
+          {"smoothing_passes", l.smoothing_passes}};
+}
+
+Status read_parameters(const Reader& in, const ordered_json& root, PlanParameters& p) {
+  auto params = in.member(root, "", "parameters");
+  GRAIN_TRY(params);
+  const ordered_json& j = *params.value();
+  const std::string at = "parameters";
+  auto texture = in.text(j, at, "texture");
+  GRAIN_TRY(texture);
+  p.texture_path = texture.value();
+  auto hash = in.hash(j, at, "texture_hash");
+  GRAIN_TRY(hash);
+  p.texture_hash = hash.value();
+  auto size = in.numbers<2>(j, at, "texture_size");
+  GRAIN_TRY(size);
+  p.texture_width = static_cast<std::int32_t>(size.value()[0]);
+  p.texture_height = static_cast<std::int32_t>(size.value()[1]);
+  const std::pair<const char*, double*> numbers[] = {
+      {"pixel_size_mm", &p.pixel_size_mm}, {"tolerance", &p.tolerance}, {"crease_angle_deg", &p.crease_angle_deg}};
+  for (const auto& [key, out] : numbers) {
+    auto v = in.number(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, std::int32_t*> loops[] = {{"loops", &p.loops}, {"blend_loops", &p.blend_loops}};
+  for (const auto& [key, out] : loops) {
+    auto v = in.u64(j, at, key);
+    GRAIN_TRY(v);
+    if (v.value() > 1000) return in.bad(at + "." + key, "is out of range");
+    *out = static_cast<std::int32_t>(v.value());
+  }
+  auto seed = in.u64(j, at, "seed");
+  GRAIN_TRY(seed);
+  p.seed = seed.value();
+  auto band = in.text(j, at, "band");
+  GRAIN_TRY(band);
+  auto band_mode = parse_band_mode(band.value());
+  if (!band_mode.ok()) return in.bad(at + ".band", "is not a band mode");
+  p.band = band_mode.value();
+  auto seam = in.text(j, at, "seam");
+  GRAIN_TRY(seam);
+  auto seam_mode = parse_seam_mode(seam.value());
+  if (!seam_mode.ok()) return in.bad(at + ".seam", "is not a seam mode");
+  p.seam = seam_mode.value();
+  return {};
+}
+
+Status read_label(const Reader& in, const ordered_json& root, PlanRecord& r) {
+  auto label = in.member(root, "", "label");
+  GRAIN_TRY(label);
+  const ordered_json& j = *label.value();
+  const std::string at = "label";
+  auto bins = in.text(j, at, "bins");
+  GRAIN_TRY(bins);
+  auto spec = parse_bin_spec(bins.value());
+  if (!spec.ok()) return in.bad(at + ".bins", "is not a bin scheme");
+  r.label.bins = spec.value();
+  r.bins = bins.value();
+  auto eject = in.vec(j, at, "eject");
+  GRAIN_TRY(eject);
+  r.label.eject = eject.value();
+  auto projection = in.text(j, at, "projection");
+  GRAIN_TRY(projection);
+  auto rule = parse_projection_rule(projection.value());
+  if (!rule.ok()) return in.bad(at + ".projection", "is not a projection rule");
+  r.label.projection = rule.value();
+  auto area = in.number(j, at, "min_region_area_mm2");
+  GRAIN_TRY(area);
+  r.label.min_region_area_mm2 = area.value();
+  auto extent = in.optional_number(j, at, "max_extent_mm");
+  GRAIN_TRY(extent);
+  r.label.max_extent_mm = extent.value();
+  auto passes = in.u64(j, at, "smoothing_passes");
+  GRAIN_TRY(passes);
+  r.label.smoothing_passes = static_cast<std::uint32_t>(passes.value());
+  return {};
+}
+
+Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const std::string& at, std::size_t count) {
+  PlannedRegion r;
+  auto id = in.u64(j, at, "id");
+  GRAIN_TRY(id);
+  r.id = static_cast<std::uint32_t>(id.value());
+  auto bin = in.i64(j, at, "bin");
+  GRAIN_TRY(bin);
+  r.bin = static_cast<std::int32_t>(bin.value());
+  const std::pair<const char*, std::uint64_t*> counts[] = {{"triangles", &r.triangles},
+                                                           {"band_vertices", &r.band_vertices},
+                                                           {"excluded_vertices", &r.excluded_vertices},
+                                                           {"placement_candidates", &r.placement_candidates},
+                                                           {"seam_edges", &r.seam_edges},
+                                                           {"overrides", &r.overrides}};
+  for (const auto& [key, out] : counts) {
+    auto v = in.u64(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, std::uint32_t*> small[] = {
+      {"part", &r.part}, {"order", &r.order}, {"tiles_touched", &r.tiles_touched}};
+  for (const auto& [key, out] : small) {
+    auto v = in.u64(j, at, key);
+    GRAIN_TRY(v);
+    if (v.value() > UINT32_MAX) return in.bad(at + "." + key, "is out of range");
+    *out = static_cast<std::uint32_t>(v.value());
+  }
+  if (r.order >= count) return in.bad(at + ".order", "is not below the number of regions");
+  auto area = in.number(j, at, "area_mm2");
+  GRAIN_TRY(area);
+  r.area_mm2 = area.value();
+  const std::pair<const char*, Vec3d*> vectors[] = {{"normal", &r.normal}, {"u", &r.u}, {"v", &r.v}};
+  for (const auto& [key, out] : vectors) {
+    auto v = in.vec(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, std::array<double, 2>*> pairs[] = {
+      {"origin_mm", &r.origin_mm}, {"extent_mm", &r.extent_mm}, {"offset_px", &r.offset_px}};
+  for (const auto& [key, out] : pairs) {
+    auto v = in.numbers<2>(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, bool*> flags[] = {{"initial", &r.initial},
+                                                 {"band_fallback", &r.band_fallback},
+                                                 {"seam_fallback", &r.seam_fallback}};
+  for (const auto& [key, out] : flags) {
+    auto v = in.boolean(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, std::optional<double>*> optionals[] = {
+      {"elongation_bound_percent", &r.elongation_bound_percent},
+      {"elongation_bound2_percent", &r.elongation_bound2_percent},
+      {"elongation_max_percent", &r.elongation_max_percent},
+      {"elongation_mean_percent", &r.elongation_mean_percent},
+      {"placement_rms", &r.placement_rms},
+      {"seam_rms_before", &r.seam_rms_before},
+      {"seam_rms_after", &r.seam_rms_after}};
+  for (const auto& [key, out] : optionals) {
+    auto v = in.optional_number(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  return r;
+}
+
+Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
+  const std::pair<const char*, std::uint64_t*> counts[] = {
+      {"parts", &t.parts},           {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
+      {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks}, {"tiles_paged", &t.tiles_paged},     {"peak_rss_bytes", &t.peak_rss_bytes}};
+  for (const auto& [key, out] : counts) {
+    auto v = in.u64(root, "", key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, std::optional<double>*> optionals[] = {{"seam_rms_before", &t.seam_rms_before},
+                                                                      {"seam_rms_after", &t.seam_rms_after}};
+  for (const auto& [key, out] : optionals) {
+    auto v = in.optional_number(root, "", key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  auto seconds = in.number(root, "", "seconds");
+  GRAIN_TRY(seconds);
+  t.seconds = seconds.value();
+  return {};
+}
+
+}  // namespace
+
+
+namespace plan_detail {
+
+Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord& r) {
+  ordered_json regions = ordered_json::array();
+  for (const PlannedRegion& region : r.regions) regions.push_back(region_json(region));
+  const PlanTotals& t = r.totals;
+  const ordered_json root = {{"version", kPlanVersion},
+                             {"bins", r.bins},
+                             {"parameters", parameters_json(r.parameters)},
+                             {"label", label_json(r.label)},
+                             {"regions_count", t.regions},
+                             {"parts", t.parts},
+                             {"initial_regions", t.initial_regions},
+                             {"overrides", t.overrides},
+                             {"band_fallbacks", t.band_fallbacks},
+                             {"seam_fallbacks", t.seam_fallbacks},
+                             {"seam_rms_before", optional_json(t.seam_rms_before)},
+                             {"seam_rms_after", optional_json(t.seam_rms_after)},
+                             {"peak_rss_bytes", t.peak_rss_bytes},
+                             {"tiles_paged", t.tiles_paged},
+                             {"seconds", t.seconds},
+                             {"phases", detail::phase_seconds_json(r.phase_seconds)},
+                             {"regions", regions}};
+  return detail::write_json_record(plan_path(work_dir), root);
+}
+
+}  // namespace plan_detail
+
+Result<PlanRecord> read_plan(const std::filesystem::path& work_dir) {
+  const std::filesystem::path path = plan_path(work_dir);
+  auto parsed = detail::read_versioned_record(path, "the plan", kPlanVersion);
+  GRAIN_TRY(parsed);
+  const ordered_json& root = parsed.value();
+  const Reader in(path);
+  PlanRecord r;
+  GRAIN_TRY(read_parameters(in, root, r.parameters));
+  GRAIN_TRY(read_label(in, root, r));
+  auto regions_count = in.u64(root, "", "regions_count");
+  GRAIN_TRY(regions_count);
+  GRAIN_TRY(read_totals(in, root, r.totals));
+  r.totals.regions = regions_count.value();
+  auto phases = detail::read_phase_seconds(in, root);
+  GRAIN_TRY(phases);
+  r.phase_seconds = std::move(phases).value();
+  auto regions = in.member(root, "", "regions");
+  GRAIN_TRY(regions);
+  if (!regions.value()->is_array()) return in.bad("regions", "must be an array");
+  const std::size_t count = regions.value()->size();
+  if (count != r.totals.regions) return in.bad("regions_count", "differs from the number of regions");
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::string at = "regions[" + std::to_string(i) + "]";
+    auto region = read_region(in, (*regions.value())[i], at, count);
+    GRAIN_TRY(region);
+    if (region.value().id != i) return in.bad(at + ".id", "must be " + std::to_string(i));
+    r.regions.push_back(std::move(region).value());
+  }
+  return r;
+}
+
+}  // namespace grain::streaming
