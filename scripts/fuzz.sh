@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for SECONDS (default 20), seeded with the
-# malformed corpus the tests write, small generated parts and ../shared/data when present: scripts/fuzz.sh [SECONDS]
+# Builds the libFuzzer targets in the sanitizer tree (clang, ASan + UBSan: scripts/build-sanitize.sh) and runs each
+# for SECONDS (default 20), seeded with the malformed corpus the tests write, small generated parts and
+# ../shared/data when present: scripts/fuzz.sh [SECONDS]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-20}
-build=$root/build/fuzz
+build=$root/build/sanitize
+fuzz=$build/fuzz
 targets="stl_reader_fuzz ply_reader_fuzz obj_reader_fuzz image_reader_fuzz tile_reader_fuzz record_reader_fuzz"
-CC=clang CXX=clang++ GRAIN_TARGET="$targets" "$root/scripts/build.sh" "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
-  -DGRAIN_BUILD_FUZZ=ON -DGRAIN_BUILD_TESTS=OFF -DGRAIN_BUILD_BENCH=OFF -DGRAIN_SANITIZE=address,undefined
+GRAIN_TARGET="$targets" "$root/scripts/build-sanitize.sh"
 
-corpus=$build/corpus
+corpus=$fuzz/corpus
 rm -rf "$corpus"
 mkdir -p "$corpus"
 # The test suite can write its malformed inputs as seeds (GRAIN_WRITE_CORPUS); use them when the Release tests exist.
@@ -25,7 +25,7 @@ done
 # The JSON records of a small planned and applied work folder seed the record reader (when the Release tool exists).
 grain=$root/build/release/tools/grain
 if [ -x "$grain" ]; then
-  seed=$build/record_seed
+  seed=$fuzz/record_seed
   rm -rf "$seed" && mkdir -p "$seed"
   if "$grain" gen part --shape octant --edge 2 -o "$seed/part.stl" >/dev/null &&
      "$grain" ingest "$seed/part.stl" --work "$seed/w" --memory 64M >/dev/null 2>&1 &&
@@ -49,14 +49,14 @@ status=0
 for target in stl ply obj image tile record; do
   exe=$build/tests/fuzz/${target}_reader_fuzz
   echo "fuzz: $target for ${seconds}s"
-  mkdir -p "$build/artifacts/$target"
+  mkdir -p "$fuzz/artifacts/$target"
   if ! "$exe" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=0 \
-      -artifact_prefix="$build/artifacts/$target/" "$corpus/$target" >"$build/$target.log" 2>&1; then
-    echo "fuzz: $target found a failure; see $build/$target.log and $build/artifacts/$target/"
-    tail -n 40 "$build/$target.log"
+      -artifact_prefix="$fuzz/artifacts/$target/" "$corpus/$target" >"$fuzz/$target.log" 2>&1; then
+    echo "fuzz: $target found a failure; see $fuzz/$target.log and $fuzz/artifacts/$target/"
+    tail -n 40 "$fuzz/$target.log"
     status=1
   else
-    grep -E "^#[0-9]+.*DONE" "$build/$target.log" | tail -n 1 || true
+    grep -E "^#[0-9]+.*DONE" "$fuzz/$target.log" | tail -n 1 || true
   fi
 done
 exit $status
