@@ -10,6 +10,7 @@ add_library(grain_core
   src/demo_part_box.cpp
   src/normal_bins.cpp
   src/direction_cone.cpp
+  src/union_find.cpp
   src/region_merge.cpp
   src/mesh_welder.cpp
   src/mesh_analysis.cpp

@@ -14,47 +14,6 @@
 namespace grain {
 namespace detail {
 
-Status VertexUnionFind::init(std::size_t vertex_count) {
-  try {
-    parent_.assign(vertex_count, kUnset);
-  } catch (const std::bad_alloc&) {
-    return Error{ErrorCode::TooLarge,
-                 "mesh analysis: cannot allocate the union-find array for " + std::to_string(vertex_count) + " vertices"};
-  }
-  return {};
-}
-
-void VertexUnionFind::reset() { std::fill(parent_.begin(), parent_.end(), kUnset); }
-
-std::uint32_t VertexUnionFind::find(std::uint32_t v) {
-  while (parent_[v] != v) {
-    parent_[v] = parent_[parent_[v]];
-    v = parent_[v];
-  }
-  return v;
-}
-
-void VertexUnionFind::unite(std::uint32_t a, std::uint32_t b) {
-  touch(a);
-  touch(b);
-  const std::uint32_t ra = find(a), rb = find(b);
-  if (ra < rb) {
-    parent_[rb] = ra;
-  } else if (rb < ra) {
-    parent_[ra] = rb;
-  }
-}
-
-std::uint64_t VertexUnionFind::root_count() const {
-  std::uint64_t roots = 0;
-  for (std::size_t v = 0; v < parent_.size(); ++v) roots += parent_[v] == v ? 1 : 0;
-  return roots;
-}
-
-std::uint64_t VertexUnionFind::unset_count() const {
-  return static_cast<std::uint64_t>(std::count(parent_.begin(), parent_.end(), kUnset));
-}
-
 namespace {
 
 template <class Visit>
@@ -113,7 +72,7 @@ double smallest_angle_deg(const Vec3d (&p)[3], const double (&side)[3]) {
 }
 
 Status measure_triangles(std::span<const Vec3f> positions, std::span<const TriangleIds> triangles,
-                         MeshStatistics& stats, detail::VertexUnionFind& components) {
+                         MeshStatistics& stats, UnionFind& components) {
   double min_length = std::numeric_limits<double>::infinity(), max_length = 0;
   double min_angle = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < triangles.size(); ++i) {
@@ -171,11 +130,14 @@ Result<MeshStatistics> analyze(std::span<const Vec3f> positions, std::span<const
   stats.vertex_count = positions.size();
   measure_bounds(positions, stats);
 
-  detail::VertexUnionFind graph;
-  GRAIN_TRY(graph.init(positions.size()));
+  UnionFind graph;
+  if (!graph.assign_unset(positions.size()).ok()) {
+    return Error{ErrorCode::TooLarge, "mesh analysis: cannot allocate the union-find array for " +
+                                          std::to_string(positions.size()) + " vertices"};
+  }
   GRAIN_TRY(measure_triangles(positions, triangles, stats, graph));
   stats.unreferenced_vertex_count = graph.unset_count();
-  stats.component_count = graph.root_count();
+  stats.component_count = graph.set_count();
 
   graph.reset();  // reused for the graph of boundary edges
   Result<detail::EdgeCensus> census = detail::count_edges(triangles, options.memory_budget_bytes, graph);
@@ -185,7 +147,7 @@ Result<MeshStatistics> analyze(std::span<const Vec3f> positions, std::span<const
   stats.non_manifold_edge_count = census.value().non_manifold;
   stats.orientation_inconsistent_edge_count = census.value().inconsistent;
   stats.edge_pass_count = census.value().passes;
-  stats.boundary_loop_count = graph.root_count();
+  stats.boundary_loop_count = graph.set_count();
 
   const std::uint64_t sides = 3 * (stats.triangle_count - stats.collapsed_triangle_count);
   if (sides > 0) {

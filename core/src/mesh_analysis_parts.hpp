@@ -1,4 +1,4 @@
-// Private to mesh analysis: union-find over vertex ids, the edge-counting passes and the exact median selection.
+// Private to mesh analysis: the edge-counting passes and the exact median selection.
 #pragma once
 
 #include <cmath>
@@ -9,6 +9,7 @@
 #include "grain/core/geometry.hpp"
 #include "grain/core/mesh_welder.hpp"
 #include "grain/core/status.hpp"
+#include "grain/core/union_find.hpp"
 
 namespace grain::detail {
 
@@ -18,26 +19,6 @@ inline bool is_collapsed(const TriangleIds& t) { return t[0] == t[1] || t[1] == 
 inline double side_length(std::span<const Vec3f> positions, std::uint32_t a, std::uint32_t b) {
   return norm(vec_cast<double>(positions[b]) - vec_cast<double>(positions[a]));
 }
-
-/// Union-find over vertex ids (4 B each) with path halving; the smaller root id wins, so the result is the same
-/// for any order of unions. Vertices never touched stay "unset" and are neither roots nor members.
-class VertexUnionFind {
- public:
-  /// Errors: TooLarge when the array cannot be allocated.
-  Status init(std::size_t vertex_count);
-  void reset();
-  void touch(std::uint32_t v) {
-    if (parent_[v] == kUnset) parent_[v] = v;
-  }
-  void unite(std::uint32_t a, std::uint32_t b);
-  std::uint64_t root_count() const;
-  std::uint64_t unset_count() const;
-
- private:
-  static constexpr std::uint32_t kUnset = 0xFFFFFFFFu;
-  std::uint32_t find(std::uint32_t v);
-  std::vector<std::uint32_t> parent_;
-};
 
 struct EdgeCensus {
   std::uint64_t edges = 0, boundary = 0, non_manifold = 0, inconsistent = 0;
@@ -49,7 +30,7 @@ struct EdgeCensus {
 /// boundary edge are united in `boundary_graph`. Errors: TooLarge (out of memory, or an edge used by more
 /// triangles than the buffer holds).
 Result<EdgeCensus> count_edges(std::span<const TriangleIds> triangles, std::uint64_t budget_bytes,
-                               VertexUnionFind& boundary_graph);
+                               UnionFind& boundary_graph);
 
 /// The side length of sorted rank `rank` (0-based) among the sides of the non-collapsed triangles, exactly: radix
 /// selection on the bit patterns of the lengths, 16 bits a histogram pass, finishing with nth_element once the

@@ -48,7 +48,7 @@ Result<std::uint64_t> shrink_pass(std::vector<std::uint64_t>& buffer, std::uint6
 }
 
 void count_runs(const std::vector<std::uint64_t>& buffer, std::uint64_t base, EdgeCensus& census,
-                VertexUnionFind& boundary_graph) {
+                UnionFind& boundary_graph) {
   for (std::size_t i = 0; i < buffer.size();) {
     const std::uint64_t edge = undirected(buffer[i]);
     std::uint64_t forward = 0, backward = 0;
@@ -70,7 +70,7 @@ void count_runs(const std::vector<std::uint64_t>& buffer, std::uint64_t base, Ed
 }  // namespace
 
 Result<EdgeCensus> count_edges(std::span<const TriangleIds> triangles, std::uint64_t budget_bytes,
-                               VertexUnionFind& boundary_graph) {
+                               UnionFind& boundary_graph) {
   const std::size_t capacity = static_cast<std::size_t>(std::max<std::uint64_t>(budget_bytes / 8, 8));
   std::vector<std::uint64_t> buffer;
   try {

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "grain/core/assert.hpp"
+#include "grain/core/union_find.hpp"
 
 namespace grain {
 
@@ -32,10 +33,7 @@ class Merger {
       neighbours_[b.a][b.b] += b.length;
       neighbours_[b.b][b.a] += b.length;
     }
-    for (std::uint32_t i = 0; i < area_.size(); ++i) {
-      representative_[i] = i;
-      push_if_candidate(i);
-    }
+    for (std::uint32_t i = 0; i < area_.size(); ++i) push_if_candidate(i);
   }
 
   std::vector<std::uint32_t> run() {
@@ -51,7 +49,7 @@ class Merger {
       merge(region, *host);
     }
     std::vector<std::uint32_t> out(area_.size());
-    for (std::uint32_t i = 0; i < out.size(); ++i) out[i] = find(i);
+    for (std::uint32_t i = 0; i < out.size(); ++i) out[i] = representative_.find(i);
     return out;
   }
 
@@ -80,7 +78,7 @@ class Merger {
 
   void merge(std::uint32_t small, std::uint32_t host) {
     alive_[small] = 0;
-    representative_[small] = host;
+    representative_.merge_into(small, host);
     area_[host] += area_[small];
     std::map<std::uint32_t, std::int64_t> moved;
     moved.swap(neighbours_[small]);
@@ -97,21 +95,10 @@ class Merger {
     push_if_candidate(host);
   }
 
-  std::uint32_t find(std::uint32_t i) {
-    std::uint32_t root = i;
-    while (representative_[root] != root) root = representative_[root];
-    while (representative_[i] != root) {
-      const std::uint32_t next = representative_[i];
-      representative_[i] = root;
-      i = next;
-    }
-    return root;
-  }
-
   using Entry = std::pair<std::int64_t, std::uint32_t>;  // (area, index): smallest first
   std::vector<std::int64_t> area_;
   std::vector<std::uint8_t> must_, alive_, stuck_;
-  std::vector<std::uint32_t> representative_;
+  UnionFind representative_;  // alive regions are roots; the host stays root when a region merges
   std::vector<std::map<std::uint32_t, std::int64_t>> neighbours_;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue_;
   const std::int64_t min_area_;

@@ -1,5 +1,5 @@
 // Private parts of the label stage: fixed-point measures, triangle keys, the per-tile primitives (binning normals,
-// edge classes, union-find), the tables the phases hand on, and the phases themselves.
+// edge classes), the tables the phases hand on, and the phases themselves.
 #pragma once
 
 #include <array>
@@ -17,6 +17,7 @@
 #include "grain/core/normal_bins.hpp"
 #include "grain/core/region_merge.hpp"
 #include "grain/core/status.hpp"
+#include "grain/core/union_find.hpp"
 #include "grain/streaming/regions.hpp"
 #include "grain/streaming/tile.hpp"
 #include "grain/streaming/tile_store.hpp"
@@ -38,18 +39,6 @@ TriangleKey triangle_key(Vec3f a, Vec3f b, Vec3f c);
 
 inline constexpr std::uint32_t kNoBin = std::numeric_limits<std::uint32_t>::max();
 inline constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-
-/// Union-find over 0..n-1 with path halving.
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n = 0);
-  std::uint32_t find(std::uint32_t i);
-  void unite(std::uint32_t a, std::uint32_t b);
-  std::size_t size() const { return parent_.size(); }
-
- private:
-  std::vector<std::uint32_t> parent_;
-};
 
 /// What one tile's triangles are, for binning and measuring.
 struct TriangleData {

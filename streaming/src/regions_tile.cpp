@@ -1,5 +1,5 @@
 // The label stage's per-tile primitives: triangle keys, binning normals, edge classes (interior, border, boundary,
-// non-manifold), union-find and local components, and the per-triangle label files of DIR/tmp/label.
+// non-manifold), local components, and the per-triangle label files of DIR/tmp/label.
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -20,26 +20,6 @@ TriangleKey triangle_key(Vec3f a, Vec3f b, Vec3f c) {
     for (int j = 0; j < 3; ++j) out[3 * i + j] = k[i][j];
   }
   return out;
-}
-
-UnionFind::UnionFind(std::size_t n) : parent_(n) {
-  for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<std::uint32_t>(i);
-}
-
-std::uint32_t UnionFind::find(std::uint32_t i) {
-  while (parent_[i] != i) {
-    parent_[i] = parent_[parent_[i]];
-    i = parent_[i];
-  }
-  return i;
-}
-
-void UnionFind::unite(std::uint32_t a, std::uint32_t b) {
-  a = find(a);
-  b = find(b);
-  if (a == b) return;
-  if (a < b) std::swap(a, b);
-  parent_[a] = b;  // the lower index stays root: any order of unions gives the same roots
 }
 
 void Measures::add(const Measures& m) {

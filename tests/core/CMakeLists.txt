@@ -19,10 +19,11 @@ grain_add_test(grain_quilting_core_tests
     image_quilting_test.cpp
     placement_test.cpp
   LIBS grain::core TBB::tbb)
-# The Gaussian-sphere bins, the smallest enclosing cone and the small-region merge of the label stage.
+# The Gaussian-sphere bins, the smallest enclosing cone, the union-find and the small-region merge of the label stage.
 grain_add_test(grain_regions_core_tests
   SOURCES
     normal_bins_test.cpp
+    union_find_test.cpp
     direction_cone_test.cpp
     region_merge_test.cpp
   LIBS grain::core)
