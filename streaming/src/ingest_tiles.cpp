@@ -7,13 +7,11 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <list>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
-#include <unordered_map>
 
+#include "grain/core/lru_cache.hpp"
 #include "grain/streaming/tile_codec.hpp"
 #include "ingest_internal.hpp"
 #include "stage_support.hpp"
@@ -80,47 +78,26 @@ struct OwnedIndex {
   }
 };
 
-// Least-recently-used owned lists under a byte budget, shared by the threads of pass 4. Loads happen under the
-// lock: they are small sequential reads, and pass 4 spends its time elsewhere.
+// Least-recently-used owned lists under a byte budget, shared by the threads of pass 4 (concurrent misses on one
+// tile read its list once).
 class OwnedCache {
  public:
   OwnedCache(const std::filesystem::path& work_dir, const std::vector<std::uint32_t>& counts, std::uint64_t budget)
-      : work_dir_(work_dir), counts_(counts), budget_(budget) {}
+      : cache_(
+            budget, [&work_dir, &counts](const TileId& id) { return load(work_dir, counts[id], id); },
+            [](const OwnedIndex& index) { return index.bytes(); }) {}
 
-  Result<std::shared_ptr<const OwnedIndex>> get(TileId id) {
-    const std::lock_guard lock(mutex_);
-    if (const auto it = resident_.find(id); it != resident_.end()) {
-      lru_.splice(lru_.begin(), lru_, it->second.lru);
-      return it->second.index;
-    }
-    std::vector<Vec3f> positions(counts_[id]);
-    GRAIN_TRY(read_whole_file(bucket_path(work_dir_, id, "owned"),
-                              std::as_writable_bytes(std::span(positions))));
-    auto index = std::make_shared<const OwnedIndex>(std::move(positions));
-    lru_.push_front(id);
-    resident_.emplace(id, Entry{index, lru_.begin()});
-    bytes_ += index->bytes();
-    while (bytes_ > budget_ && lru_.size() > 1) {
-      const auto victim = resident_.find(lru_.back());
-      bytes_ -= victim->second.index->bytes();
-      resident_.erase(victim);
-      lru_.pop_back();
-    }
-    return std::shared_ptr<const OwnedIndex>(index);
-  }
+  Result<std::shared_ptr<const OwnedIndex>> get(TileId id) { return cache_.get(id); }
 
  private:
-  struct Entry {
-    std::shared_ptr<const OwnedIndex> index;
-    std::list<TileId>::iterator lru;
-  };
-  const std::filesystem::path& work_dir_;
-  const std::vector<std::uint32_t>& counts_;
-  const std::uint64_t budget_;
-  std::mutex mutex_;
-  std::unordered_map<TileId, Entry> resident_;
-  std::list<TileId> lru_;
-  std::uint64_t bytes_ = 0;
+  static Result<std::shared_ptr<const OwnedIndex>> load(const std::filesystem::path& work_dir, std::uint32_t count,
+                                                        TileId id) {
+    std::vector<Vec3f> positions(count);
+    GRAIN_TRY(read_whole_file(bucket_path(work_dir, id, "owned"), std::as_writable_bytes(std::span(positions))));
+    return std::make_shared<const OwnedIndex>(std::move(positions));
+  }
+
+  LruCache<TileId, OwnedIndex> cache_;
 };
 
 Result<std::vector<Triangle>> read_bucket_triangles(const std::filesystem::path& work_dir, TileId id,

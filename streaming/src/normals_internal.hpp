@@ -4,14 +4,12 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <list>
 #include <memory>
-#include <mutex>
 #include <span>
 #include <type_traits>
-#include <unordered_map>
 #include <vector>
 
+#include "grain/core/lru_cache.hpp"
 #include "grain/core/status.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/tile.hpp"
@@ -85,25 +83,15 @@ Status area_tile(TileStore& store, TileId tile, std::span<const TileId> senders,
 /// Scratch bytes of phase "area" per triangle of the tile (the largest phase), for the in-flight bound.
 inline constexpr std::uint64_t kAreaScratchBytesPerTriangle = 200;
 
-/// The values of one buffer per tile, under a byte budget, least recently used evicted first. Thread-safe; two
-/// threads missing the same tile may both read it (the values are the same).
+/// The values of one buffer per tile, under a byte budget (values x 12 B), least recently used evicted first, never
+/// the last one read. Thread-safe; concurrent misses on one tile read its file once.
 class ValueCache {
  public:
   ValueCache(const TileStore& store, Buffer buffer, std::uint64_t budget_bytes);
-  Result<std::shared_ptr<const std::vector<Vec3f>>> get(TileId tile);
+  Result<std::shared_ptr<const std::vector<Vec3f>>> get(TileId tile) { return cache_.get(tile); }
 
  private:
-  struct Entry {
-    std::shared_ptr<const std::vector<Vec3f>> values;
-    std::list<TileId>::iterator lru;
-  };
-  const TileStore& store_;
-  const Buffer buffer_;
-  const std::uint64_t budget_bytes_;
-  std::mutex mutex_;
-  std::unordered_map<TileId, Entry> entries_;
-  std::list<TileId> lru_;  // front: most recent
-  std::uint64_t resident_bytes_ = 0;
+  LruCache<TileId, std::vector<Vec3f>> cache_;
 };
 
 /// One smoothing pass of one tile: reads its ring and the previous pass's values of the tile and of the tiles its

@@ -1,39 +1,27 @@
 // The smoothing passes of the normals stage: a cache of the previous pass's values per tile, and one tile's pass
 // (gather its ring's previous values, smooth, write the next buffer).
+#include <memory>
 #include <string>
+#include <utility>
 
 #include "normals_internal.hpp"
 
 namespace grain::streaming::normals_detail {
 
-ValueCache::ValueCache(const TileStore& store, Buffer buffer, std::uint64_t budget_bytes)
-    : store_(store), buffer_(buffer), budget_bytes_(budget_bytes) {}
+namespace {
 
-Result<std::shared_ptr<const std::vector<Vec3f>>> ValueCache::get(TileId tile) {
-  {
-    const std::lock_guard lock(mutex_);
-    if (const auto it = entries_.find(tile); it != entries_.end()) {
-      lru_.splice(lru_.begin(), lru_, it->second.lru);
-      return it->second.values;
-    }
-  }
-  // Read without the lock: other threads' hits go on meanwhile.
-  auto values = read_values(values_path(store_.work_dir(), buffer_, tile), store_.manifest().tiles[tile].owned_vertices);
+Result<std::shared_ptr<const std::vector<Vec3f>>> load_values(const TileStore& store, Buffer buffer, TileId tile) {
+  auto values = read_values(values_path(store.work_dir(), buffer, tile), store.manifest().tiles[tile].owned_vertices);
   GRAIN_TRY(values);
-  auto shared = std::make_shared<const std::vector<Vec3f>>(std::move(values).value());
-  const std::lock_guard lock(mutex_);
-  if (const auto it = entries_.find(tile); it != entries_.end()) return it->second.values;  // another thread won
-  lru_.push_front(tile);
-  entries_.emplace(tile, Entry{shared, lru_.begin()});
-  resident_bytes_ += shared->size() * sizeof(Vec3f);
-  while (resident_bytes_ > budget_bytes_ && lru_.size() > 1) {
-    const auto victim = entries_.find(lru_.back());
-    resident_bytes_ -= victim->second.values->size() * sizeof(Vec3f);
-    entries_.erase(victim);
-    lru_.pop_back();
-  }
-  return shared;
+  return std::make_shared<const std::vector<Vec3f>>(std::move(values).value());
 }
+
+}  // namespace
+
+ValueCache::ValueCache(const TileStore& store, Buffer buffer, std::uint64_t budget_bytes)
+    : cache_(
+          budget_bytes, [&store, buffer](const TileId& tile) { return load_values(store, buffer, tile); },
+          [](const std::vector<Vec3f>& values) { return std::uint64_t{values.size() * sizeof(Vec3f)}; }) {}
 
 Status smooth_tile(const TileStore& store, TileId id, ValueCache& previous, Buffer next) {
   const std::uint32_t owned = store.manifest().tiles[id].owned_vertices;

@@ -56,27 +56,15 @@ Result<TileView> make_view(TileStore& store, TileId id) {
 
 }  // namespace
 
-Result<std::shared_ptr<const TileView>> ViewCache::get(TileId id) {
-  if (auto it = entries_.find(id); it != entries_.end()) {
-    lru_.splice(lru_.begin(), lru_, it->second.lru);
-    return it->second.view;
-  }
-  auto view = make_view(store_, id);
-  GRAIN_TRY(view);
-  auto shared = std::make_shared<const TileView>(std::move(view).value());
-  ++loads_;
-  resident_ += shared->bytes;
-  lru_.push_front(id);
-  entries_.emplace(id, Entry{shared, lru_.begin()});
-  peak_ = std::max(peak_, resident_);
-  while (resident_ > budget_ && lru_.size() > 1) {
-    const TileId victim = lru_.back();
-    lru_.pop_back();
-    resident_ -= entries_.at(victim).view->bytes;
-    entries_.erase(victim);
-  }
-  return shared;
-}
+ViewCache::ViewCache(TileStore& store, std::uint64_t budget_bytes)
+    : cache_(
+          budget_bytes,
+          [&store](const TileId& id) -> Result<std::shared_ptr<const TileView>> {
+            auto view = make_view(store, id);
+            GRAIN_TRY(view);
+            return std::make_shared<const TileView>(std::move(view).value());
+          },
+          [](const TileView& view) { return view.bytes; }) {}
 
 namespace {
 

@@ -6,15 +6,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <list>
 #include <memory>
 #include <optional>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "grain/core/band_loops.hpp"
 #include "grain/core/height_map.hpp"
+#include "grain/core/lru_cache.hpp"
 #include "grain/core/placement.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/tile_store.hpp"
@@ -62,24 +61,19 @@ struct TileView {
   std::optional<std::uint32_t> local_ref(GlobalVertexId g) const;
 };
 
-/// Tile views under a byte budget, least recently used evicted. Single-threaded (the band walk is sequential).
+/// Tile views under a byte budget (TileView::bytes), least recently used evicted, never the last one used.
 class ViewCache {
  public:
-  ViewCache(TileStore& store, std::uint64_t budget_bytes) : store_(store), budget_(budget_bytes) {}
-  Result<std::shared_ptr<const TileView>> get(TileId id);
-  std::uint64_t loads() const { return loads_; }
-  std::uint64_t peak_bytes() const { return peak_; }
+  ViewCache(TileStore& store, std::uint64_t budget_bytes);
+  Result<std::shared_ptr<const TileView>> get(TileId id) { return cache_.get(id); }
+  /// The views made so far (evicted ones made again count again).
+  std::uint64_t loads() const {
+    const LruCacheStats stats = cache_.stats();
+    return stats.misses - stats.load_errors;
+  }
 
  private:
-  struct Entry {
-    std::shared_ptr<const TileView> view;
-    std::list<TileId>::iterator lru;
-  };
-  TileStore& store_;
-  std::uint64_t budget_;
-  std::uint64_t resident_ = 0, peak_ = 0, loads_ = 0;
-  std::list<TileId> lru_;
-  std::unordered_map<TileId, Entry> entries_;
+  LruCache<TileId, TileView> cache_;
 };
 
 /// What a region's band walk collected, nodes ordered by position key (so the plan does not depend on tiling).
