@@ -23,6 +23,7 @@ add_library(grain_core
   src/band_seam.cpp
   src/overlap_search.cpp
   src/image_quilting.cpp
+  src/pyramid_search.cpp
   src/placement.cpp
   src/refine.cpp
   src/refine_interior.cpp

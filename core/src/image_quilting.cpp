@@ -9,11 +9,13 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <string>
 
 #include "grain/core/quilting.hpp"
 #include "overlap_search.hpp"
+#include "pyramid_search.hpp"
 
 namespace grain {
 
@@ -157,14 +159,13 @@ class PyramidSearch {
     // Refined near (1 + 2 tolerance) x the best, the limit best_coarse uses.
     const double delta = coarse_search_.search(s.target, cs, 2.0 * tolerance, s.errors);
     best_coarse(s, cs, tolerance, delta);
-    std::sort(s.chosen.begin(), s.chosen.end(), [&](std::size_t a, std::size_t b) {
-      return s.errors[a] < s.errors[b] || (s.errors[a] == s.errors[b] && a < b);
-    });
-    best_first.clear();
-    for (const std::size_t c : s.chosen) add_fine_windows(fine, c, best_first);
+    std::sort(s.chosen.begin(), s.chosen.end(), detail::LowerError{s.errors});
+    // The full-resolution windows within half a cell of each chosen coarse one.
+    const detail::ChildWindow window{factor_, factor_ / 2, factor_ / 2};
+    detail::child_positions(s.chosen, {coarse_search_.positions_x(), coarse_search_.positions_y()},
+                            {fine.positions_x(), fine.positions_y()}, window, best_first);
     positions = best_first;
-    std::sort(positions.begin(), positions.end());
-    positions.erase(std::unique(positions.begin(), positions.end()), positions.end());
+    detail::sort_unique(positions);
   }
 
  private:
@@ -211,62 +212,27 @@ class PyramidSearch {
     }
   }
 
-  // The full-resolution windows within half a cell of coarse window c.
-  void add_fine_windows(const OverlapSearch& fine, std::size_t c, std::vector<std::size_t>& positions) const {
-    const std::int32_t cpx = coarse_search_.positions_x();
-    const std::int32_t reach = factor_ / 2;
-    const std::int32_t cu = static_cast<std::int32_t>(c % to_size(cpx)) * factor_;
-    const std::int32_t cv = static_cast<std::int32_t>(c / to_size(cpx)) * factor_;
-    for (std::int32_t v = std::max(0, cv - reach); v <= std::min(fine.positions_y() - 1, cv + reach); ++v) {
-      for (std::int32_t u = std::max(0, cu - reach); u <= std::min(fine.positions_x() - 1, cu + reach); ++u) {
-        positions.push_back(to_size(v) * to_size(fine.positions_x()) + to_size(u));
-      }
-    }
-  }
-
-  // The coarse windows worth refining (s.chosen, in no particular order): every one within twice the tolerance of
-  // the best coarse error, and at least the kMinCandidates best (ties by position); at most the kMaxCandidates best
-  // (each costs up to 9 exact sums). The set is
-  // the one exact coarse errors give: the search made the best and the errors near the limit exact, and the ranks
-  // are taken after every window that rounding could move across the kMinCandidates-th or kMaxCandidates-th error
-  // is made exact too.
+  // The coarse windows worth refining (s.chosen, in no particular order): the shared rule (pyramid_search.hpp) with
+  // at least kMinCandidates and at most kMaxCandidates (each costs up to 9 exact sums), the latter the best of the
+  // qualifying ones. The set is the one exact coarse errors give: the search made the best and the errors near the
+  // limit exact, and the ranks are taken after every window that rounding could move across the kMinCandidates-th or
+  // kMaxCandidates-th error is made exact too.
   void best_coarse(Scratch& s, const OverlapShape& shape, double tolerance, double delta) const {
     constexpr std::size_t kMinCandidates = 32;
     constexpr std::size_t kMaxCandidates = 256;
-    const std::vector<double>& errors = s.errors;
-    const auto before = [&](std::size_t a, std::size_t b) {
-      return errors[a] < errors[b] || (errors[a] == errors[b] && a < b);
-    };
-    // One pass: the kMinCandidates best in a max-heap (its front is the worst of them).
-    const std::size_t few = std::min(kMinCandidates, errors.size());
-    std::vector<std::size_t>& chosen = s.chosen;
-    chosen.clear();
-    for (std::size_t i = 0; i < errors.size(); ++i) {
-      if (chosen.size() < few) {
-        chosen.push_back(i);
-        std::push_heap(chosen.begin(), chosen.end(), before);
-      } else if (before(i, chosen.front())) {
-        std::pop_heap(chosen.begin(), chosen.end(), before);
-        chosen.back() = i;
-        std::push_heap(chosen.begin(), chosen.end(), before);
-      }
-    }
-    const std::size_t best = *std::min_element(chosen.begin(), chosen.end(), before);
-    const double limit = (1.0 + 2.0 * tolerance) * errors[best];
-    if (errors[chosen.front()] > limit) {
-      // Fewer than kMinCandidates within the limit: the kMinCandidates best of all windows.
-      s.scope.resize(errors.size());
-      for (std::size_t i = 0; i < errors.size(); ++i) s.scope[i] = i;
-      keep_exact_best(s, shape, few, delta, before);
-    } else {
-      chosen.clear();
-      for (std::size_t i = 0; i < errors.size(); ++i) {
-        if (errors[i] <= limit) chosen.push_back(i);
-      }
-      if (chosen.size() > kMaxCandidates) {
-        s.scope = chosen;
-        keep_exact_best(s, shape, kMaxCandidates, delta, before);
-      }
+    switch (detail::qualify_coarse(s.errors, tolerance, kMinCandidates, kMaxCandidates, s.chosen)) {
+      case detail::CoarseCandidates::TooFew:
+        s.scope.resize(s.errors.size());
+        std::iota(s.scope.begin(), s.scope.end(), std::size_t{0});
+        s.chosen = s.scope;
+        keep_exact_best(s, shape, kMinCandidates, delta);
+        break;
+      case detail::CoarseCandidates::Qualifying:
+        break;
+      case detail::CoarseCandidates::TooMany:
+        s.scope = s.chosen;
+        keep_exact_best(s, shape, kMaxCandidates, delta);
+        break;
     }
   }
 
@@ -274,27 +240,21 @@ class PyramidSearch {
   // with a the count-th error, a window whose error is more than 2 delta from a stays on its side of the exact
   // count-th error whatever the rounding (each is within delta of exact); the windows within 2 delta are recomputed
   // directly before the final ranking.
-  template <class Before>
-  void keep_exact_best(Scratch& s, const OverlapShape& shape, std::size_t count, double delta,
-                       const Before& before) const {
+  void keep_exact_best(Scratch& s, const OverlapShape& shape, std::size_t count, double delta) const {
     std::vector<std::size_t>& chosen = s.chosen;
-    const auto keep_best = [&] {
-      std::nth_element(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(count - 1), chosen.end(), before);
-      chosen.resize(count);
-    };
-    keep_best();
-    const double a = s.errors[chosen[count - 1]];
+    detail::keep_lowest(chosen, s.errors, count);
+    const double a = s.errors[*std::max_element(chosen.begin(), chosen.end(), detail::LowerError{s.errors})];
+    const std::size_t kept = chosen.size();  // sorted by position
     const std::size_t cpx = to_size(coarse_search_.positions_x());
-    std::sort(chosen.begin(), chosen.end());
     for (const std::size_t i : s.scope) {
       if (std::abs(s.errors[i] - a) > 2.0 * delta) continue;
       s.errors[i] = coarse_search_.exact_ssd(s.target, shape, static_cast<std::int32_t>(i % cpx),
                                              static_cast<std::int32_t>(i / cpx));
-      if (!std::binary_search(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(count), i)) {
+      if (!std::binary_search(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(kept), i)) {
         chosen.push_back(i);
       }
     }
-    keep_best();
+    detail::keep_lowest(chosen, s.errors, count);
   }
 
   std::int32_t factor_;

@@ -9,9 +9,12 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <numeric>
 #include <span>
 #include <string>
 #include <utility>
+
+#include "pyramid_search.hpp"
 
 namespace grain {
 
@@ -298,69 +301,46 @@ struct Evaluated {
   std::size_t offset_at(std::size_t position) const { return index.empty() ? position : index[position]; }
 };
 
-// Positions of the `count` lowest errors (ties by position) among `positions`, ascending by position.
-std::vector<std::size_t> lowest(std::vector<std::size_t> positions, const std::vector<double>& errors,
-                                std::size_t count) {
-  count = std::min(count, positions.size());
-  std::partial_sort(positions.begin(), positions.begin() + static_cast<std::ptrdiff_t>(count), positions.end(),
-                    [&](std::size_t a, std::size_t b) {
-                      return errors[a] < errors[b] || (errors[a] == errors[b] && a < b);
-                    });
-  positions.resize(count);
-  std::sort(positions.begin(), positions.end());
-  return positions;
-}
-
 // The offsets a coarse level passes on to refinement (see PlacementOptions), as offset indices, ascending.
 std::vector<std::size_t> keep_candidates(const Evaluated& e, const PlacementOptions& o, quilting::QuiltRng& rng) {
-  const double best = *std::min_element(e.error.begin(), e.error.end());
-  const double limit = (1.0 + 2.0 * o.tolerance) * best;
-  std::vector<std::size_t> qualifying;
-  for (std::size_t p = 0; p < e.error.size(); ++p) {
-    if (e.error[p] <= limit) qualifying.push_back(p);
-  }
-  std::vector<std::size_t> kept;
-  if (qualifying.size() < o.min_candidates) {
-    std::vector<std::size_t> all(e.error.size());
-    for (std::size_t p = 0; p < all.size(); ++p) all[p] = p;
-    kept = lowest(std::move(all), e.error, o.min_candidates);
-  } else if (qualifying.size() <= o.max_candidates) {
-    kept = std::move(qualifying);
-  } else {
-    // The min_candidates lowest, then a uniform sample of the other qualifying ones (partial Fisher-Yates over
-    // them in ascending order, so the sample depends only on the set and the generator).
-    kept = lowest(qualifying, e.error, o.min_candidates);
-    std::vector<std::size_t> rest;
-    rest.reserve(qualifying.size() - kept.size());
-    std::set_difference(qualifying.begin(), qualifying.end(), kept.begin(), kept.end(), std::back_inserter(rest));
-    const std::size_t draws = o.max_candidates - kept.size();
-    for (std::size_t i = 0; i < draws; ++i) {
-      const std::size_t j = i + to_size(static_cast<std::int64_t>(rng.uniform_below(rest.size() - i)));
-      std::swap(rest[i], rest[j]);
-      kept.push_back(rest[i]);
+  std::vector<std::size_t> qualifying, kept;
+  switch (detail::qualify_coarse(e.error, o.tolerance, o.min_candidates, o.max_candidates, qualifying)) {
+    case detail::CoarseCandidates::TooFew:
+      kept.resize(e.error.size());
+      std::iota(kept.begin(), kept.end(), std::size_t{0});
+      detail::keep_lowest(kept, e.error, o.min_candidates);
+      break;
+    case detail::CoarseCandidates::Qualifying:
+      kept = std::move(qualifying);
+      break;
+    case detail::CoarseCandidates::TooMany: {
+      // The min_candidates lowest, then a uniform sample of the other qualifying ones (partial Fisher-Yates over
+      // them in ascending order, so the sample depends only on the set and the generator).
+      kept = qualifying;
+      detail::keep_lowest(kept, e.error, o.min_candidates);
+      std::vector<std::size_t> rest;
+      rest.reserve(qualifying.size() - kept.size());
+      std::set_difference(qualifying.begin(), qualifying.end(), kept.begin(), kept.end(), std::back_inserter(rest));
+      const std::size_t draws = o.max_candidates - kept.size();
+      for (std::size_t i = 0; i < draws; ++i) {
+        const std::size_t j = i + to_size(static_cast<std::int64_t>(rng.uniform_below(rest.size() - i)));
+        std::swap(rest[i], rest[j]);
+        kept.push_back(rest[i]);
+      }
+      std::sort(kept.begin(), kept.end());
+      break;
     }
-    std::sort(kept.begin(), kept.end());
   }
   for (std::size_t& p : kept) p = e.offset_at(p);
   return kept;
 }
 
-// The offsets of the finer level under a coarse candidate c: 2c - 1 .. 2c + 2 per axis, clamped; sorted, unique.
+// The offsets of the finer level under the coarse candidates c: 2c - 1 .. 2c + 2 per axis, clamped; sorted, unique.
 std::vector<std::size_t> children(std::span<const std::size_t> candidates, const Level& coarse, const Level& fine) {
   std::vector<std::size_t> out;
-  out.reserve(candidates.size() * 16);
-  const auto cx_count = to_size(coarse.offsets_x);
-  for (const std::size_t c : candidates) {
-    const auto cx = static_cast<std::int32_t>(c % cx_count);
-    const auto cy = static_cast<std::int32_t>(c / cx_count);
-    for (std::int32_t y = std::max(0, 2 * cy - 1); y <= std::min(fine.offsets_y - 1, 2 * cy + 2); ++y) {
-      for (std::int32_t x = std::max(0, 2 * cx - 1); x <= std::min(fine.offsets_x - 1, 2 * cx + 2); ++x) {
-        out.push_back(to_size(y) * to_size(fine.offsets_x) + to_size(x));
-      }
-    }
-  }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
+  detail::child_positions(candidates, {coarse.offsets_x, coarse.offsets_y}, {fine.offsets_x, fine.offsets_y},
+                          detail::ChildWindow{2, 1, 2}, out);
+  detail::sort_unique(out);
   return out;
 }
 

@@ -13,11 +13,13 @@ grain_add_test(grain_core_tests
     preview_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)
-# The quilting core and 2D image quilting (grain synth); the FFT search is tested through its private header.
+# The quilting core, 2D image quilting (grain synth) and placement; the FFT search and the coarse-to-fine steps are
+# tested through their private headers.
 grain_add_test(grain_quilting_core_tests
   SOURCES
     quilting_test.cpp
     image_quilting_test.cpp
+    pyramid_search_test.cpp
     placement_test.cpp
   LIBS grain::core TBB::tbb)
 # The Gaussian-sphere bins, the smallest enclosing cone, the union-find and the small-region merge of the label stage.
