@@ -1,5 +1,5 @@
 // `grain label --work DIR`: regions by normal bins (Miura 2011 §4.1) into the tiles' "region" streams and
-// DIR/tiles/regions.json (streaming/regions.hpp).
+// DIR/tiles/regions.json (grain/streaming/label.hpp).
 
 #include <cmath>
 #include <cstdio>

@@ -1,6 +1,7 @@
 grain_add_test(grain_core_tests
   SOURCES
     status_test.cpp
+    lru_cache_test.cpp
     geometry_test.cpp
     height_map_test.cpp
     procedural_grain_test.cpp
@@ -10,12 +11,16 @@ grain_add_test(grain_core_tests
     refine_test.cpp
     displacement_test.cpp
     preview_test.cpp
-    # the quilting core and 2D image quilting (grain synth); the FFT search through its private header
+    # the quilting core, 2D image quilting (grain synth) and placement; the FFT search and the coarse-to-fine steps
+    # through their private headers
     quilting_test.cpp
     image_quilting_test.cpp
+    pyramid_search_test.cpp
     placement_test.cpp
-    # the Gaussian-sphere bins, the smallest enclosing cone and the small-region merge of the label stage
+    # the Gaussian-sphere bins, the smallest enclosing cone, the union-find and the small-region merge of the label
+    # stage
     normal_bins_test.cpp
+    union_find_test.cpp
     direction_cone_test.cpp
     region_merge_test.cpp
     # the paper's overlap-band loops and loop-tracing seam on local patches
