@@ -14,7 +14,7 @@ corpus=$fuzz/corpus
 rm -rf "$corpus"
 mkdir -p "$corpus"
 # The test suite can write its malformed inputs as seeds (GRAIN_WRITE_CORPUS); use them when the Release tests exist.
-for tests in io/grain_io_tests streaming/grain_streaming_tests; do
+for tests in io/grain_io_tests streaming/grain_tile_store_tests; do
   exe=$root/build/release/tests/$tests
   [ -x "$exe" ] && { GRAIN_WRITE_CORPUS="$corpus" "$exe" --gtest_filter='*Corpus*' >/dev/null || true; }
 done
