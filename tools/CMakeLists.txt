@@ -1,6 +1,7 @@
 # The grain command: one file per subcommand, thin over the libraries.
-# What the commands share that the tests use too: the progress display and the stage meter.
+# What the commands share that the tests use too: the progress display, the stage meter, the flags of the options.
 add_library(grain_tools_support STATIC
+  option_names.cpp
   progress.cpp
   stage_meter.cpp
 )

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "option_names.hpp"
 
 namespace grain::tools {
 
@@ -21,7 +22,7 @@ int exit_code_for(const Error& error) {
 }
 
 int report_error(const Error& error) {
-  std::fprintf(stderr, "grain: %s\n", error.message.c_str());
+  std::fprintf(stderr, "grain: %s\n", command_line_message(error).c_str());
   return exit_code_for(error);
 }
 

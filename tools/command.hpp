@@ -52,7 +52,7 @@ void add_quiet_option(CLI::App* cmd, bool& quiet);
 
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);
-/// Prints "grain: MESSAGE" on stderr and returns exit_code_for(error).
+/// Prints "grain: MESSAGE" on stderr, the message in flags (command_line_message), and returns exit_code_for(error).
 int report_error(const Error& error);
 
 }  // namespace grain::tools

@@ -38,6 +38,12 @@ Error io_error(const std::filesystem::path& path, std::string_view what, int err
   return {ErrorCode::Io, path.string() + ": " + std::string(what) + " (" + std::strerror(errno_value) + ")"};
 }
 
+Error stage_missing_in(ErrorCode code, std::string_view source, std::string_view reason, std::string_view stage) {
+  Error error = error_in(code, source, reason);
+  error.missing_stage = stage;
+  return error;
+}
+
 namespace detail {
 void assertion_failed(const char* expression, const char* file, int line) {
   std::fprintf(stderr, "grain: internal error: assertion '%s' failed at %s:%d\n", expression, file, line);

@@ -4,6 +4,7 @@ grain_add_test(grain_tools_tests
     gen_inspect_test.cpp
     ingest_export_test.cpp
     label_command_test.cpp
+    option_names_test.cpp
     plan_command_test.cpp
     run_command_test.cpp
     synth_test.cpp

@@ -26,10 +26,14 @@ enum class ErrorCode {
 /// Short lowercase name of a code, for messages and JSON reports.
 std::string_view error_code_name(ErrorCode code);
 
-/// A failure: its code and the whole message a user sees ("FILE: byte N: reason").
+/// A failure: its code and the whole message a user sees ("FILE: byte N: reason"). Messages name an option by its
+/// options-struct field between backquotes (`memory_budget_bytes`), so a front end can put its own name in its place.
 struct Error {
   ErrorCode code = ErrorCode::Internal;
   std::string message;
+  /// The stage (streaming's names: "ingest", "plan", ...) that has to run first, when that is what failed; else
+  /// empty. A field rather than words in the message, so a front end can add its own advice.
+  std::string missing_stage{};
 };
 
 /// "PATH: byte OFFSET: REASON", the message for malformed binary input.
@@ -40,6 +44,8 @@ Error malformed_at_line(std::string_view source, std::uint64_t line, std::string
 Error error_in(ErrorCode code, std::string_view source, std::string_view reason);
 /// "PATH: REASON (strerror(errno_value))", code Io.
 Error io_error(const std::filesystem::path& path, std::string_view what, int errno_value);
+/// "PATH: REASON" with the given code and missing_stage `stage`.
+Error stage_missing_in(ErrorCode code, std::string_view source, std::string_view reason, std::string_view stage);
 
 /// Success, or an Error. Failure is sticky: callers test ok() and pass the error on.
 class [[nodiscard]] Status {
