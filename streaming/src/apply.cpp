@@ -36,7 +36,7 @@ Result<TileRange> parse_tile_range(std::string_view text) {
   if (!first || !last || *first > *last) {
     std::string message(1, '\'');
     message.append(text).append("' is not a tile range A-B (decimal ids, A <= B) or one tile id");
-    return error_in(ErrorCode::InvalidArgument, "--tiles", message);
+    return error_in(ErrorCode::InvalidArgument, "`tiles`", message);
   }
   return TileRange{*first, *last};
 }
@@ -70,9 +70,9 @@ struct Context {
 };
 
 Status check_options(const ApplyOptions& o) {
-  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (o.memory_budget_bytes < kMinApplyMemoryBytes) {
-    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64M");
+    return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64M");
   }
   DisplacementRule rule = o.rule;
   rule.eject = {0, 0, 1};  // checked against the plan's later
@@ -89,11 +89,12 @@ Result<HeightMap> load_plan_texture(const ApplyOptions& o, const PlanRecord& pla
   if (plan_texture_hash(texture) != plan.parameters.texture_hash) {
     return error_in(ErrorCode::Malformed, path.string(),
                     "is not the texture the plan was made with (its size or samples differ); give that one with "
-                    "--texture or plan again");
+                    "`texture` or plan again");
   }
   const std::uint64_t bytes = static_cast<std::uint64_t>(texture.pixel_count()) * sizeof(float);
   if (bytes > o.memory_budget_bytes / 2) {
-    return error_in(ErrorCode::TooLarge, path.string(), "needs more than half of --memory; raise --memory");
+    return error_in(ErrorCode::TooLarge, path.string(),
+                    "needs more than half of `memory_budget_bytes`; raise `memory_budget_bytes`");
   }
   return std::move(texture);
 }
@@ -301,7 +302,7 @@ Result<TileRange> chosen_range(const ApplyOptions& o, const TileStore& store) {
   const TileRange all{0, store.tile_count() - 1};
   if (!o.tiles) return all;
   if (o.tiles->last > all.last) {
-    return error_in(ErrorCode::InvalidArgument, "--tiles",
+    return error_in(ErrorCode::InvalidArgument, "`tiles`",
                     std::to_string(o.tiles->first) + "-" + std::to_string(o.tiles->last) + " goes beyond the " +
                         std::to_string(store.tile_count()) + " tiles (ids 0-" + std::to_string(all.last) + ")");
   }
@@ -345,8 +346,8 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
   if (!store.value().manifest().is_stage_done(std::string(kPlanStage))) {
-    return error_in(ErrorCode::InvalidArgument, options.work_dir.string(),
-                    "has no finished plan; run grain plan first");
+    return stage_missing_in(ErrorCode::InvalidArgument, options.work_dir.string(),
+                            "the plan stage has not finished", kPlanStage);
   }
   auto plan = read_plan(options.work_dir);
   GRAIN_TRY(plan);

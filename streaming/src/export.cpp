@@ -10,6 +10,7 @@
 #include "export_internal.hpp"
 #include "grain/io/ply_writer.hpp"
 #include "grain/io/stl_writer.hpp"
+#include "grain/streaming/normals.hpp"
 #include "stage_support.hpp"
 
 namespace grain::streaming {
@@ -174,9 +175,10 @@ Result<const char*> choose_normal_stream(TileStore& store) {
   for (const char* name : {"smoothed_normal", "normal"}) {
     if (first.value()->vertex_attribute<Vec3f>(name)) return name;
   }
-  return error_in(
+  return stage_missing_in(
       ErrorCode::InvalidArgument, store.work_dir().string(),
-      "--normals: the tiles carry no 'smoothed_normal' or 'normal' vertex stream (run grain normals first)");
+      "`normals`: the tiles carry no 'smoothed_normal' or 'normal' vertex stream (made by the normals stage)",
+      kNormalsStage);
 }
 
 detail::TileSource store_source(TileStore& store) {
@@ -210,7 +212,7 @@ Result<ExportReport> export_mesh(TileStore& store, const ExportOptions& options)
   if (options.normals) {
     if (options.format == ExportFormat::Stl) {
       return error_in(ErrorCode::InvalidArgument, options.output.string(),
-                      "--normals needs a .ply output (binary STL has no vertex normals)");
+                      "`normals` needs a .ply output (binary STL has no vertex normals)");
     }
     auto chosen = choose_normal_stream(store);
     GRAIN_TRY(chosen);

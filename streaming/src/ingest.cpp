@@ -26,27 +26,27 @@ IngestParameters parameters_of(const IngestOptions& o) {
 
 Status check_options(const IngestOptions& o) {
   if (o.units != "mm" && o.units != "in" && o.units != "m") {
-    return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m, not " + o.units);
+    return error_in(ErrorCode::InvalidArgument, "`units`", "must be mm, in or m, not " + o.units);
   }
   if (!(o.weld_tolerance_mm == 0.0 || (o.weld_tolerance_mm >= 1e-9 && o.weld_tolerance_mm <= 1e3))) {
-    return error_in(ErrorCode::InvalidArgument, "--weld-tolerance", "must be 0 (exact) or in [1e-9, 1000] mm");
+    return error_in(ErrorCode::InvalidArgument, "`weld_tolerance_mm`", "must be 0 (exact) or in [1e-9, 1000] mm");
   }
   if (o.tile_triangles < kMinTileTriangles || o.tile_triangles > kMaxTileTriangles) {
-    return error_in(ErrorCode::InvalidArgument, "--tile-triangles",
+    return error_in(ErrorCode::InvalidArgument, "`tile_triangles`",
                     "must be in [" + std::to_string(kMinTileTriangles) + ", " + std::to_string(kMaxTileTriangles) +
                         "], not " + std::to_string(o.tile_triangles));
   }
   if (o.memory_budget_bytes < kMinIngestMemoryBytes) {
-    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB");
+    return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64 MiB");
   }
   if (o.edge_length_mm && !(std::isfinite(*o.edge_length_mm) && *o.edge_length_mm > 0.0)) {
-    return error_in(ErrorCode::InvalidArgument, "--edge", "must be a positive length in mm");
+    return error_in(ErrorCode::InvalidArgument, "`edge_length_mm`", "must be a positive length in mm");
   }
   return {};
 }
 
 // A work folder holds manifest.json, tiles/, tmp/ and AtomicFile's temporaries of the manifest; anything else means
-// the user pointed --work at a folder of their own, which ingest must not clean.
+// the user pointed work_dir at a folder of their own, which ingest must not clean.
 Status check_folder_is_ours(const std::filesystem::path& dir) {
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
@@ -57,7 +57,8 @@ Status check_folder_is_ours(const std::filesystem::path& dir) {
       continue;
     }
     return error_in(ErrorCode::InvalidArgument, dir.string(),
-                    "holds '" + name + "', which is not part of a grain work folder; use an empty or new --work folder");
+                    "holds '" + name +
+                        "', which is not part of a grain work folder; use an empty or new `work_dir` folder");
   }
   if (ec) return io_error(dir, "cannot list work folder", ec.value());
   return {};
@@ -85,11 +86,11 @@ std::string differing_parameters(const IngestParameters& a, const IngestParamete
     if (!names.empty()) names += ", ";
     names += name;
   };
-  add(a.edge_length_mm != b.edge_length_mm, "--edge");
-  add(a.units != b.units, "--units");
-  add(a.weld_tolerance_mm != b.weld_tolerance_mm, "--weld-tolerance");
-  add(a.tile_triangles != b.tile_triangles, "--tile-triangles");
-  add(a.drop_nonfinite != b.drop_nonfinite, "--drop-nonfinite");
+  add(a.edge_length_mm != b.edge_length_mm, "`edge_length_mm`");
+  add(a.units != b.units, "`units`");
+  add(a.weld_tolerance_mm != b.weld_tolerance_mm, "`weld_tolerance_mm`");
+  add(a.tile_triangles != b.tile_triangles, "`tile_triangles`");
+  add(a.drop_nonfinite != b.drop_nonfinite, "`drop_nonfinite`");
   return names;
 }
 
@@ -99,12 +100,12 @@ Result<IngestReport> check_finished(const IngestOptions& o, WorkManifest manifes
   if (manifest.input.size_bytes != input.size_bytes || manifest.input.content_hash != input.content_hash) {
     return Error{ErrorCode::InvalidArgument, "work folder " + dir + " was made from another input (" +
                                                  manifest.input.path +
-                                                 ": size/hash differ); use a new --work folder or delete it"};
+                                                 ": size/hash differ); use a new `work_dir` folder or delete it"};
   }
   const std::string differs = differing_parameters(manifest.parameters, parameters_of(o));
   if (!differs.empty()) {
     return Error{ErrorCode::InvalidArgument, "work folder " + dir + " was made with other parameters (" + differs +
-                                                 " differ); use a new --work folder or delete it"};
+                                                 " differ); use a new `work_dir` folder or delete it"};
   }
   return IngestReport{.already_done = true, .manifest = std::move(manifest), .pass_seconds = {}};
 }
@@ -156,14 +157,15 @@ Result<IngestReport> run_passes(const IngestOptions& o, std::future<Result<std::
   // One tile in flight must fit half the budget (the other half: bucket buffers, caches, the reader).
   const std::uint64_t tile_size = std::min<std::uint64_t>(o.tile_triangles, count);
   if (detail::tile_work_bytes(tile_size) > o.memory_budget_bytes / 2) {
-    return error_in(ErrorCode::InvalidArgument, "--memory",
+    return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`",
                     "tiles of " + std::to_string(tile_size) + " triangles need about " +
                         std::to_string(detail::tile_work_bytes(tile_size) >> 20) +
-                        " MiB each, more than half the budget; raise --memory or lower --tile-triangles");
+                        " MiB each, more than half the budget; raise `memory_budget_bytes` or lower `tile_triangles`");
   }
   if (leaves > kMaxPartitionLeaves) {
-    return Error{ErrorCode::TooLarge, o.input.string() + ": " + std::to_string(count) +
-                                          " triangles need more tiles than a work folder holds; raise --tile-triangles"};
+    return Error{ErrorCode::TooLarge,
+                 o.input.string() + ": " + std::to_string(count) +
+                     " triangles need more tiles than a work folder holds; raise `tile_triangles`"};
   }
   auto partition = KdPartition::build(scan.value().samples, enlarged(m.bbox), static_cast<std::uint32_t>(leaves));
   GRAIN_TRY(partition);

@@ -98,9 +98,9 @@ Result<BucketCounts> distribute_triangles(const IngestOptions& options, const Kd
   const std::size_t corner_buffer =
       round_down(share / 5, kCornerRecord, kMinRecordsPerBuffer * kCornerRecord, std::size_t{1} << 18);
   if (std::uint64_t{tiles} * (triangle_buffer + corner_buffer) > options.memory_budget_bytes / 2) {
-    return Error{ErrorCode::TooLarge, std::to_string(tiles) + " tiles need more bucket buffers than --memory " +
-                                          std::to_string(options.memory_budget_bytes >> 20) +
-                                          " MiB allows; raise --memory or --tile-triangles"};
+    return Error{ErrorCode::TooLarge, std::to_string(tiles) + " tiles need more bucket buffers than " +
+                                          "`memory_budget_bytes` " + std::to_string(options.memory_budget_bytes >> 20) +
+                                          " MiB allows; raise `memory_budget_bytes` or `tile_triangles`"};
   }
   BucketWriter writer(options.work_dir, tiles, triangle_buffer, corner_buffer);
   const auto progress = input_progress(options, "distribute");

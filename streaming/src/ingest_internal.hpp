@@ -80,7 +80,7 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
 std::unique_ptr<PhaseProgress> input_progress(const IngestOptions& options, std::string_view phase);
 
 /// Pass 1: counts, bounding box of the welded positions, and a bounded deterministic sample of centroids. With
-/// --edge the input is not refined here: the box is the input's (refinement stays inside its triangles), the
+/// edge_length_mm the input is not refined here: the box is the input's (refinement stays inside its triangles), the
 /// count is the refiner's estimate and the samples are spread over each input triangle in proportion to its
 /// estimated output, which is all the partition needs; the exact counts come from pass 2.
 struct ScanResult {

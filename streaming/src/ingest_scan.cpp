@@ -65,8 +65,8 @@ constexpr std::uint64_t kMaxPieceOutputs = std::uint64_t{1} << 16;
 /// Input triangles on their way through the pipeline, and what became of them.
 struct Batch {
   std::vector<std::uint64_t> index;  ///< input index of each element of `in` or `pieces` (for messages)
-  std::vector<Triangle> in;          ///< without --edge: welded, finite, not collapsed
-  std::vector<RefinePiece> pieces;   ///< with --edge: the same triangles, whole or cut into pieces
+  std::vector<Triangle> in;          ///< without edge_length_mm: welded, finite, not collapsed
+  std::vector<RefinePiece> pieces;   ///< with edge_length_mm: the same triangles, whole or cut into pieces
   std::vector<Triangle> out;
   std::uint64_t input_count = 0;  ///< read from the file, including the dropped ones
   std::uint64_t bytes_read = 0;   ///< of the input when this batch had been read (for progress)
@@ -110,7 +110,7 @@ class BatchReader {
       if (!is_finite(t)) {
         batch.error = error_in(ErrorCode::InvalidArgument, options_.input.string(),
                                "triangle " + std::to_string(index) +
-                                   ": a coordinate leaves the float range when snapped to --weld-tolerance");
+                                   ": a coordinate leaves the float range when snapped to `weld_tolerance_mm`");
         return true;
       }
       if (is_collapsed(t)) {
@@ -160,7 +160,7 @@ RefineOptions refine_options(const IngestOptions& options) {
 
 Result<TriangleRefiner> make_refiner(const RefineOptions& refine) {
   auto created = TriangleRefiner::create(refine);
-  if (!created.ok()) return error_in(created.error().code, "--edge", created.error().message);
+  if (!created.ok()) return error_in(created.error().code, "`edge_length_mm`", created.error().message);
   return created;
 }
 
@@ -208,7 +208,7 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
                                       const std::function<Status(std::span<const Triangle>)>& sink,
                                       PhaseProgress& progress) {
   const auto unit = io::parse_length_unit(options.units);
-  if (!unit) return error_in(ErrorCode::InvalidArgument, "--units", "must be mm, in or m, not " + options.units);
+  if (!unit) return error_in(ErrorCode::InvalidArgument, "`units`", "must be mm, in or m, not " + options.units);
   const bool refining = refine && options.edge_length_mm.has_value();
   const unsigned threads = static_cast<unsigned>(std::max(1, tbb::this_task_arena::max_concurrency()));
   std::optional<TriangleRefiner> estimator;

@@ -20,8 +20,9 @@ Status read_all_records(const TileStore& store, MergeReport& report) {
     auto record = read_applied_record(dir, id);
     if (!record.ok()) {
       if (record.error().code != ErrorCode::Io) return record.error();
-      return error_in(ErrorCode::InvalidArgument, applied_tile_path(dir, id).string(),
-                      "tile " + std::to_string(id) + " is not applied; run grain apply for it first");
+      return stage_missing_in(ErrorCode::InvalidArgument, applied_tile_path(dir, id).string(),
+                              "tile " + std::to_string(id) + " is not applied: the apply stage has not run for it",
+                              kApplyStage);
     }
     if (id == 0) {
       report.parameters = record.value().parameters;
@@ -41,7 +42,8 @@ Result<MergeReport> merge_applied(const MergeOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   if (options.format == ExportFormat::Stl && (options.height_attribute || options.region_attribute)) {
     return error_in(ErrorCode::InvalidArgument, options.output.string(),
-                    "--attributes need a .ply output (binary STL has no vertex or face properties)");
+                    std::string(options.height_attribute ? "`height_attribute`" : "`region_attribute`") +
+                        " needs a .ply output (binary STL has no vertex or face properties)");
   }
   auto store = TileStore::open(options.work_dir, kMinApplyMemoryBytes);
   GRAIN_TRY(store);

@@ -27,13 +27,14 @@ using detail::peak_rss_bytes;
 using detail::seconds_since;
 
 Status check_options(const NormalsOptions& o) {
-  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (o.smoothing_passes > kMaxSmoothingPasses) {
-    return error_in(ErrorCode::InvalidArgument, "--smoothing-passes",
+    return error_in(ErrorCode::InvalidArgument, "`smoothing_passes`",
                     "must be at most " + std::to_string(kMaxSmoothingPasses));
   }
   if (o.memory_budget_bytes < kMinNormalsMemoryBytes) {
-    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB for the normals stage");
+    return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`",
+                    "must be at least 64 MiB for the normals stage");
   }
   return {};
 }

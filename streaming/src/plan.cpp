@@ -26,11 +26,11 @@ std::string_view seam_mode_name(SeamMode mode) {
 }
 
 Result<BandMode> parse_band_mode(std::string_view name) {
-  return detail::parse_named(name, "--band", {BandMode::Paper, BandMode::Rings}, band_mode_name);
+  return detail::parse_named(name, "`band`", {BandMode::Paper, BandMode::Rings}, band_mode_name);
 }
 
 Result<SeamMode> parse_seam_mode(std::string_view name) {
-  return detail::parse_named(name, "--seam", {SeamMode::GraphCut, SeamMode::Paper, SeamMode::None}, seam_mode_name);
+  return detail::parse_named(name, "`seam`", {SeamMode::GraphCut, SeamMode::Paper, SeamMode::None}, seam_mode_name);
 }
 
 std::uint64_t plan_texture_hash(const HeightMap& texture) {
@@ -76,27 +76,27 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kScratchBytesPerTriangle = 120;
 
 Status check_options(const PlanOptions& o) {
-  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
-  if (o.texture.empty()) return error_in(ErrorCode::InvalidArgument, "--texture", "is required");
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
+  if (o.texture.empty()) return error_in(ErrorCode::InvalidArgument, "`texture`", "is required");
   if (!(o.pixel_size_mm > 0) || !std::isfinite(o.pixel_size_mm)) {
-    return error_in(ErrorCode::InvalidArgument, "--pixel-size", "must be a finite length > 0 mm");
+    return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`", "must be a finite length > 0 mm");
   }
-  if (o.loops < 3 || o.loops > 200) return error_in(ErrorCode::InvalidArgument, "--loops", "must be in 3..200");
+  if (o.loops < 3 || o.loops > 200) return error_in(ErrorCode::InvalidArgument, "`loops`", "must be in 3..200");
   if (o.blend_loops < 0 || 2 * o.blend_loops + 1 > o.loops) {
-    return error_in(ErrorCode::InvalidArgument, "--blend-loops",
+    return error_in(ErrorCode::InvalidArgument, "`blend_loops`",
                     "must be >= 0 and leave a loop for the seam: 2 × blend loops + 1 <= loops");
   }
   if (o.seam == SeamMode::Paper && o.band != BandMode::Paper) {
-    return error_in(ErrorCode::InvalidArgument, "--seam", "paper traces the paper's loops: use it with --band paper");
+    return error_in(ErrorCode::InvalidArgument, "`seam`", "paper traces the paper's loops: use it with `band` paper");
   }
   if (!(o.tolerance >= 0) || std::isnan(o.tolerance)) {
-    return error_in(ErrorCode::InvalidArgument, "--tolerance", "must be >= 0");
+    return error_in(ErrorCode::InvalidArgument, "`tolerance`", "must be >= 0");
   }
   if (!(o.crease_angle_deg > 0 && o.crease_angle_deg <= 90)) {
-    return error_in(ErrorCode::InvalidArgument, "--crease-angle", "must be in (0, 90] degrees");
+    return error_in(ErrorCode::InvalidArgument, "`crease_angle_deg`", "must be in (0, 90] degrees");
   }
   if (o.memory_budget_bytes < kMinPlanMemoryBytes) {
-    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB for the plan stage");
+    return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64 MiB for the plan stage");
   }
   return {};
 }
@@ -247,7 +247,8 @@ Result<PlanReport> plan_quilting(const PlanOptions& options) {
     return error_in(ErrorCode::TooLarge, options.texture.string(),
                     std::to_string(texture.width()) + " x " + std::to_string(texture.height()) +
                         " pixels need " + std::to_string(texture_bytes >> 20) +
-                        " MiB with their pyramid, more than half of --memory; raise --memory or use a smaller texture");
+                        " MiB with their pyramid, more than half of `memory_budget_bytes`; raise "
+                        "`memory_budget_bytes` or use a smaller texture");
   }
   LabelOptions label = options.label;
   label.work_dir = options.work_dir;

@@ -33,10 +33,13 @@ Result<TileView> make_view(TileStore& store, TileId id) {
   const Tile& tile = *view.tile;
   const std::string path = store.tile_path(id).string();
   auto region = tile.triangle_attribute<std::int32_t>(kRegionStream);
-  if (!region) return error_in(ErrorCode::Malformed, path, "has no region stream; run grain label first");
+  if (!region) {
+    return stage_missing_in(ErrorCode::Malformed, path, "has no region stream (made by the label stage)", kLabelStage);
+  }
   auto normal = tile.vertex_attribute<Vec3f>(kNormalStream);
   if (!normal || normal->size() != tile.owned_count()) {
-    return error_in(ErrorCode::Malformed, path, "has no normal stream; run grain normals first");
+    return stage_missing_in(ErrorCode::Malformed, path, "has no normal stream (made by the normals stage)",
+                            kNormalsStage);
   }
   view.region = *region;
   view.normal = *normal;

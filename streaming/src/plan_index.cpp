@@ -14,8 +14,8 @@ namespace {
 Result<std::span<const std::int32_t>> region_stream(const Tile& tile, const TileStore& store) {
   auto region = tile.triangle_attribute<std::int32_t>(kRegionStream);
   if (!region) {
-    return error_in(ErrorCode::Malformed, store.tile_path(tile.id).string(),
-                    "has no region stream; run grain label first");
+    return stage_missing_in(ErrorCode::Malformed, store.tile_path(tile.id).string(),
+                            "has no region stream (made by the label stage)", kLabelStage);
   }
   return *region;
 }

@@ -123,13 +123,13 @@ struct PaperBand {
   BandLoops loops;
 };
 
-/// --band paper: the rings of `band` replaced by the paper's loops (§4.3.1-4.3.2; loop k becomes ring k + 1, the
+/// band Paper: the rings of `band` replaced by the paper's loops (§4.3.1-4.3.2; loop k becomes ring k + 1, the
 /// region's own vertices keep ring 0, vertices no loop reaches leave the band) built over the walked triangles,
-/// triangles with a left-out corner counting as Other. Returns them for --seam paper, or nullopt with `band`
+/// triangles with a left-out corner counting as Other. Returns them for seam Paper, or nullopt with `band`
 /// unchanged when the construction broke down (the caller keeps the rings and counts a fallback).
 std::optional<PaperBand> apply_paper_loops(Band& band, std::span<const std::uint8_t> excluded, std::int32_t loops);
 
-/// --seam paper: the new side of the seam traced through the paper's loops (§4.3.4), or nullopt when the tracing
+/// seam Paper: the new side of the seam traced through the paper's loops (§4.3.4), or nullopt when the tracing
 /// found no circuit.
 std::optional<std::vector<std::uint8_t>> paper_seam_sides(const Band& band, const PaperBand& paper,
                                                           std::span<const double> node_error, std::int32_t m);

@@ -43,7 +43,7 @@ Result<Window> texture_window(const Context& ctx, const PlannedRegion& r) {
       return error_in(ErrorCode::InvalidArgument, ctx.options.texture.string(),
                       "region " + std::to_string(r.id) + " spans " + std::to_string(extent[a] * ctx.options.pixel_size_mm) +
                           " mm, more than the texture's " + std::to_string(size[a] * ctx.options.pixel_size_mm) +
-                          " mm; use a larger texture, a smaller --pixel-size, or a smaller --max-extent");
+                          " mm; use a larger texture, a smaller `pixel_size_mm`, or a smaller `max_extent_mm`");
     }
     w.lo[a] = -spare;
     w.hi[a] = extent[a] + spare;

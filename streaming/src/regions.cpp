@@ -23,7 +23,7 @@ std::string_view projection_rule_name(ProjectionRule rule) {
 }
 
 Result<ProjectionRule> parse_projection_rule(std::string_view name) {
-  return detail::parse_named(name, "--projection",
+  return detail::parse_named(name, "`projection`",
                              {ProjectionRule::Paper, ProjectionRule::Mean, ProjectionRule::Minimax},
                              projection_rule_name);
 }
@@ -37,15 +37,16 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kScratchBytesPerTriangle = 200;
 
 Status check_options(const LabelOptions& o) {
-  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "--work", "is required");
+  if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (!(o.min_region_area_mm2 >= 0) || !std::isfinite(o.min_region_area_mm2) || o.min_region_area_mm2 > 1e12) {
-    return error_in(ErrorCode::InvalidArgument, "--min-region-area", "must be a finite area >= 0 mm² (at most 1e12)");
+    return error_in(ErrorCode::InvalidArgument, "`min_region_area_mm2`",
+                    "must be a finite area >= 0 mm² (at most 1e12)");
   }
   if (o.max_extent_mm && (!(*o.max_extent_mm > 0) || !std::isfinite(*o.max_extent_mm))) {
-    return error_in(ErrorCode::InvalidArgument, "--max-extent", "must be a finite length > 0 mm");
+    return error_in(ErrorCode::InvalidArgument, "`max_extent_mm`", "must be a finite length > 0 mm");
   }
   if (o.memory_budget_bytes < kMinLabelMemoryBytes) {
-    return error_in(ErrorCode::InvalidArgument, "--memory", "must be at least 64 MiB for the label stage");
+    return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64 MiB for the label stage");
   }
   return {};
 }
@@ -159,8 +160,8 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
   if (!store.value().manifest().is_stage_done(std::string(kNormalsStage))) {
-    return error_in(ErrorCode::InvalidArgument, options.work_dir.string(),
-                    "has no smoothed normals yet; run grain normals first");
+    return stage_missing_in(ErrorCode::InvalidArgument, options.work_dir.string(),
+                            "the normals stage has not finished", kNormalsStage);
   }
   auto normals = read_normals_record(options.work_dir);
   GRAIN_TRY(normals);

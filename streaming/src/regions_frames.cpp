@@ -1,5 +1,5 @@
 // The projection frame of every merged region (Miura 2011 §4.1: the cap's bin centre and the other regions' central
-// triangle; or the mean normal; or the smallest cone's axis), and the split of regions larger than --max-extent on a
+// triangle; or the mean normal; or the smallest cone's axis), and the split of regions larger than max_extent_mm on a
 // grid in their projection plane (progress phases "centre" or "cones", "extent", "split").
 #include <algorithm>
 #include <cmath>
@@ -145,7 +145,7 @@ FinalRegions unsplit_regions(const MergedRegions& merged, std::vector<Frame> fra
   return out;
 }
 
-// ---- Splitting for --max-extent ----
+// ---- Splitting for max_extent_mm ----
 
 namespace {
 
@@ -229,7 +229,7 @@ Result<std::vector<Grid>> region_grids(const std::vector<Extent>& extents, doubl
     // side keep every piece's projection inside the side.
     const double cell = side - 4.0 / 3.0 * extents[r].longest_edge;
     if (!(cell >= side / 4)) {
-      return error_in(ErrorCode::InvalidArgument, "--max-extent",
+      return error_in(ErrorCode::InvalidArgument, "`max_extent_mm`",
                       std::to_string(side) + " mm is too small for triangles with edges up to " +
                           std::to_string(extents[r].longest_edge) + " mm (region " + std::to_string(r) + ")");
     }

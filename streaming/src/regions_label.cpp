@@ -58,8 +58,9 @@ Status gather_ghost_normals(Context& ctx) {
     const auto smoothed = tile.value()->vertex_attribute<Vec3f>(kSmoothedNormalStream);
     const std::filesystem::path path = ctx.store.tile_path(owner);
     if (!smoothed || smoothed->size() != tile.value()->owned_count()) {
-      return error_in(ErrorCode::Malformed, path.string(),
-                      "has no smoothed_normal stream of one value per owned vertex (run grain normals)");
+      return stage_missing_in(ErrorCode::Malformed, path.string(),
+                              "has no smoothed_normal stream of one value per owned vertex (made by the normals stage)",
+                              kNormalsStage);
     }
     std::vector<std::uint32_t>& shared = ctx.shared_owned[owner];
     for (const Request& r : requests[owner]) {

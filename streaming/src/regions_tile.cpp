@@ -73,8 +73,9 @@ Result<TriangleData> triangle_data(const Tile& tile, std::span<const Vec3f> ghos
                                    const std::filesystem::path& tile_path) {
   const auto smoothed = tile.vertex_attribute<Vec3f>(kSmoothedNormalStream);
   if (!smoothed || smoothed->size() != tile.owned_count()) {
-    return error_in(ErrorCode::Malformed, tile_path.string(),
-                    "has no smoothed_normal stream of one value per owned vertex (run grain normals)");
+    return stage_missing_in(ErrorCode::Malformed, tile_path.string(),
+                            "has no smoothed_normal stream of one value per owned vertex (made by the normals stage)",
+                            kNormalsStage);
   }
   if (ghost_normals.size() != tile.ghost_count()) {
     return error_in(ErrorCode::Internal, tile_path.string(), "ghost normals do not match the tile's ghosts");

@@ -41,7 +41,8 @@ Result<TileStore> TileStore::open(const std::filesystem::path& work_dir, std::ui
   auto manifest = read_manifest(work_dir);
   GRAIN_TRY(manifest);
   if (!manifest.value().is_stage_done("ingest")) {
-    return error_in(ErrorCode::InvalidArgument, work_dir.string(), "ingest has not finished; run grain ingest");
+    return stage_missing_in(ErrorCode::InvalidArgument, work_dir.string(), "the ingest stage has not finished",
+                            "ingest");
   }
   auto state = std::make_unique<State>();
   state->work_dir = work_dir;

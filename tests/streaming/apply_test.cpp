@@ -352,6 +352,7 @@ TEST_F(ApplyParts, SameBytesAtAnyThreadCountSameTrianglesAtAnyTileSizeOrRangeSpl
   auto refused = merge_applied(early);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find("not applied"), std::string::npos) << refused.error().message;
+  EXPECT_EQ(refused.error().missing_stage, kApplyStage);
   EXPECT_FALSE(std::filesystem::exists(path("oct_early.stl")));
   ApplyOptions rest = first;
   rest.tiles = TileRange{tiles / 2 + 1, tiles - 1};
@@ -396,7 +397,8 @@ TEST_F(ApplyParts, RefusesBadOptionsAnUnplannedFolderAndAnotherTexture) {
   ingest_and_normals(path("bad.stl"), path("bad"));
   auto unplanned = apply_displacement(apply_options(path("bad"), 0.1, std::nullopt));
   ASSERT_FALSE(unplanned.ok());
-  EXPECT_NE(unplanned.error().message.find("grain plan"), std::string::npos);
+  EXPECT_NE(unplanned.error().message.find("the plan stage has not finished"), std::string::npos);
+  EXPECT_EQ(unplanned.error().missing_stage, kPlanStage);
   prepare(path("bad.stl"), path("bad_planned"), texture_);
   for (const double depth : {0.0, -1.0, std::nan("")}) {
     auto r = apply_displacement(apply_options(path("bad_planned"), depth, std::nullopt));
@@ -410,7 +412,7 @@ TEST_F(ApplyParts, RefusesBadOptionsAnUnplannedFolderAndAnotherTexture) {
   range.tiles = TileRange{0, 999};
   auto beyond = apply_displacement(range);
   ASSERT_FALSE(beyond.ok());
-  EXPECT_NE(beyond.error().message.find("--tiles"), std::string::npos);
+  EXPECT_NE(beyond.error().message.find("`tiles`"), std::string::npos);
   // Another image than the plan's.
   auto other = HeightMap::create(256, 256, kPixelMm, 0.5f);
   ASSERT_TRUE(other.ok());

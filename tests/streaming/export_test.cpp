@@ -6,6 +6,7 @@
 
 #include <cstring>
 
+#include "grain/streaming/normals.hpp"
 #include "grain/streaming/tile_codec.hpp"
 #include "ingest_test_util.hpp"
 #include "support/test_paths.hpp"
@@ -98,7 +99,8 @@ TEST_F(ExportTest, NormalsNeedAPlyOutputAndANormalStream) {
   auto ply = export_mesh(store, {.output = dir_ / "n.ply", .format = ExportFormat::Ply,
                                  .normals = true, .on_progress = {}});
   ASSERT_FALSE(ply.ok());
-  EXPECT_NE(ply.error().message.find("run grain normals first"), std::string::npos) << ply.error().message;
+  EXPECT_NE(ply.error().message.find("made by the normals stage"), std::string::npos) << ply.error().message;
+  EXPECT_EQ(ply.error().missing_stage, kNormalsStage);
   EXPECT_FALSE(std::filesystem::exists(dir_ / "n.ply")) << "no partial output";
 }
 

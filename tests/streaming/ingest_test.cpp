@@ -222,7 +222,7 @@ TEST(Ingest, RefusesAnotherInputOrOtherParameters) {
   o.weld_tolerance_mm = 0.01;
   auto params = ingest(o);
   ASSERT_FALSE(params.ok());
-  EXPECT_NE(params.error().message.find("--weld-tolerance differ"), std::string::npos) << params.error().message;
+  EXPECT_NE(params.error().message.find("`weld_tolerance_mm` differ"), std::string::npos) << params.error().message;
   EXPECT_TRUE(read_manifest(dir / "w").ok()) << "a refused ingest leaves the folder as it was";
 }
 

@@ -487,12 +487,12 @@ TEST(Normals, RefusesBadOptionsAndUnfinishedFolders) {
   auto small = compute_normals(o);
   ASSERT_FALSE(small.ok());
   EXPECT_EQ(small.error().code, ErrorCode::InvalidArgument);
-  EXPECT_NE(small.error().message.find("--memory"), std::string::npos);
+  EXPECT_NE(small.error().message.find("`memory_budget_bytes`"), std::string::npos);
   o.memory_budget_bytes = kMinNormalsMemoryBytes;
   o.smoothing_passes = kMaxSmoothingPasses + 1;
   auto many = compute_normals(o);
   ASSERT_FALSE(many.ok());
-  EXPECT_NE(many.error().message.find("--smoothing-passes"), std::string::npos);
+  EXPECT_NE(many.error().message.find("`smoothing_passes`"), std::string::npos);
 }
 
 TEST(Normals, RecordRejectsMissingKeysByName) {

@@ -379,7 +379,7 @@ TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
     auto too_large = plan(plan_options(w, big));
     ASSERT_FALSE(too_large.ok());
     EXPECT_EQ(too_large.error().code, ErrorCode::TooLarge);
-    EXPECT_NE(too_large.error().message.find("--memory"), std::string::npos) << too_large.error().message;
+    EXPECT_NE(too_large.error().message.find("`memory_budget_bytes`"), std::string::npos) << too_large.error().message;
   }
   bad = plan_options(w, dir_->path() / "missing.exr");
   auto missing = plan(bad);

@@ -376,7 +376,7 @@ TEST(Regions, MaxExtentSplitsLargeRegionsIntoConnectedPiecesThatFit) {
   auto tiny = label(o);
   ASSERT_FALSE(tiny.ok());
   EXPECT_EQ(tiny.error().code, ErrorCode::InvalidArgument);
-  EXPECT_NE(tiny.error().message.find("--max-extent"), std::string::npos);
+  EXPECT_NE(tiny.error().message.find("`max_extent_mm`"), std::string::npos);
 }
 
 // ---- Awkward geometry ----
@@ -511,7 +511,9 @@ TEST(Regions, RefusesBadOptionsAndFoldersWithoutNormals) {
   LabelOptions o = label_options(dir / "w");
   auto no_normals = label(o);
   ASSERT_FALSE(no_normals.ok());
-  EXPECT_NE(no_normals.error().message.find("grain normals"), std::string::npos) << no_normals.error().message;
+  EXPECT_NE(no_normals.error().message.find("the normals stage has not finished"), std::string::npos)
+      << no_normals.error().message;
+  EXPECT_EQ(no_normals.error().missing_stage, kNormalsStage);
   o.memory_budget_bytes = kMinLabelMemoryBytes - 1;
   EXPECT_EQ(label(o).error().code, ErrorCode::InvalidArgument);
   o.memory_budget_bytes = kMinLabelMemoryBytes;
@@ -521,10 +523,10 @@ TEST(Regions, RefusesBadOptionsAndFoldersWithoutNormals) {
   EXPECT_NE(zero.error().message.find("--eject"), std::string::npos);
   o.eject = {0, 0, 1};
   o.min_region_area_mm2 = -1;
-  EXPECT_NE(label(o).error().message.find("--min-region-area"), std::string::npos);
+  EXPECT_NE(label(o).error().message.find("`min_region_area_mm2`"), std::string::npos);
   o.min_region_area_mm2 = 1;
   o.max_extent_mm = 0.0;
-  EXPECT_NE(label(o).error().message.find("--max-extent"), std::string::npos);
+  EXPECT_NE(label(o).error().message.find("`max_extent_mm`"), std::string::npos);
   EXPECT_FALSE(parse_projection_rule("central").ok());
   EXPECT_EQ(parse_projection_rule("minimax").value(), ProjectionRule::Minimax);
 }

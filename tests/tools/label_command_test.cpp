@@ -69,7 +69,8 @@ TEST(LabelCommand, BadOptionsExitWithCode2AndNameTheOption) {
   const std::string base = "label --work " + quoted(work);
   const auto no_normals = run_grain(base);
   EXPECT_EQ(no_normals.exit_code, 2) << no_normals.output;
-  EXPECT_NE(no_normals.output.find("grain normals"), std::string::npos) << no_normals.output;
+  EXPECT_NE(no_normals.output.find("the normals stage has not finished; run grain normals first"), std::string::npos)
+      << no_normals.output;
   const std::pair<const char*, const char*> bad[] = {{" --bins latlong:1x8", "--bins"},
                                                      {" --bins healpix:0", "--bins"},
                                                      {" --bins cube:4", "--bins"},

@@ -193,7 +193,9 @@ TEST(ApplyMergeCommands, ApplyTileRangesThenMergeOnceAllAreDone) {
   EXPECT_NE(folder.output.find("depth 0.08 mm, base raise, draft rule 60 deg/mm"), std::string::npos) << folder.output;
   const auto early = run_grain("merge --work " + quoted(work) + " -o " + quoted(dir / "out.stl"));
   EXPECT_EQ(early.exit_code, 2) << early.output;
-  EXPECT_NE(early.output.find("not applied"), std::string::npos) << early.output;
+  EXPECT_NE(early.output.find("not applied: the apply stage has not run for it; run grain apply first"),
+            std::string::npos)
+      << early.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
   const auto rest = run_grain("apply --work " + quoted(work) + " --depth 0.08 --memory 64M");
   ASSERT_EQ(rest.exit_code, 0) << rest.output;

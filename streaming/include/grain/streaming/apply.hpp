@@ -26,11 +26,11 @@ inline constexpr std::uint64_t kMinApplyMemoryBytes = std::uint64_t{64} << 20;
 inline constexpr std::string_view kDisplacementStream = "displacement";
 inline constexpr std::string_view kSeamBandStream = "seam_band";
 
-/// An inclusive range of tile ids, as --tiles A-B gives it.
+/// An inclusive range of tile ids, "A-B" as text.
 struct TileRange {
   TileId first = 0, last = 0;
 };
-/// Parses "A-B" or "A" (decimal, A <= B). Errors: InvalidArgument naming --tiles.
+/// Parses "A-B" or "A" (decimal, A <= B). Errors: InvalidArgument naming `tiles`.
 Result<TileRange> parse_tile_range(std::string_view text);
 
 struct ApplyOptions {

@@ -20,7 +20,7 @@ namespace grain::streaming {
 inline constexpr std::uint32_t kMinTileTriangles = 1024;
 inline constexpr std::uint32_t kMaxTileTriangles = std::uint32_t{1} << 22;
 inline constexpr std::uint32_t kDefaultTileTriangles = std::uint32_t{1} << 17;
-/// The smallest --memory ingest accepts.
+/// The smallest memory_budget_bytes ingest accepts.
 inline constexpr std::uint64_t kMinIngestMemoryBytes = std::uint64_t{64} << 20;
 
 struct IngestOptions {

@@ -54,7 +54,7 @@ struct IngestCounts {
   std::uint64_t vertices = 0;            ///< owned vertices over all tiles (each vertex once)
   std::uint64_t merged_corners = 0;      ///< 3 * triangles - vertices
   std::uint64_t collapsed_dropped = 0;   ///< triangles with two corners at one welded position
-  std::uint64_t nonfinite_dropped = 0;   ///< triangles with NaN/Inf coordinates (--drop-nonfinite)
+  std::uint64_t nonfinite_dropped = 0;   ///< triangles with NaN/Inf coordinates (IngestOptions::drop_nonfinite)
   friend bool operator==(const IngestCounts&, const IngestCounts&) = default;
 };
 

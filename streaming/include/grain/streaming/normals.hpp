@@ -22,7 +22,7 @@ namespace grain::streaming {
 /// Smoothing passes when none are asked for: Miura 2011 uses 10.
 inline constexpr std::uint32_t kDefaultSmoothingPasses = 10;
 inline constexpr std::uint32_t kMaxSmoothingPasses = 10000;
-/// The smallest --memory the normals stage accepts.
+/// The smallest memory_budget_bytes the normals stage accepts.
 inline constexpr std::uint64_t kMinNormalsMemoryBytes = std::uint64_t{64} << 20;
 /// A triangle is degenerate when |area vector| <= kDegenerateAreaRatio * (its longest edge)^2, i.e. when its
 /// height over the longest edge is at most 1e-10 of that edge (about 1/600 of a float's relative precision: only

@@ -37,12 +37,12 @@ enum class BandMode {
 /// How the seam through the band is found (§4.3.4).
 enum class SeamMode {
   GraphCut,  ///< minimum s-t cut on the band graph (Kwatra et al. 2003), closed and open seams alike
-  Paper,     ///< the paper's loop tracing (needs --band paper; a region where it finds no circuit uses the cut)
+  Paper,     ///< the paper's loop tracing (needs band Paper; a region where it finds no circuit uses the cut)
   None,      ///< a hard cut at the region's border, no blending: the baseline
 };
 std::string_view band_mode_name(BandMode mode);
 std::string_view seam_mode_name(SeamMode mode);
-/// Errors: InvalidArgument naming --band / --seam and the accepted names.
+/// Errors: InvalidArgument naming `band` / `seam` and the accepted names.
 Result<BandMode> parse_band_mode(std::string_view name);
 Result<SeamMode> parse_seam_mode(std::string_view name);
 
@@ -117,8 +117,8 @@ struct PlannedRegion {
   std::optional<double> seam_rms_after;   ///< RMS height jump across the final seam edges after blending
   std::uint64_t seam_edges = 0;
   std::uint64_t overrides = 0;  ///< band vertices this region gave a height override (later ones may change it)
-  bool band_fallback = false;   ///< --band paper broke down here; rings were used
-  bool seam_fallback = false;   ///< --seam paper found no circuit here; the graph cut was used
+  bool band_fallback = false;   ///< band Paper broke down here; rings were used
+  bool seam_fallback = false;   ///< seam Paper found no circuit here; the graph cut was used
   std::uint32_t tiles_touched = 0;  ///< distinct tiles this region's band read
 };
 

@@ -27,7 +27,7 @@ inline constexpr std::string_view kRegionStream = "region";
 inline constexpr std::string_view kBinStream = "bin";
 /// The stage's name in the manifest.
 inline constexpr std::string_view kLabelStage = "label";
-/// The smallest --memory the stage accepts.
+/// The smallest memory_budget_bytes the stage accepts.
 inline constexpr std::uint64_t kMinLabelMemoryBytes = std::uint64_t{64} << 20;
 
 /// How a region's projection normal is chosen (Miura 2011 §4.1 and two alternatives).
@@ -39,13 +39,13 @@ enum class ProjectionRule {
 };
 /// "paper", "mean", "minimax".
 std::string_view projection_rule_name(ProjectionRule rule);
-/// Errors: InvalidArgument naming --projection and the accepted names.
+/// Errors: InvalidArgument naming `projection` and the accepted names.
 Result<ProjectionRule> parse_projection_rule(std::string_view name);
 
 /// The projection rule when none is asked for: minimax, which measured lowest on the demo parts for both the
 /// largest and the mean elongation (docs/design.md §7, "Regions").
 inline constexpr ProjectionRule kDefaultProjection = ProjectionRule::Minimax;
-/// The default --min-region-area, mm²: about the area the planner's overlap band needs on each side of a seam
+/// The default min_region_area_mm2, mm²: about the area the planner's overlap band needs on each side of a seam
 /// (21 loops of 50 µm edges ≈ 1 mm wide; 20 × 20 px at 50 µm/px). Smaller regions cannot hold a placement.
 inline constexpr double kDefaultMinRegionAreaMm2 = 1.0;
 
@@ -117,7 +117,7 @@ struct LabelTotals {
   std::uint64_t parts = 0;
   std::uint64_t bin_components = 0;     ///< connected same-bin components before merging and splitting
   std::uint64_t merged_regions = 0;     ///< components merged into a neighbour (small, or without a normal)
-  std::uint64_t split_regions = 0;      ///< regions split for --max-extent
+  std::uint64_t split_regions = 0;      ///< regions split for max_extent_mm
   std::uint64_t boundary_edges = 0;     ///< edges of one triangle
   std::uint64_t non_manifold_edges = 0; ///< edges of three or more triangles: they connect nothing
   std::uint64_t degenerate_triangles = 0;  ///< zero area (normals.hpp's rule)
@@ -154,7 +154,7 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 ///  - Binning normal of a triangle: the normalised sum of its corners' smoothed normals (a ghost's from its owner
 ///    tile), summed in double from the corner with the smallest position key; when that sum is shorter than 1e-6,
 ///    its geometric normal; a degenerate triangle without either is "unbinned" (bin -1), joins its neighbour with
-///    the longest shared boundary whatever --min-region-area says, or stays a region of bin -1 when alone.
+///    the longest shared boundary whatever min_region_area_mm2 says, or stays a region of bin -1 when alone.
 ///  - Adjacency: two triangles are adjacent when they share an edge (the same two vertices) that exactly two
 ///    triangles use. An edge of three or more triangles (non-manifold) is counted and connects nothing, for regions
 ///    and for parts alike.

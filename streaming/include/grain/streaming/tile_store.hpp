@@ -27,7 +27,7 @@ std::filesystem::path tile_file_path(const std::filesystem::path& work_dir, Tile
 class TileStore {
  public:
   /// Reads DIR/manifest.json strictly. Errors: those of read_manifest(); InvalidArgument when the manifest does not
-  /// record a finished ingest ("DIR: ingest has not finished; run grain ingest").
+  /// record a finished ingest ("DIR: the ingest stage has not finished", missing_stage "ingest").
   static Result<TileStore> open(const std::filesystem::path& work_dir, std::uint64_t cache_budget_bytes);
 
   TileStore(TileStore&&) noexcept;
