@@ -23,7 +23,7 @@ Result<GrainBase> parse_grain_base(std::string_view name) {
   }
   std::string message(1, '\'');
   message.append(name).append("' is not one of raise, cut, center");
-  return error_in(ErrorCode::InvalidArgument, "--base", message);
+  return error_in(ErrorCode::InvalidArgument, "`base`", message);
 }
 
 double grain_base_value(GrainBase base) {
@@ -37,10 +37,11 @@ double grain_base_value(GrainBase base) {
 
 Status validate(const DisplacementRule& rule) {
   if (!std::isfinite(rule.depth_mm) || rule.depth_mm <= 0) {
-    return error_in(ErrorCode::InvalidArgument, "--depth", "must be a positive number of mm");
+    return error_in(ErrorCode::InvalidArgument, "`depth_mm`", "must be a positive number of mm");
   }
   if (rule.draft_deg_per_mm && (!std::isfinite(*rule.draft_deg_per_mm) || *rule.draft_deg_per_mm <= 0)) {
-    return error_in(ErrorCode::InvalidArgument, "--draft-rule", "must be a positive number of degrees per mm, or off");
+    return error_in(ErrorCode::InvalidArgument, "`draft_deg_per_mm`",
+                    "must be a positive number of degrees per mm, or off");
   }
   const double length = norm(rule.eject);
   if (!std::isfinite(length) || std::abs(length - 1.0) > 1e-6) {

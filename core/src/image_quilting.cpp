@@ -54,7 +54,7 @@ Result<AxisLayout> tileable_axis(std::int32_t size, std::int32_t block, std::int
   // pixel lies in at most two blocks along the axis.
   const std::int32_t smallest_gap = size / count;
   if (count < 2 || 2 * smallest_gap < block) {
-    return invalid("--tileable", std::string("the ") + which + " " + std::to_string(size) +
+    return invalid("`tileable`", std::string("the ") + which + " " + std::to_string(size) +
                                      " px does not hold at least two evenly spread blocks with overlaps of at most "
                                      "block / 2; use a size that is a multiple of block - overlap (" +
                                      std::to_string(step) + ") and at least twice it");
@@ -63,20 +63,20 @@ Result<AxisLayout> tileable_axis(std::int32_t size, std::int32_t block, std::int
 }
 
 Status validate(const HeightMap& sample, const ImageQuiltingOptions& o) {
-  if (o.width < 1 || o.height < 1) return invalid("--size", "width and height must be at least 1 px");
+  if (o.width < 1 || o.height < 1) return invalid("`width x height`", "must each be at least 1 px");
   if (static_cast<std::uint64_t>(o.width) * static_cast<std::uint64_t>(o.height) > ImageQuiltingOptions::kMaxOutputPixels) {
-    return error_in(ErrorCode::TooLarge, "--size",
+    return error_in(ErrorCode::TooLarge, "`width x height`",
                     std::to_string(o.width) + " x " + std::to_string(o.height) + " px is above the limit of " +
                         std::to_string(ImageQuiltingOptions::kMaxOutputPixels) + " pixels (8192 x 8192)");
   }
-  if (o.block_px < 2) return invalid("--block", "must be at least 2 px");
+  if (o.block_px < 2) return invalid("`block_px`", "must be at least 2 px");
   if (o.overlap_px < 1 || 2 * o.overlap_px > o.block_px) {
-    return invalid("--overlap", "must be between 1 and block / 2 (" + std::to_string(o.block_px / 2) + " px), not " +
+    return invalid("`overlap_px`", "must be between 1 and block / 2 (" + std::to_string(o.block_px / 2) + " px), not " +
                                     std::to_string(o.overlap_px));
   }
-  if (!std::isfinite(o.tolerance) || o.tolerance < 0.0) return invalid("--tolerance", "must be finite and >= 0");
+  if (!std::isfinite(o.tolerance) || o.tolerance < 0.0) return invalid("`tolerance`", "must be finite and >= 0");
   if (!std::isfinite(o.blend_px) || o.blend_px < 0.0 || o.blend_px > o.overlap_px) {
-    return invalid("--blend", "must be between 0 and the overlap");
+    return invalid("`blend_px`", "must be between 0 and the overlap");
   }
   if (sample.is_empty()) return invalid("sample", "is empty");
   if (sample.pixel_count() > ImageQuiltingOptions::kMaxSamplePixels) {
@@ -86,7 +86,7 @@ Status validate(const HeightMap& sample, const ImageQuiltingOptions& o) {
                         " pixels (2048 x 2048)");
   }
   if (o.block_px > sample.width() || o.block_px > sample.height()) {
-    return invalid("--block", std::to_string(o.block_px) + " px is larger than the sample (" +
+    return invalid("`block_px`", std::to_string(o.block_px) + " px is larger than the sample (" +
                                   std::to_string(sample.width()) + " x " + std::to_string(sample.height()) + " px)");
   }
   for (const float v : sample.samples()) {

@@ -23,7 +23,7 @@ Error bad_bins(std::string_view text, std::string_view why) {
   message.append(" (expected latlong:NLATxNLON with NLAT in 2..").append(std::to_string(kMaxLatitudes));
   message.append(" and NLON in 3..").append(std::to_string(kMaxLongitudes));
   message.append(", or healpix:NSIDE with NSIDE in 1..").append(std::to_string(kMaxHealpixNside)).append(")");
-  return error_in(ErrorCode::InvalidArgument, "--bins", message);
+  return error_in(ErrorCode::InvalidArgument, "`bins`", message);
 }
 
 // A whole decimal number filling `text`, or nullopt.
@@ -154,7 +154,7 @@ std::string bin_spec_name(const BinSpec& spec) {
 Result<SphereFrame> make_sphere_frame(Vec3d eject) {
   const double length = norm(eject);
   if (!std::isfinite(length) || !(length > 0)) {
-    return error_in(ErrorCode::InvalidArgument, "--eject", "must be a finite non-zero direction X,Y,Z");
+    return error_in(ErrorCode::InvalidArgument, "`eject`", "must be a finite non-zero direction X,Y,Z");
   }
   SphereFrame f;
   f.pole = eject / length;

@@ -228,7 +228,7 @@ Result<std::string> choose_channel(const DecodeInput& in, const Imf::ChannelList
   }
   return error_in(ErrorCode::Unsupported, in.name,
                   "cannot tell which channel holds heights (channels: " + channel_names(channels) +
-                      "); none is Y, R or Z: choose one with --channel");
+                      "); none is Y, R or Z: choose one with `channel`");
 }
 
 Result<LoadedHeightMap> decode_exr_checked(const DecodeInput& in) {

@@ -75,15 +75,15 @@ TEST(DisplacementRuleCheck, RefusesBadDepthsRulesAndDirections) {
   DisplacementRule rule;
   EXPECT_TRUE(validate(rule).ok());
   rule.depth_mm = 0;
-  EXPECT_NE(validate(rule).error().message.find("--depth"), std::string::npos);
+  EXPECT_NE(validate(rule).error().message.find("`depth_mm`"), std::string::npos);
   rule.depth_mm = 0.1;
   rule.draft_deg_per_mm = -1;
-  EXPECT_NE(validate(rule).error().message.find("--draft-rule"), std::string::npos);
+  EXPECT_NE(validate(rule).error().message.find("`draft_deg_per_mm`"), std::string::npos);
   rule.draft_deg_per_mm = 60;
   rule.eject = {0, 0, 2};
   EXPECT_FALSE(validate(rule).ok());
   EXPECT_TRUE(parse_grain_base("center").ok());
-  EXPECT_NE(parse_grain_base("up").error().message.find("--base"), std::string::npos);
+  EXPECT_NE(parse_grain_base("up").error().message.find("`base`"), std::string::npos);
 }
 
 }  // namespace

@@ -172,13 +172,13 @@ TEST(QuiltImage, RejectsBadOptions) {
     auto r = quilt_image(sample, o);
     return r.ok() ? std::string("ok") : std::string(error_code_name(r.error().code)) + ": " + r.error().message;
   };
-  EXPECT_NE(code([](auto& o) { o.overlap_px = 13; }).find("--overlap"), std::string::npos);
-  EXPECT_NE(code([](auto& o) { o.overlap_px = 0; }).find("--overlap"), std::string::npos);
+  EXPECT_NE(code([](auto& o) { o.overlap_px = 13; }).find("`overlap_px`"), std::string::npos);
+  EXPECT_NE(code([](auto& o) { o.overlap_px = 0; }).find("`overlap_px`"), std::string::npos);
   EXPECT_NE(code([](auto& o) { o.block_px = 41; }).find("larger than the sample"), std::string::npos);
-  EXPECT_NE(code([](auto& o) { o.width = 0; }).find("--size"), std::string::npos);
+  EXPECT_NE(code([](auto& o) { o.width = 0; }).find("`width x height`"), std::string::npos);
   EXPECT_NE(code([](auto& o) { o.width = 10000; o.height = 10000; }).find("too_large"), std::string::npos);
-  EXPECT_NE(code([](auto& o) { o.tolerance = -1.0; }).find("--tolerance"), std::string::npos);
-  EXPECT_NE(code([](auto& o) { o.tileable = true; o.width = 20; }).find("--tileable"), std::string::npos);
+  EXPECT_NE(code([](auto& o) { o.tolerance = -1.0; }).find("`tolerance`"), std::string::npos);
+  EXPECT_NE(code([](auto& o) { o.tileable = true; o.width = 20; }).find("`tileable`"), std::string::npos);
   EXPECT_EQ(code([](auto& o) { o.tileable = true; o.width = 38; o.height = 38; }), "ok");
 }
 

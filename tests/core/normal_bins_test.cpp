@@ -206,7 +206,7 @@ TEST(NormalBins, ParsesAndNamesSpecsAndRefusesBadOnes) {
     auto r = parse_bin_spec(bad);
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
-    EXPECT_NE(r.error().message.find("--bins"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("`bins`"), std::string::npos) << r.error().message;
   }
 }
 

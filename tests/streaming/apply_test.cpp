@@ -403,11 +403,11 @@ TEST_F(ApplyParts, RefusesBadOptionsAnUnplannedFolderAndAnotherTexture) {
   for (const double depth : {0.0, -1.0, std::nan("")}) {
     auto r = apply_displacement(apply_options(path("bad_planned"), depth, std::nullopt));
     ASSERT_FALSE(r.ok());
-    EXPECT_NE(r.error().message.find("--depth"), std::string::npos);
+    EXPECT_NE(r.error().message.find("`depth_mm`"), std::string::npos);
   }
   auto rule = apply_displacement(apply_options(path("bad_planned"), 0.1, -5.0));
   ASSERT_FALSE(rule.ok());
-  EXPECT_NE(rule.error().message.find("--draft-rule"), std::string::npos);
+  EXPECT_NE(rule.error().message.find("`draft_deg_per_mm`"), std::string::npos);
   ApplyOptions range = apply_options(path("bad_planned"), 0.1, std::nullopt);
   range.tiles = TileRange{0, 999};
   auto beyond = apply_displacement(range);

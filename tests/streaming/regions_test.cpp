@@ -520,7 +520,7 @@ TEST(Regions, RefusesBadOptionsAndFoldersWithoutNormals) {
   o.eject = {0, 0, 0};
   auto zero = label(o);
   ASSERT_FALSE(zero.ok());
-  EXPECT_NE(zero.error().message.find("--eject"), std::string::npos);
+  EXPECT_NE(zero.error().message.find("`eject`"), std::string::npos);
   o.eject = {0, 0, 1};
   o.min_region_area_mm2 = -1;
   EXPECT_NE(label(o).error().message.find("`min_region_area_mm2`"), std::string::npos);

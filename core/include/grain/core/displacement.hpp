@@ -14,7 +14,7 @@ namespace grain {
 /// (Cut: the grain is cut in), or h = 0.5 does (Center).
 enum class GrainBase { Raise, Cut, Center };
 std::string_view grain_base_name(GrainBase base);
-/// Errors: InvalidArgument naming --base and the accepted names.
+/// Errors: InvalidArgument naming `base` and the accepted names.
 Result<GrainBase> parse_grain_base(std::string_view name);
 /// The base value b of depth × (h − b): 0, 1 or 0.5.
 double grain_base_value(GrainBase base);
@@ -32,8 +32,8 @@ struct DisplacementRule {
   Vec3d eject{0, 0, 1};   ///< ejection direction, unit length
 };
 
-/// Errors: InvalidArgument naming --depth (not finite or ≤ 0), --draft-rule (not finite or ≤ 0) or the ejection
-/// direction (not unit length within 1e-6).
+/// Errors: InvalidArgument naming `depth_mm` (not finite or ≤ 0), `draft_deg_per_mm` (not finite or ≤ 0) or the
+/// ejection direction (not unit length within 1e-6).
 Status validate(const DisplacementRule& rule);
 
 /// The draft angle of a surface with normal `normal` against the unit direction `eject`, degrees in [0, 90]:

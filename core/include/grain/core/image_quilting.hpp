@@ -98,9 +98,9 @@ struct ImageQuiltingResult {
 /// Deterministic: the same sample and options give the same bits at any thread count (independent blocks run in
 /// parallel waves; each block's result depends only on blocks placed before it in raster order).
 /// Memory: about 9 bytes per output pixel, plus about 50 bytes per sample pixel of spectra and buffers.
-/// Errors: InvalidArgument for an option out of range (naming the option, e.g. "--block"); TooLarge for an output
-/// above kMaxOutputPixels or a sample above kMaxSamplePixels; InvalidArgument when the sample is smaller than a
-/// block or not finite.
+/// Errors: InvalidArgument for an option out of range (naming the field, e.g. `block_px`, or `width x height`);
+/// TooLarge for an output above kMaxOutputPixels or a sample above kMaxSamplePixels; InvalidArgument when the sample
+/// is smaller than a block or not finite.
 Result<ImageQuiltingResult> quilt_image(const HeightMap& sample, const ImageQuiltingOptions& options);
 
 /// Seam statistics of `map` given the owner (block index) of every pixel, as defined for quilt_image; the wrap

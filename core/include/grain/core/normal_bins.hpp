@@ -14,7 +14,7 @@ namespace grain {
 
 enum class BinScheme { LatLong, Healpix };
 
-/// A bin scheme as `--bins` names it: "latlong:NLATxNLON" or "healpix:NSIDE".
+/// A bin scheme as text names it: "latlong:NLATxNLON" or "healpix:NSIDE".
 struct BinSpec {
   BinScheme scheme = BinScheme::LatLong;
   std::uint32_t latitudes = 12;   ///< LatLong: NLAT, the cap and every band are 90°/NLAT wide
@@ -31,7 +31,7 @@ inline constexpr std::uint32_t kMinLongitudes = 3;
 inline constexpr std::uint32_t kMaxLongitudes = 3600;
 inline constexpr std::uint32_t kMaxHealpixNside = 1024;
 
-/// Parses "latlong:4x8" or "healpix:16" (case-sensitive). Errors: InvalidArgument naming --bins, the text and the
+/// Parses "latlong:4x8" or "healpix:16" (case-sensitive). Errors: InvalidArgument naming `bins`, the text and the
 /// accepted form or range.
 Result<BinSpec> parse_bin_spec(std::string_view text);
 /// The text parse_bin_spec() reads back ("latlong:12x12", "healpix:8").
@@ -45,7 +45,7 @@ struct SphereFrame {
   Vec3d x{1, 0, 0};
   Vec3d y{0, 1, 0};
 };
-/// Errors: InvalidArgument naming --eject when `eject` is zero or not finite.
+/// Errors: InvalidArgument naming `eject` when `eject` is zero or not finite.
 Result<SphereFrame> make_sphere_frame(Vec3d eject);
 
 /// |n·r| above which the in-plane axes rule falls back to the second reference axis (25.8°).
@@ -90,7 +90,7 @@ double angle_between(Vec3d a, Vec3d b);
 /// Threads: const members are thread-safe. Memory: O(1); centres and radii are computed on demand.
 class NormalBins {
  public:
-  /// Errors: those of make_sphere_frame(); InvalidArgument naming --bins for counts out of range.
+  /// Errors: those of make_sphere_frame(); InvalidArgument naming `bins` for counts out of range.
   static Result<NormalBins> create(const BinSpec& spec, Vec3d eject);
 
   const BinSpec& spec() const { return spec_; }

@@ -28,7 +28,7 @@ struct HeightMapReadOptions {
   /// Size of a pixel in mm given by the caller; 0 = unknown: then a pitch grain stored in the file (EXR attribute
   /// or PNG text chunk "grainPixelPitchMm") is used, else the map's pitch stays 0.
   double pixel_pitch_mm = 0.0;
-  /// EXR channel to read (`--channel`); empty = "Y", else "R", else "Z", else the only channel.
+  /// EXR channel to read; empty = "Y", else "R", else "Z", else the only channel.
   /// Ignored for formats without named channels.
   std::string channel;
   /// Map the sample range [min, max] linearly to [0, 1] after decoding (a constant image becomes all 0).
