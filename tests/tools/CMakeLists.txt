@@ -12,3 +12,5 @@ grain_add_test(grain_tools_tests
     progress_test.cpp
     stage_meter_test.cpp
   LIBS grain::io grain_openmesh nlohmann_json::nlohmann_json grain_tools_support)
+# The option-name test reads the libraries' sources for the names their messages mark.
+target_compile_definitions(grain_tools_tests PRIVATE GRAIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
