@@ -3,4 +3,5 @@ grain_add_streaming_library(export
   SOURCES
     src/export.cpp
   PUBLIC_LIBS grain::tile_store
-  PRIVATE_LIBS grain::io)
+  # normals: the name of the stage that makes the normal streams, for the message when they are missing
+  PRIVATE_LIBS grain::normals grain::io)
