@@ -237,12 +237,12 @@ TEST(PaperBandLoops, DiscInAGridGivesOneClosedLoopPerRingAtGraphDistance) {
 }
 
 TEST(PaperBandLoops, RegionAtTheBorderGivesOpenLoopsEndingOnTheBorder) {
-  const int w = 30;
+  constexpr int w = 30;
   const BandPatch patch = make_grid(w, w, disc_region(0, 15, 5));
   const std::int32_t n = 8;
   const BandLoops loops = loops_or_die(patch, n);
   expect_loop_invariants(patch, loops, n);
-  auto on_border = [w](std::uint32_t v) {
+  auto on_border = [](std::uint32_t v) {
     const int i = static_cast<int>(v) % (w + 1), j = static_cast<int>(v) / (w + 1);
     return i == 0 || j == 0 || i == w || j == w;
   };
@@ -579,7 +579,7 @@ TEST(PaperSeam, SidesAreConsistentAndTheCostIsAtLeastTheMinimumCut) {
 }
 
 TEST(PaperSeam, OpenLoopsGiveAnOpenSeamFromBorderToBorder) {
-  const int w = 30;
+  constexpr int w = 30;
   const BandPatch patch = make_grid(w, w, disc_region(0, 15, 5));
   const BandLoops loops = loops_or_die(patch, 10);
   const Result<PaperSeam> seam = trace_paper_seam(patch, loops, random_errors(patch.vertex_count, 9), 3);
@@ -587,7 +587,7 @@ TEST(PaperSeam, OpenLoopsGiveAnOpenSeamFromBorderToBorder) {
   ASSERT_EQ(seam.value().circuit.size(), 1u);
   const BandLine& path = seam.value().circuit[0];
   EXPECT_FALSE(path.is_closed);
-  auto on_border = [w](std::uint32_t v) {
+  auto on_border = [](std::uint32_t v) {
     const int i = static_cast<int>(v) % (w + 1), j = static_cast<int>(v) / (w + 1);
     return i == 0 || j == 0 || i == w || j == w;
   };

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "support/run_grain.hpp"
+#include "support/sanitizers.hpp"
 #include "support/test_paths.hpp"
 
 namespace grain::test {
@@ -145,9 +146,7 @@ TEST(RunCommand, RefusesBadOptionsBeforeAnyWorkAndWritesNothing) {
 // counter_mm.stl (six closed shells, 120 mm CAD triangles) refined to 5 mm and grained: our weld (grain inspect) and
 // OpenMesh's reader both find it closed. 120 k triangles: Release only, the sanitizer build stays fast.
 TEST(RunCommand, ARealClosedCadPartComesOutClosed) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "a 120 k-triangle job: run in the Release suite";
-#endif
+  if (kUnderAddressSanitizer) GTEST_SKIP() << "a 120 k-triangle job: run in the Release suite";
   const auto input = shared_data_file("meshes/counter_mm.stl");
   if (!input) GTEST_SKIP() << "../shared/data is not here";
   ScratchDir dir;
