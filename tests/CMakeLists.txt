@@ -9,6 +9,10 @@ function(grain_add_test name)
   # What nearly every test file includes, parsed once per executable.
   target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <algorithm> <cmath> <cstdint> <filesystem> <fstream>
     <functional> <map> <memory> <optional> <span> <string> <vector> ${ARG_PCH})
+  # Test code is glue around the library calls it checks (cmake/CompilerOptions.cmake): in Release it compiles at -O1,
+  # the libraries it tests at the Release flags.
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O1>)
+  grain_glue_options(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -33,4 +33,5 @@ target_link_libraries(grain PRIVATE grain::streaming grain_tools_support TBB::tb
 target_precompile_headers(grain PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <tbb/global_control.h> <cstdio>
   <filesystem> <functional> <memory> <optional> <string> <vector>)
 target_compile_definitions(grain PRIVATE GRAIN_VERSION="${PROJECT_VERSION}")
+grain_glue_options(grain)
 install(TARGETS grain RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
