@@ -42,5 +42,5 @@ if [ "${GRAIN_SKIP_SANITIZE:-0}" != 1 ]; then
     "$root/scripts/fuzz.sh" "${GRAIN_FUZZ_SECONDS:-8}"
   fi
 fi
-command -v ccache >/dev/null && ccache --show-stats | grep -Ei "hits|misses" | head -4
+command -v ccache >/dev/null && { ccache --show-stats | grep -Ei "^ *(hits|misses):" || true; }
 lap "all tests passed"
