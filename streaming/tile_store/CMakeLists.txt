@@ -1,5 +1,5 @@
 # The tile store: the tile format and codec, the tile cache, the k-d partition, the manifest, the stage records
-# (strict JSON), the work folder's paths, scratch files and what every stage's loop over tiles shares. No stage code.
+# (strict JSON), the work folder's paths, whole-file I/O and what every stage's loop over tiles shares. No stage code.
 grain_add_streaming_library(tile_store
   SOURCES
     src/tile.cpp
@@ -13,7 +13,7 @@ grain_add_streaming_library(tile_store
     src/records.cpp
     src/content_hash.cpp
     src/work_folder.cpp
-    src/scratch_file.cpp
+    src/whole_file.cpp
     src/stage_support.cpp
   # records.hpp hands out nlohmann JSON; stage_support.hpp runs tiles in a TBB arena.
   PUBLIC_LIBS grain::core nlohmann_json::nlohmann_json TBB::tbb

@@ -90,8 +90,6 @@ Result<ApplyFigures> read_figures(const Reader& in, const ordered_json& root) {
 
 }  // namespace
 
-
-
 namespace apply_detail {
 
 std::filesystem::path applied_record_path(const std::filesystem::path& work_dir, TileId id) {

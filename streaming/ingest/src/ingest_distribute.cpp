@@ -67,7 +67,7 @@ class BucketWriter {
   Status flush(TileId tile, std::vector<std::size_t>& used, std::size_t /*capacity*/, std::size_t offset,
                const char* kind) {
     if (used[tile] == 0) return {};
-    GRAIN_TRY(append_file(bucket_path(work_dir_, tile, kind), std::span(buffer(tile, offset), used[tile])));
+    GRAIN_TRY(append_to_file(bucket_path(work_dir_, tile, kind), std::span(buffer(tile, offset), used[tile])));
     used[tile] = 0;
     return {};
   }

@@ -17,6 +17,7 @@
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/partition.hpp"
 #include "grain/streaming/tile_store.hpp"
+#include "grain/streaming/whole_file.hpp"
 #include "grain/streaming/work_folder.hpp"
 #include "grain/streaming/stage_support.hpp"
 
@@ -113,10 +114,8 @@ Result<std::vector<TileRecord>> weld_and_encode_tiles(const IngestOptions& optio
                                                      const BucketCounts& buckets,
                                                      const std::function<void(std::string_view, double)>& on_pass);
 
-/// Whole-file POSIX helpers for the temporaries; errors name the path.
-Status append_file(const std::filesystem::path& path, std::span<const std::byte> bytes);
-Status write_whole_file(const std::filesystem::path& path, std::span<const std::byte> bytes);
-/// Reads exactly `expected_bytes` (the file must have that size).
-Status read_whole_file(const std::filesystem::path& path, std::span<std::byte> out);
+/// Reads bucket `path` of exactly out.size() bytes; a bucket never created is empty. Errors: those of
+/// read_exact_file() (whole_file.hpp).
+Status read_bucket_file(const std::filesystem::path& path, std::span<std::byte> out);
 
 }  // namespace grain::streaming::detail

@@ -93,7 +93,7 @@ class OwnedCache {
   static Result<std::shared_ptr<const OwnedIndex>> load(const std::filesystem::path& work_dir, std::uint32_t count,
                                                         TileId id) {
     std::vector<Vec3f> positions(count);
-    GRAIN_TRY(read_whole_file(bucket_path(work_dir, id, "owned"), std::as_writable_bytes(std::span(positions))));
+    GRAIN_TRY(read_bucket_file(bucket_path(work_dir, id, "owned"), std::as_writable_bytes(std::span(positions))));
     return std::make_shared<const OwnedIndex>(std::move(positions));
   }
 
@@ -108,7 +108,7 @@ Result<std::vector<Triangle>> read_bucket_triangles(const std::filesystem::path&
                                           std::to_string(kMaxTileElements) + ")"};
   }
   std::vector<Triangle> triangles(static_cast<std::size_t>(count));
-  GRAIN_TRY(read_whole_file(bucket_path(work_dir, id, "tri"), std::as_writable_bytes(std::span(triangles))));
+  GRAIN_TRY(read_bucket_file(bucket_path(work_dir, id, "tri"), std::as_writable_bytes(std::span(triangles))));
   return triangles;
 }
 
@@ -122,7 +122,7 @@ Result<std::uint32_t> build_owned_list(const IngestOptions& options, const KdPar
     return Error{ErrorCode::TooLarge, "tile " + std::to_string(id) + ": too many vertices"};
   }
   std::vector<Vec3f> foreign(static_cast<std::size_t>(foreign_count));
-  GRAIN_TRY(read_whole_file(bucket_path(options.work_dir, id, "corner"), std::as_writable_bytes(std::span(foreign))));
+  GRAIN_TRY(read_bucket_file(bucket_path(options.work_dir, id, "corner"), std::as_writable_bytes(std::span(foreign))));
   // Distinct first (a vertex is a corner of about six triangles), then sorted: the sort sees each vertex once.
   OwnedIndex distinct;
   for (const Triangle& t : triangles.value()) {

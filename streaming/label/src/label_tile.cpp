@@ -7,7 +7,7 @@
 #include <string>
 
 #include "grain/streaming/normals.hpp"
-#include "grain/streaming/scratch_file.hpp"
+#include "grain/streaming/whole_file.hpp"
 #include "label_internal.hpp"
 
 namespace grain::streaming::regions_detail {
@@ -266,11 +266,11 @@ std::filesystem::path labels_path(const std::filesystem::path& work_dir, const c
 }
 
 Status write_labels(const std::filesystem::path& path, std::span<const std::uint32_t> values) {
-  return detail::write_scratch_file(path, std::as_bytes(values));
+  return detail::write_whole_file(path, std::as_bytes(values));
 }
 
 Result<std::vector<std::uint32_t>> read_labels(const std::filesystem::path& path, std::uint32_t count) {
-  auto bytes = detail::read_scratch_file(path);
+  auto bytes = detail::read_whole_file(path);
   GRAIN_TRY(bytes);
   if (bytes.value().size() != std::uint64_t{count} * 4) {
     return error_in(ErrorCode::Malformed, path.string(),

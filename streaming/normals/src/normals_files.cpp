@@ -1,17 +1,11 @@
-// The normals stage's temporaries in DIR/tmp/normals: names, whole-file POSIX I/O, and the ring and value files
-// (native byte order: written and read by the same run; a killed run's are removed, never read).
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include <cerrno>
+// The normals stage's temporaries in DIR/tmp/normals: names, and the ring and value files (native byte order:
+// written and read by the same run; a killed run's are removed, never read).
 #include <cstdio>
 #include <cstring>
-#include <functional>
 #include <string>
 #include <system_error>
 
-#include "grain/streaming/scratch_file.hpp"
+#include "grain/streaming/whole_file.hpp"
 #include "normals_internal.hpp"
 
 namespace grain::streaming::normals_detail {
@@ -85,11 +79,11 @@ Status write_ring(const std::filesystem::path& path, const TileRing& r) {
   append_pod(bytes, std::span<const GhostVertex>(r.foreign));
   append_pod(bytes, std::span<const std::uint32_t>(r.ring.offsets));
   append_pod(bytes, std::span<const std::uint32_t>(r.ring.neighbours));
-  return detail::write_scratch_file(path, bytes);
+  return detail::write_whole_file(path, bytes);
 }
 
 Result<TileRing> read_ring(const std::filesystem::path& path, std::uint32_t owned_count) {
-  auto bytes = detail::read_scratch_file(path);
+  auto bytes = detail::read_whole_file(path);
   GRAIN_TRY(bytes);
   const std::vector<std::byte>& b = bytes.value();
   const auto bad = [&](const std::string& why) {
@@ -124,12 +118,12 @@ Result<TileRing> read_ring(const std::filesystem::path& path, std::uint32_t owne
 }
 
 Status write_values(const std::filesystem::path& path, std::span<const Vec3f> values) {
-  return detail::write_scratch_file(path, std::as_bytes(values));
+  return detail::write_whole_file(path, std::as_bytes(values));
 }
 
 Result<std::vector<Vec3f>> read_values(const std::filesystem::path& path, std::uint32_t count) {
   std::vector<Vec3f> values(count);
-  GRAIN_TRY(detail::read_scratch_file_into(path, [&](std::uint64_t) { return std::as_writable_bytes(std::span<Vec3f>(values)); }));
+  GRAIN_TRY(detail::read_exact_file(path, std::as_writable_bytes(std::span<Vec3f>(values))));
   return values;
 }
 

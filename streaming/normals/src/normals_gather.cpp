@@ -8,7 +8,7 @@
 #include <string>
 #include <unordered_map>
 
-#include "grain/streaming/scratch_file.hpp"
+#include "grain/streaming/whole_file.hpp"
 #include "normals_internal.hpp"
 
 namespace grain::streaming::normals_detail {
@@ -74,7 +74,7 @@ Result<std::vector<SpillRecord>> read_spills(const std::filesystem::path& work_d
   std::vector<SpillRecord> records;
   for (const TileId from : senders) {
     const std::filesystem::path path = spill_path(work_dir, tile, from);
-    auto bytes = detail::read_scratch_file(path);
+    auto bytes = detail::read_whole_file(path);
     GRAIN_TRY(bytes);
     if (bytes.value().size() % sizeof(SpillRecord) != 0) {
       return error_in(ErrorCode::Malformed, path.string(), "is not a whole number of records (changed by another process?)");
@@ -187,7 +187,7 @@ Result<std::vector<TileId>> spill_tile(TileStore& store, TileId id) {
   }
   std::vector<TileId> owners;
   for (const auto& [owner, records] : by_owner) {
-    GRAIN_TRY(detail::write_scratch_file(spill_path(store.work_dir(), owner, id), std::as_bytes(std::span(records))));
+    GRAIN_TRY(detail::write_whole_file(spill_path(store.work_dir(), owner, id), std::as_bytes(std::span(records))));
     owners.push_back(owner);
   }
   return owners;
