@@ -1,4 +1,4 @@
-// `grain label --work DIR`: regions by normal bins (Miura 2011 §4.1) into the tiles' "region" streams and
+// `grain label --work DIR`: regions as charts or by normal bins (Miura 2011 §4.1) into the tiles' "region" streams and
 // DIR/tiles/regions.json (grain/streaming/label.hpp).
 
 #include <cmath>
@@ -20,6 +20,7 @@ namespace {
 struct LabelCommandArgs {
   std::string work;
   LabelArgs label;
+  double crease_angle_deg = streaming::kDefaultCreaseAngleDeg;
   std::string memory = "1G";
   int threads = 0;
   bool quiet = false;
@@ -38,12 +39,15 @@ void print_summary(const LabelCommandArgs& args, const streaming::RegionsRecord&
       infinite = true;
     }
   }
-  std::printf("labelled %s: %llu regions in %llu parts (%llu same-bin components, %llu merged, %llu split), bins %s "
-              "(%u), projection %s\n",
-              args.work.c_str(), u(t.regions), u(t.parts), u(t.bin_components), u(t.merged_regions),
-              u(t.split_regions), bin_spec_name(r.parameters.bins).c_str(), r.bin_count,
+  const bool charts = r.parameters.regions == streaming::RegionMode::Charts;
+  std::printf("labelled %s: %llu %s in %llu parts (%llu %s, %llu merged, %llu split), bins %s (%u), projection %s\n",
+              args.work.c_str(), u(t.regions), charts ? "charts" : "regions", u(t.parts), u(t.bin_components),
+              charts ? "atoms" : "same-bin components", u(t.merged_regions), u(t.split_regions),
+              bin_spec_name(r.parameters.bins).c_str(), r.bin_count,
               std::string(streaming::projection_rule_name(r.parameters.projection)).c_str());
-  std::printf("  elongation (one direction): largest bin bound %.3f %%, largest measured %s\n", worst_bound,
+  std::printf("  borders %.1f mm, %.1f mm of it along creases (> %.0f°)\n", t.border_length_mm,
+              t.crease_border_length_mm, r.parameters.crease_angle_deg);
+  std::printf("  elongation (one direction): largest bound %.3f %%, largest measured %s\n", worst_bound,
               infinite ? "infinite (a triangle at 90° or more from its projection)"
                        : (std::to_string(worst_max) + " %").c_str());
   std::printf("  %llu triangles, %llu boundary and %llu non-manifold edges, %llu degenerate and %llu unbinned "
@@ -60,6 +64,7 @@ int run_label(const LabelCommandArgs& args) {
   const auto threads = limit_threads(args.threads);
   streaming::LabelOptions options = std::move(label).value();
   options.work_dir = args.work;
+  options.crease_angle_deg = args.crease_angle_deg;
   options.memory_budget_bytes = memory.value();
   ProgressDisplay display("label", progress_mode(args.quiet));
   options.on_progress = display.callback();
@@ -83,9 +88,12 @@ int run_label(const LabelCommandArgs& args) {
 
 void register_label(CLI::App& app, Action& action) {
   auto args = std::make_shared<LabelCommandArgs>();
-  CLI::App* cmd = app.add_subcommand("label", "Split a work folder's surface into regions by normal bins");
+  CLI::App* cmd = app.add_subcommand("label", "Split a work folder's surface into regions: charts (default) or normal bins");
   cmd->add_option("--work", args->work, "The work folder (with smoothed normals: grain normals)")->required();
   add_label_options(cmd, args->label, "Split regions whose projection does not fit in a square of this side (mm)");
+  cmd->add_option("--crease-angle", args->crease_angle_deg,
+                  "Faces meeting at more than this make a crease (degrees): chart borders go there first")
+      ->capture_default_str();
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   add_quiet_option(cmd, args->quiet);

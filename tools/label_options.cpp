@@ -27,9 +27,19 @@ Result<Vec3d> parse_direction(const std::string& text) {
 }  // namespace
 
 void add_label_options(CLI::App* cmd, LabelArgs& args, const std::string& max_extent_help) {
-  cmd->add_option("--bins", args.bins, "Normal bins: latlong:NLATxNLON or healpix:NSIDE")->capture_default_str();
+  cmd->add_option("--regions", args.regions,
+                  "Regions: charts (follow the part, borders along creases, each within --max-elongation) or bins "
+                  "(the paper's connected same-bin components of --bins)")
+      ->capture_default_str();
+  cmd->add_option("--max-elongation", args.max_elongation_percent,
+                  "Charts: the largest stretch (percent) the projection may give any face; the charts' normals fit "
+                  "in a cone of half angle arccos(1/(1 + e))")
+      ->capture_default_str();
+  cmd->add_option("--bins", args.bins, "Bins mode: normal bins, latlong:NLATxNLON or healpix:NSIDE")
+      ->capture_default_str();
   cmd->add_option("--eject", args.eject, "Ejection direction X,Y,Z (the pole of the bins)")->capture_default_str();
-  cmd->add_option("--projection", args.projection, "Projection normal per region: paper, mean or minimax")
+  cmd->add_option("--projection", args.projection,
+                  "Bins mode: projection normal per region, paper, mean or minimax (charts always use minimax)")
       ->capture_default_str();
   cmd->add_option("--min-region-area", args.min_region_area_mm2,
                   "Regions under this area (mm²) merge into their longest-boundary neighbour; 0: off")
@@ -38,6 +48,8 @@ void add_label_options(CLI::App* cmd, LabelArgs& args, const std::string& max_ex
 }
 
 Result<streaming::LabelOptions> label_options(const LabelArgs& args) {
+  auto regions = streaming::parse_region_mode(args.regions);
+  GRAIN_TRY(regions);
   auto bins = parse_bin_spec(args.bins);
   GRAIN_TRY(bins);
   auto eject = parse_direction(args.eject);
@@ -45,6 +57,8 @@ Result<streaming::LabelOptions> label_options(const LabelArgs& args) {
   auto projection = streaming::parse_projection_rule(args.projection);
   GRAIN_TRY(projection);
   streaming::LabelOptions options;
+  options.regions = regions.value();
+  options.max_elongation_percent = args.max_elongation_percent;
   options.bins = bins.value();
   options.eject = eject.value();
   options.projection = projection.value();

@@ -10,6 +10,8 @@
 namespace grain::tools {
 
 struct LabelArgs {
+  std::string regions{streaming::region_mode_name(streaming::kDefaultRegionMode)};
+  double max_elongation_percent = streaming::kDefaultMaxElongationPercent;
   std::string bins = "latlong:12x12";
   std::string eject = "0,0,1";
   std::string projection{streaming::projection_rule_name(streaming::kDefaultProjection)};
@@ -17,7 +19,7 @@ struct LabelArgs {
   std::optional<double> max_extent_mm;
 };
 
-/// --bins, --eject, --projection, --min-region-area and --max-extent (described by `max_extent_help`).
+/// --regions, --max-elongation, --bins, --eject, --projection, --min-region-area and --max-extent (described by `max_extent_help`).
 void add_label_options(CLI::App* cmd, LabelArgs& args, const std::string& max_extent_help);
 
 /// The stage options these arguments give (work folder and memory left to the caller).

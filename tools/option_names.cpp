@@ -23,6 +23,8 @@ constexpr OptionFlag kOptionFlags[] = {
     // NormalsOptions
     {"smoothing_passes", "--smoothing-passes"},
     // LabelOptions (and core's normal bins)
+    {"regions", "--regions"},
+    {"max_elongation_percent", "--max-elongation"},
     {"bins", "--bins"},
     {"eject", "--eject"},
     {"projection", "--projection"},

@@ -84,6 +84,7 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
   options.tolerance = args.tolerance;
   options.seed = args.seed;
   options.crease_angle_deg = args.crease_angle_deg;
+  options.label.crease_angle_deg = args.crease_angle_deg;  // one crease angle for chart borders and bands
   return options;
 }
 

@@ -29,7 +29,7 @@ TEST(LabelCommand, LabelsOnceShowsInInspectAndWritesTheTable) {
   ScratchDir dir;
   const auto work = dir / "w";
   prepare(dir, work, true);
-  const std::string base = "label --work " + quoted(work) + " --bins latlong:4x8 --projection paper";
+  const std::string base = "label --work " + quoted(work) + " --regions bins --bins latlong:4x8 --projection paper";
   const auto first = run_grain(base + " --eject 0,0,2 --memory 64M --threads 2");
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_NE(first.output.find("labelled"), std::string::npos) << first.output;

@@ -31,7 +31,7 @@ TEST(PlanCommand, PlansOnceAndWritesThePlan) {
   const auto work = dir / "w";
   prepare(dir, work);
   const std::string base = "plan --work " + quoted(work) + " --texture " + quoted(dir / "grain.png") +
-                           " --pixel-size 0.2 --bins latlong:4x8 --loops 9 --blend-loops 2 --memory 64M";
+                           " --pixel-size 0.2 --regions bins --bins latlong:4x8 --loops 9 --blend-loops 2 --memory 64M";
   const auto first = run_grain(base + " --threads 2");
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_NE(first.output.find("planned"), std::string::npos) << first.output;
@@ -45,7 +45,7 @@ TEST(PlanCommand, PlansOnceAndWritesThePlan) {
   EXPECT_NE(inspect.output.find("plan                 7 regions, band rings, seam graphcut"), std::string::npos)
       << inspect.output;
   // New labels make the plan meaningless: relabelling removes it.
-  const auto relabel = run_grain("label --work " + quoted(work) + " --bins latlong:12x12 --memory 64M");
+  const auto relabel = run_grain("label --work " + quoted(work) + " --regions bins --bins latlong:12x12 --memory 64M");
   ASSERT_EQ(relabel.exit_code, 0) << relabel.output;
   EXPECT_FALSE(std::filesystem::exists(work / "tiles" / "plan.json"));
   ASSERT_EQ(run_grain(base).exit_code, 0);

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <numbers>
 #include <system_error>
 
 #include "grain/streaming/normals.hpp"
@@ -28,6 +30,34 @@ Result<ProjectionRule> parse_projection_rule(std::string_view name) {
                              projection_rule_name);
 }
 
+std::string_view region_mode_name(RegionMode mode) { return mode == RegionMode::Bins ? "bins" : "charts"; }
+
+Result<RegionMode> parse_region_mode(std::string_view name) {
+  return detail::parse_named(name, "`regions`", {RegionMode::Charts, RegionMode::Bins}, region_mode_name);
+}
+
+double chart_half_angle_rad(double max_elongation_percent) {
+  return std::acos(1.0 / (1.0 + max_elongation_percent / 100.0));
+}
+
+BinSpec chart_atom_bins(double max_elongation_percent) {
+  const double limit = chart_half_angle_rad(max_elongation_percent) / 3.0;
+  // A healpix pixel's radius falls about as 1/NSIDE (58.6° at NSIDE 1): start just below the estimate.
+  std::uint32_t nside = std::max(1u, static_cast<std::uint32_t>(std::floor(1.02 / limit)) - 1);
+  for (;; ++nside) {
+    BinSpec spec;
+    spec.scheme = BinScheme::Healpix;
+    spec.nside = nside;
+    if (nside >= kMaxHealpixNside) return spec;
+    auto bins = NormalBins::create(spec, Vec3d{0, 0, 1});
+    double largest = 0;
+    for (std::uint32_t k = 0; bins.ok() && k < bins.value().bin_count(); ++k) {
+      largest = std::max(largest, bins.value().max_angle_rad(k));
+    }
+    if (bins.ok() && largest <= limit) return spec;
+  }
+}
+
 namespace {
 
 using namespace regions_detail;
@@ -44,6 +74,12 @@ Status check_options(const LabelOptions& o) {
   }
   if (o.max_extent_mm && (!(*o.max_extent_mm > 0) || !std::isfinite(*o.max_extent_mm))) {
     return error_in(ErrorCode::InvalidArgument, "`max_extent_mm`", "must be a finite length > 0 mm");
+  }
+  if (!(o.max_elongation_percent > 0) || !(o.max_elongation_percent <= 50)) {
+    return error_in(ErrorCode::InvalidArgument, "`max_elongation_percent`", "must be a percentage in (0, 50]");
+  }
+  if (!(o.crease_angle_deg > 0) || !(o.crease_angle_deg < 180)) {
+    return error_in(ErrorCode::InvalidArgument, "`crease_angle_deg`", "must be an angle in (0, 180) degrees");
   }
   if (o.memory_budget_bytes < kMinLabelMemoryBytes) {
     return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64 MiB for the label stage");
@@ -96,7 +132,7 @@ class Phases {
 Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const NormalBins& bins,
                               const LabelParameters& parameters, Clock::time_point start) {
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 2, kScratchBytesPerTriangle));
-  Context ctx{store, o, bins, arena, {}, {}, {}};
+  Context ctx{store, o, bins, arena, {}, {}, {}, std::cos(o.crease_angle_deg * std::numbers::pi / 180.0)};
   LabelReport report;
   RegionsRecord& record = report.record;
   record.parameters = parameters;
@@ -132,6 +168,7 @@ Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const Nor
   t.bin_components = merged.bin_components;
   t.merged_regions = merged.bin_components - merged.regions.size() + final_regions->merged_pieces;
   t.split_regions = final_regions->split_regions;
+  t.chart_merges_refused = merged.chart_merges_refused;
   t.boundary_edges = ctx.border.boundary_edges;
   t.non_manifold_edges = ctx.border.non_manifold_edges;
   for (const TileComponents& c : tiles.value()) {
@@ -141,6 +178,10 @@ Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const Nor
     t.unbinned_triangles += c.unbinned;
   }
   record.regions = std::move(regions).value();
+  for (const RegionRecord& r : record.regions) {  // every border has two sides
+    t.border_length_mm += r.border_length_mm / 2;
+    t.crease_border_length_mm += r.crease_border_length_mm / 2;
+  }
   t.seconds = detail::seconds_since(start);
   t.peak_rss_bytes = detail::peak_rss_bytes();
   GRAIN_TRY(write_regions_record(store.work_dir(), record));
@@ -155,7 +196,8 @@ Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const Nor
 Result<LabelReport> label_regions(const LabelOptions& options) {
   const auto start = Clock::now();
   GRAIN_TRY(check_options(options));
-  auto bins = NormalBins::create(options.bins, options.eject);
+  const bool charts = options.regions == RegionMode::Charts;
+  auto bins = NormalBins::create(charts ? chart_atom_bins(options.max_elongation_percent) : options.bins, options.eject);
   GRAIN_TRY(bins);
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
@@ -166,9 +208,12 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   auto normals = read_normals_record(options.work_dir);
   GRAIN_TRY(normals);
   LabelParameters parameters;
+  parameters.regions = options.regions;
   parameters.bins = bins.value().spec();
+  parameters.max_elongation_percent = options.max_elongation_percent;
+  parameters.crease_angle_deg = options.crease_angle_deg;
   parameters.eject = bins.value().frame().pole;
-  parameters.projection = options.projection;
+  parameters.projection = charts ? ProjectionRule::Minimax : options.projection;
   parameters.min_region_area_mm2 = options.min_region_area_mm2;
   parameters.max_extent_mm = options.max_extent_mm;
   parameters.smoothing_passes = normals.value().smoothing_passes;

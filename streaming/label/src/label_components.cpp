@@ -108,19 +108,32 @@ void collect_cone_points(Context& ctx, const TriangleData& d, std::span<const st
   }
 }
 
+// The edges along which same-bin triangles join one component: all, but for charts none across a crease (so every
+// crease is an atom border, which the chart merge can keep).
+std::vector<InteriorEdge> joining_edges(const Context& ctx, const std::vector<InteriorEdge>& interior) {
+  if (!ctx.charts()) return interior;
+  std::vector<InteriorEdge> out;
+  out.reserve(interior.size());
+  for (const InteriorEdge& e : interior) {
+    if (!e.crease) out.push_back(e);
+  }
+  return out;
+}
+
 Status label_tile(Context& ctx, TileId id, TileComponents& out, std::vector<BorderSide>& border) {
   auto loaded = ctx.store.tile(id);
   GRAIN_TRY(loaded);
   const Tile& tile = *loaded.value();
-  auto data = triangle_data(tile, ctx.ghost_normals[id], ctx.store.tile_path(id));
+  auto data = triangle_data(tile, ctx.ghost_normals[id], ctx.store.tile_path(id), ctx.normal_source());
   GRAIN_TRY(data);
   const TriangleData& d = data.value();
   TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
+  mark_creases(edges.interior, d, ctx.crease_cos);
   const std::uint32_t n = tile.triangle_count();
   std::vector<std::uint64_t> bin(n), same(n, 0);
   for (std::uint32_t t = 0; t < n; ++t) bin[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
   std::uint32_t count = 0, part_count = 0;
-  const std::vector<std::uint32_t> comp = local_components(bin, edges.interior, count);
+  const std::vector<std::uint32_t> comp = local_components(bin, joining_edges(ctx, edges.interior), count);
   const std::vector<std::uint32_t> part = local_components(same, edges.interior, part_count);
   out.components.assign(count, {});
   for (std::uint32_t t = 0; t < n; ++t) {
@@ -129,14 +142,17 @@ Status label_tile(Context& ctx, TileId id, TileComponents& out, std::vector<Bord
     c.local_part = part[t];
     c.measures.add(triangle_measures(d, tile, t));
   }
-  if (ctx.options.projection == ProjectionRule::Minimax) collect_cone_points(ctx, d, comp, out.components);
+  if (ctx.projection() == ProjectionRule::Minimax) collect_cone_points(ctx, d, comp, out.components);
   out.boundaries = local_boundaries(comp, edges.interior);
   out.boundary_edges = edges.boundary_edges;
   out.non_manifold_edges = edges.non_manifold_edges;
   out.degenerate = d.degenerate;
   out.unbinned = d.unbinned;
   border = std::move(edges.border);
-  for (BorderSide& s : border) s.label = comp[s.triangle];
+  for (BorderSide& s : border) {
+    s.label = comp[s.triangle];
+    s.face_normal = d.face_normal[s.triangle];
+  }
   return write_labels(labels_path(ctx.store.work_dir(), "comp", id), comp);
 }
 
@@ -147,9 +163,47 @@ Result<std::vector<TileComponents>> label_tiles(Context& ctx) {
   std::vector<TileComponents> out(tiles);
   std::vector<std::vector<BorderSide>> border(tiles);
   GRAIN_TRY(ctx.for_each_tile("label", [&](TileId id) { return label_tile(ctx, id, out[id], border[id]); }));
-  ctx.border = match_border(border);
+  ctx.border = match_border(border, ctx.crease_cos);
   return out;
 }
+
+namespace {
+
+// Bins: every region under the minimum area (or without a bin) merges into a neighbour.
+std::vector<std::uint32_t> small_region_hosts(const Context& ctx, const RegionTable& bc) {
+  std::vector<std::int64_t> area(bc.size());
+  std::vector<std::uint8_t> must(bc.size());
+  std::vector<RegionBoundary> boundaries;
+  for (std::uint32_t r = 0; r < bc.size(); ++r) {
+    area[r] = static_cast<std::int64_t>(bc.measures[r].area);
+    must[r] = bc.bin[r] == kNoBin ? 1 : 0;
+  }
+  for (const ChartBorder& b : bc.boundaries) boundaries.push_back({b.a, b.b, b.length});
+  return merge_small_regions(area, boundaries, to_fixed(ctx.options.min_region_area_mm2), must);
+}
+
+// Charts: atoms grown into charts under the cone bound. No chart is merged past the bound, whatever its area: the
+// planner places small charts too. A chart is represented by its lowest atom with a bin (the chart's bin), or by its
+// lowest atom when none has one.
+std::vector<std::uint32_t> chart_hosts(const Context& ctx, const RegionTable& atoms, std::uint64_t& refused) {
+  ChartMergeOptions options;
+  options.max_half_angle_rad = chart_half_angle_rad(ctx.options.max_elongation_percent);
+  std::vector<std::int64_t> area(atoms.size());
+  for (std::uint32_t r = 0; r < atoms.size(); ++r) area[r] = static_cast<std::int64_t>(atoms.measures[r].area);
+  const ChartMergeResult charts = merge_charts(area, atoms.cone_points, atoms.boundaries, options);
+  refused = charts.rejected;
+  const std::size_t n = atoms.size();
+  std::vector<std::uint32_t> rep(n, kNone);  // per chart (by its lowest atom): the representative atom
+  for (std::uint32_t a = 0; a < n; ++a) {
+    std::uint32_t& r = rep[charts.chart_of_atom[a]];
+    if (r == kNone || (atoms.bin[r] == kNoBin && atoms.bin[a] != kNoBin)) r = a;
+  }
+  std::vector<std::uint32_t> host(n);
+  for (std::uint32_t a = 0; a < n; ++a) host[a] = rep[charts.chart_of_atom[a]];
+  return host;
+}
+
+}  // namespace
 
 MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles) {
   MergedRegions merged;
@@ -165,14 +219,14 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
     return static_cast<std::uint32_t>(merged.comp_offset[border.tile_of(side)] + border.side_label[side]);
   };
   UnionFind by_bin(total), by_part(total);
-  std::vector<RegionBoundary> comp_boundaries;
+  std::vector<ChartBorder> comp_boundaries;
   for (const BorderTable::Pair& p : border.pairs) {
     const std::uint32_t a = global_comp(p.s0), b = global_comp(p.s1);
     by_part.unite(a, b);
-    if (comp[a]->bin == comp[b]->bin) {
+    if (comp[a]->bin == comp[b]->bin && !(ctx.charts() && p.crease)) {
       by_bin.unite(a, b);
     } else {
-      comp_boundaries.push_back({a, b, p.length});
+      comp_boundaries.push_back({a, b, p.length, p.crease ? p.length : 0});
     }
   }
   for (std::size_t t = 0; t < tiles.size(); ++t) {
@@ -183,7 +237,8 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
       if (!added) by_part.unite(static_cast<std::uint32_t>(base + it->second), static_cast<std::uint32_t>(base + c));
     }
     for (const LocalBoundary& b : tiles[t].boundaries) {
-      comp_boundaries.push_back({static_cast<std::uint32_t>(base + b.a), static_cast<std::uint32_t>(base + b.b), b.length});
+      comp_boundaries.push_back(
+          {static_cast<std::uint32_t>(base + b.a), static_cast<std::uint32_t>(base + b.b), b.length, b.crease_length});
     }
   }
   std::vector<TriangleKey> keys(total);
@@ -207,15 +262,11 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
     bc.measures[r].add(comp[c]->measures);
     bc.cone_points[r].insert(bc.cone_points[r].end(), comp[c]->cone_points.begin(), comp[c]->cone_points.end());
   }
-  for (const RegionBoundary& b : comp_boundaries) bc.boundaries.push_back({bin_comp[b.a], bin_comp[b.b], b.length});
-  std::vector<std::int64_t> area(bin_count);
-  std::vector<std::uint8_t> must(bin_count);
-  for (std::uint32_t r = 0; r < bin_count; ++r) {
-    area[r] = static_cast<std::int64_t>(bc.measures[r].area);
-    must[r] = bc.bin[r] == kNoBin ? 1 : 0;
+  for (const ChartBorder& b : comp_boundaries) {
+    if (bin_comp[b.a] != bin_comp[b.b]) bc.boundaries.push_back({bin_comp[b.a], bin_comp[b.b], b.length, b.crease_length});
   }
   const std::vector<std::uint32_t> host =
-      merge_small_regions(area, bc.boundaries, to_fixed(ctx.options.min_region_area_mm2), must);
+      ctx.charts() ? chart_hosts(ctx, bc, merged.chart_merges_refused) : small_region_hosts(ctx, bc);
 
   // Merged regions in the order of their smallest key (a host's key may be larger than a guest's).
   std::vector<std::uint32_t> hosts;

@@ -58,7 +58,7 @@ Result<std::vector<Vec3d>> central_normals(Context& ctx, const MergedRegions& me
     auto loaded = ctx.store.tile(id);
     GRAIN_TRY(loaded);
     const Tile& tile = *loaded.value();
-    auto data = triangle_data(tile, ctx.ghost_normals[id], ctx.store.tile_path(id));
+    auto data = triangle_data(tile, ctx.ghost_normals[id], ctx.store.tile_path(id), ctx.normal_source());
     GRAIN_TRY(data);
     auto region = merged_region_of_triangles(ctx, merged, id, tile.triangle_count());
     GRAIN_TRY(region);
@@ -102,7 +102,8 @@ Result<std::vector<Vec3d>> central_normals(Context& ctx, const MergedRegions& me
 Result<std::vector<Frame>> region_frames(Context& ctx, const MergedRegions& merged) {
   const RegionTable& regions = merged.regions;
   std::vector<Vec3d> normal(regions.size());
-  switch (ctx.options.projection) {
+  std::vector<std::optional<double>> cone_angle(regions.size());
+  switch (ctx.projection()) {
     case ProjectionRule::Paper: {
       auto central = central_normals(ctx, merged);
       GRAIN_TRY(central);
@@ -118,6 +119,7 @@ Result<std::vector<Frame>> region_frames(Context& ctx, const MergedRegions& merg
       for (std::size_t r = 0; r < regions.size(); ++r) {
         const auto cone = smallest_enclosing_cone(regions.cone_points[r]);
         normal[r] = cone ? cone->axis : mean_normal(ctx, regions.measures[r], regions.bin[r]);
+        if (cone) cone_angle[r] = cone->half_angle_rad;
         cones.advance();
       }
       cones.finish();
@@ -125,7 +127,9 @@ Result<std::vector<Frame>> region_frames(Context& ctx, const MergedRegions& merg
     }
   }
   std::vector<Frame> frames(regions.size());
-  for (std::size_t r = 0; r < regions.size(); ++r) frames[r] = {normal[r], plane_axes(ctx.bins.frame(), normal[r])};
+  for (std::size_t r = 0; r < regions.size(); ++r) {
+    frames[r] = {normal[r], plane_axes(ctx.bins.frame(), normal[r]), cone_angle[r]};
+  }
   return frames;
 }
 

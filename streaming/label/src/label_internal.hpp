@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "grain/core/chart_merge.hpp"
 #include "grain/core/direction_cone.hpp"
 #include "grain/core/normal_bins.hpp"
 #include "grain/core/region_merge.hpp"
@@ -46,19 +47,33 @@ struct TriangleData {
   std::vector<std::uint8_t> has_normal;
   std::vector<double> area;           ///< mm²; 0 for degenerate triangles
   std::vector<Vec3d> centroid;        ///< mean of the corners, summed from the corner of smallest position key
+  std::vector<Vec3d> face_normal;     ///< the geometric normal (unit; zero for degenerate triangles), for creases
   std::uint64_t degenerate = 0;
   std::uint64_t unbinned = 0;
 };
+/// Where a triangle's binning normal comes from: its corners' smoothed normals (bins, as the paper), or its own
+/// geometric normal (charts: the projection stretches a face by its true normal, and smoothing across a crease
+/// would spread a fan of normals over the faces beside it), the smoothed ones for degenerate faces.
+enum class NormalSource { Smoothed, Geometric };
 /// The binning normals (see label_regions()) from the tile's smoothed normals and its ghosts' (ghost_normals,
 /// aligned with tile.ghosts). Errors: Malformed when the tile lacks a smoothed_normal stream of the right length.
 Result<TriangleData> triangle_data(const Tile& tile, std::span<const Vec3f> ghost_normals,
-                                   const std::filesystem::path& tile_path);
+                                   const std::filesystem::path& tile_path, NormalSource source);
 
 /// An edge two triangles of the tile share and no other tile can use (an end only this tile holds).
 struct InteriorEdge {
   std::uint32_t t0 = 0, t1 = 0;
   std::int64_t length = 0;  ///< fixed point
+  std::uint8_t crease = 0;  ///< set by mark_creases()
 };
+/// Whether two faces' geometric normals (unit, or zero for a degenerate face: never a crease) meet at a crease:
+/// their angle is larger than the one whose cosine is crease_cos.
+inline bool is_crease(Vec3d n0, Vec3d n1, double crease_cos) {
+  return dot(n0, n0) > 0 && dot(n1, n1) > 0 && dot(n0, n1) < crease_cos;
+}
+struct TriangleData;
+/// Sets every edge's crease flag from its triangles' face normals.
+void mark_creases(std::vector<InteriorEdge>& edges, const TriangleData& d, double crease_cos);
 /// One triangle's side along an edge whose both ends other tiles also hold: matched between tiles by the ends'
 /// global ids (a < b).
 struct BorderSide {
@@ -67,6 +82,7 @@ struct BorderSide {
   std::uint32_t triangle = 0;
   std::int64_t length = 0;
   std::uint32_t label = 0;  ///< the triangle's label in the phase that made the side (its component)
+  Vec3d face_normal{};      ///< the triangle's geometric normal (set by the label phase; zero elsewhere)
 };
 struct TileEdges {
   std::vector<InteriorEdge> interior;
@@ -120,6 +136,7 @@ struct Component {
 struct LocalBoundary {
   std::uint32_t a = 0, b = 0;
   std::int64_t length = 0;
+  std::int64_t crease_length = 0;  ///< the part along crease edges
 };
 /// The boundaries of the interior edges whose triangles have different labels, summed per pair (a < b).
 std::vector<LocalBoundary> local_boundaries(std::span<const std::uint32_t> label, std::span<const InteriorEdge> edges);
@@ -138,6 +155,7 @@ struct BorderTable {
   struct Pair {
     std::uint64_t s0 = 0, s1 = 0;
     std::int64_t length = 0;
+    bool crease = false;
   };
   std::vector<Pair> pairs;
   std::uint64_t boundary_edges = 0, non_manifold_edges = 0;
@@ -145,8 +163,9 @@ struct BorderTable {
   /// Sets side_label of tile `tile`'s sides from its triangles' labels (thread-safe for distinct tiles).
   void set_labels(TileId tile, std::span<const std::uint32_t> label_of_triangle);
 };
-/// Matches the sides of all tiles (given per tile in tile order) into the table, consuming them.
-BorderTable match_border(std::vector<std::vector<BorderSide>>& sides_per_tile);
+/// Matches the sides of all tiles (given per tile in tile order) into the table, consuming them; a pair is a crease
+/// by is_crease() on its sides' face normals.
+BorderTable match_border(std::vector<std::vector<BorderSide>>& sides_per_tile, double crease_cos);
 
 /// What every phase needs.
 struct Context {
@@ -157,6 +176,11 @@ struct Context {
   std::vector<std::vector<Vec3f>> ghost_normals;          ///< per tile, aligned with its ghosts
   std::vector<std::vector<std::uint32_t>> shared_owned;   ///< per tile, sorted owned vertices others hold
   BorderTable border;
+  double crease_cos = 0;  ///< cos(options.crease_angle_deg)
+  bool charts() const { return options.regions == RegionMode::Charts; }
+  NormalSource normal_source() const { return charts() ? NormalSource::Geometric : NormalSource::Smoothed; }
+  /// The projection rule in force: charts always use their cone's axis.
+  ProjectionRule projection() const { return charts() ? ProjectionRule::Minimax : options.projection; }
 
   /// Runs body for every tile (cancellation asked and progress reported as phase `phase` once per tile).
   Status for_each_tile(std::string_view phase, const std::function<Status(TileId)>& body);
@@ -174,7 +198,7 @@ struct RegionTable {
   std::vector<std::uint32_t> part;  ///< canonical part id
   std::vector<Measures> measures;
   std::vector<std::vector<Vec3d>> cone_points;
-  std::vector<RegionBoundary> boundaries;  ///< unsummed
+  std::vector<ChartBorder> boundaries;  ///< unsummed
   std::size_t size() const { return bin.size(); }
 };
 
@@ -186,6 +210,7 @@ struct MergedRegions {
   RegionTable regions;
   std::uint64_t bin_components = 0;
   std::uint64_t parts = 0;
+  std::uint64_t chart_merges_refused = 0;
 };
 MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles);
 
@@ -193,6 +218,7 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
 struct Frame {
   Vec3d normal{0, 0, 1};
   PlaneAxes axes{};
+  std::optional<double> cone_half_angle_rad;  ///< minimax: the smallest cone's (pieces of a split region: the region's)
 };
 /// Frames of the merged regions by the options' rule (phase "centre" for the paper's rule).
 Result<std::vector<Frame>> region_frames(Context& ctx, const MergedRegions& merged);

@@ -2,6 +2,7 @@
 // strictly (the planner's input).
 #include <string>
 
+#include "grain/streaming/label_record.hpp"
 #include "grain/streaming/records.hpp"
 #include "label_internal.hpp"
 
@@ -9,7 +10,7 @@ namespace grain::streaming {
 
 namespace {
 
-constexpr std::uint32_t kRegionsVersion = 1;
+constexpr std::uint32_t kRegionsVersion = 2;
 using detail::optional_json;
 using detail::ordered_json;
 using detail::vec_json;
@@ -34,32 +35,16 @@ ordered_json region_json(const RegionRecord& r) {
           {"elongation_bound2_percent", optional_json(r.elongation_bound2_percent)},
           {"elongation_max_percent", optional_json(r.elongation_max_percent)},
           {"elongation_mean_percent", optional_json(r.elongation_mean_percent)},
+          {"cone_angle_deg", optional_json(r.cone_angle_deg)},
+          {"border_length_mm", r.border_length_mm},
+          {"crease_border_length_mm", r.crease_border_length_mm},
           {"neighbours", neighbours}};
 }
 
 Status read_parameters(const Reader& in, const ordered_json& root, RegionsRecord& r) {
-  auto bins = in.text(root, "", "bins");
-  GRAIN_TRY(bins);
-  auto spec = parse_bin_spec(bins.value());
-  if (!spec.ok()) return in.bad("bins", "is not a bin scheme: " + spec.error().message);
-  r.parameters.bins = spec.value();
-  auto eject = in.vec(root, "", "eject");
-  GRAIN_TRY(eject);
-  r.parameters.eject = eject.value();
-  auto projection = in.text(root, "", "projection");
-  GRAIN_TRY(projection);
-  auto rule = parse_projection_rule(projection.value());
-  if (!rule.ok()) return in.bad("projection", "is not a projection rule");
-  r.parameters.projection = rule.value();
-  auto area = in.number(root, "", "min_region_area_mm2");
-  GRAIN_TRY(area);
-  r.parameters.min_region_area_mm2 = area.value();
-  auto extent = in.optional_number(root, "", "max_extent_mm");
-  GRAIN_TRY(extent);
-  r.parameters.max_extent_mm = extent.value();
-  auto passes = in.u64(root, "", "smoothing_passes");
-  GRAIN_TRY(passes);
-  r.parameters.smoothing_passes = static_cast<std::uint32_t>(passes.value());
+  auto parameters = read_label_parameters(in, root, "");
+  GRAIN_TRY(parameters);
+  r.parameters = parameters.value();
   auto bin_count = in.u64(root, "", "bin_count");
   GRAIN_TRY(bin_count);
   r.bin_count = static_cast<std::uint32_t>(bin_count.value());
@@ -76,15 +61,20 @@ Status read_totals(const Reader& in, const ordered_json& root, RegionsRecord& r)
       {"merged_regions", &t.merged_regions}, {"split_regions", &t.split_regions},
       {"boundary_edges", &t.boundary_edges}, {"non_manifold_edges", &t.non_manifold_edges},
       {"degenerate_triangles", &t.degenerate_triangles}, {"unbinned_triangles", &t.unbinned_triangles},
-      {"peak_rss_bytes", &t.peak_rss_bytes}};
+      {"chart_merges_refused", &t.chart_merges_refused}, {"peak_rss_bytes", &t.peak_rss_bytes}};
   for (const auto& [key, out] : fields) {
     auto value = in.u64(*totals.value(), "totals", key);
     GRAIN_TRY(value);
     *out = value.value();
   }
-  auto seconds = in.number(*totals.value(), "totals", "seconds");
-  GRAIN_TRY(seconds);
-  t.seconds = seconds.value();
+  const std::pair<const char*, double*> numbers[] = {{"border_length_mm", &t.border_length_mm},
+                                                     {"crease_border_length_mm", &t.crease_border_length_mm},
+                                                     {"seconds", &t.seconds}};
+  for (const auto& [key, out] : numbers) {
+    auto value = in.number(*totals.value(), "totals", key);
+    GRAIN_TRY(value);
+    *out = value.value();
+  }
   auto phases = detail::read_phase_seconds(in, root);
   GRAIN_TRY(phases);
   r.phase_seconds = std::move(phases).value();
@@ -133,9 +123,17 @@ Result<RegionRecord> read_region(const Reader& in, const ordered_json& j, const 
       {"elongation_bound_percent", &r.elongation_bound_percent},
       {"elongation_bound2_percent", &r.elongation_bound2_percent},
       {"elongation_max_percent", &r.elongation_max_percent},
-      {"elongation_mean_percent", &r.elongation_mean_percent}};
+      {"elongation_mean_percent", &r.elongation_mean_percent},
+      {"cone_angle_deg", &r.cone_angle_deg}};
   for (const auto& [key, out] : optionals) {
     auto v = in.optional_number(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, double*> lengths[] = {{"border_length_mm", &r.border_length_mm},
+                                                     {"crease_border_length_mm", &r.crease_border_length_mm}};
+  for (const auto& [key, out] : lengths) {
+    auto v = in.number(j, at, key);
     GRAIN_TRY(v);
     *out = v.value();
   }
@@ -156,6 +154,54 @@ Result<RegionRecord> read_region(const Reader& in, const ordered_json& j, const 
 
 }  // namespace
 
+void add_label_parameters_json(ordered_json& j, const LabelParameters& p) {
+  j["regions_mode"] = std::string(region_mode_name(p.regions));
+  j["max_elongation_percent"] = p.max_elongation_percent;
+  j["crease_angle_deg"] = p.crease_angle_deg;
+  j["bins"] = bin_spec_name(p.bins);
+  j["eject"] = vec_json(p.eject);
+  j["projection"] = std::string(projection_rule_name(p.projection));
+  j["min_region_area_mm2"] = p.min_region_area_mm2;
+  j["max_extent_mm"] = optional_json(p.max_extent_mm);
+  j["smoothing_passes"] = p.smoothing_passes;
+}
+
+Result<LabelParameters> read_label_parameters(const Reader& in, const ordered_json& j, const std::string& at) {
+  LabelParameters p;
+  auto mode = in.text(j, at, "regions_mode");
+  GRAIN_TRY(mode);
+  auto regions = parse_region_mode(mode.value());
+  if (!regions.ok()) return in.bad(Reader::name(at, "regions_mode"), "is not a region mode (charts or bins)");
+  p.regions = regions.value();
+  const std::pair<const char*, double*> numbers[] = {{"max_elongation_percent", &p.max_elongation_percent},
+                                                     {"crease_angle_deg", &p.crease_angle_deg},
+                                                     {"min_region_area_mm2", &p.min_region_area_mm2}};
+  for (const auto& [key, out] : numbers) {
+    auto v = in.number(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  auto bins = in.text(j, at, "bins");
+  GRAIN_TRY(bins);
+  auto spec = parse_bin_spec(bins.value());
+  if (!spec.ok()) return in.bad(Reader::name(at, "bins"), "is not a bin scheme: " + spec.error().message);
+  p.bins = spec.value();
+  auto eject = in.vec(j, at, "eject");
+  GRAIN_TRY(eject);
+  p.eject = eject.value();
+  auto projection = in.text(j, at, "projection");
+  GRAIN_TRY(projection);
+  auto rule = parse_projection_rule(projection.value());
+  if (!rule.ok()) return in.bad(Reader::name(at, "projection"), "is not a projection rule");
+  p.projection = rule.value();
+  auto extent = in.optional_number(j, at, "max_extent_mm");
+  GRAIN_TRY(extent);
+  p.max_extent_mm = extent.value();
+  auto passes = in.u64(j, at, "smoothing_passes");
+  GRAIN_TRY(passes);
+  p.smoothing_passes = static_cast<std::uint32_t>(passes.value());
+  return p;
+}
 
 namespace regions_detail {
 
@@ -164,15 +210,10 @@ Status write_regions_record(const std::filesystem::path& work_dir, const Regions
   const ordered_json phases = detail::phase_seconds_json(r.phase_seconds);
   ordered_json regions = ordered_json::array();
   for (const RegionRecord& region : r.regions) regions.push_back(region_json(region));
-  const ordered_json root = {
-      {"version", kRegionsVersion},
-      {"bins", bin_spec_name(r.parameters.bins)},
-      {"bin_count", r.bin_count},
-      {"eject", vec_json(r.parameters.eject)},
-      {"projection", std::string(projection_rule_name(r.parameters.projection))},
-      {"min_region_area_mm2", r.parameters.min_region_area_mm2},
-      {"max_extent_mm", optional_json(r.parameters.max_extent_mm)},
-      {"smoothing_passes", r.parameters.smoothing_passes},
+  ordered_json root = {{"version", kRegionsVersion}};
+  add_label_parameters_json(root, r.parameters);
+  root["bin_count"] = r.bin_count;
+  root.update(ordered_json{
       {"totals",
        {{"triangles", t.triangles},
         {"regions", t.regions},
@@ -184,10 +225,13 @@ Status write_regions_record(const std::filesystem::path& work_dir, const Regions
         {"non_manifold_edges", t.non_manifold_edges},
         {"degenerate_triangles", t.degenerate_triangles},
         {"unbinned_triangles", t.unbinned_triangles},
+        {"chart_merges_refused", t.chart_merges_refused},
+        {"border_length_mm", t.border_length_mm},
+        {"crease_border_length_mm", t.crease_border_length_mm},
         {"peak_rss_bytes", t.peak_rss_bytes},
         {"seconds", t.seconds}}},
       {"phases", phases},
-      {"regions", regions}};
+      {"regions", regions}});
   return detail::write_json_record(regions_path(work_dir), root);
 }
 

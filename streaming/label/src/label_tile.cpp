@@ -50,7 +50,7 @@ constexpr double kMinNormalSum = 1e-6;
 }  // namespace
 
 Result<TriangleData> triangle_data(const Tile& tile, std::span<const Vec3f> ghost_normals,
-                                   const std::filesystem::path& tile_path) {
+                                   const std::filesystem::path& tile_path, NormalSource source) {
   const auto smoothed = tile.vertex_attribute<Vec3f>(kSmoothedNormalStream);
   if (!smoothed || smoothed->size() != tile.owned_count()) {
     return stage_missing_in(ErrorCode::Malformed, tile_path.string(),
@@ -69,6 +69,7 @@ Result<TriangleData> triangle_data(const Tile& tile, std::span<const Vec3f> ghos
   d.has_normal.assign(n, 0);
   d.area.assign(n, 0.0);
   d.centroid.resize(n);
+  d.face_normal.assign(n, Vec3d{});
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = canonical_corners(tile, tile.triangles[i]);
     const Vec3f p0 = tile.position(c[0]), p1 = tile.position(c[1]), p2 = tile.position(c[2]);
@@ -76,8 +77,14 @@ Result<TriangleData> triangle_data(const Tile& tile, std::span<const Vec3f> ghos
     const auto area_vector = triangle_area_vector(p0, p1, p2);
     if (area_vector) {
       d.area[i] = norm(*area_vector) / 2;
+      d.face_normal[i] = normalized(*area_vector);
     } else {
       ++d.degenerate;
+    }
+    if (source == NormalSource::Geometric && area_vector) {
+      d.normal[i] = d.face_normal[i];
+      d.has_normal[i] = 1;
+      continue;
     }
     const Vec3d sum = vertex_normal(c[0]) + vertex_normal(c[1]) + vertex_normal(c[2]);
     const double length = norm(sum);
@@ -179,15 +186,22 @@ std::vector<std::uint32_t> local_components(std::span<const std::uint64_t> key, 
   return out;
 }
 
+void mark_creases(std::vector<InteriorEdge>& edges, const TriangleData& d, double crease_cos) {
+  for (InteriorEdge& e : edges) e.crease = is_crease(d.face_normal[e.t0], d.face_normal[e.t1], crease_cos) ? 1 : 0;
+}
+
 std::vector<LocalBoundary> local_boundaries(std::span<const std::uint32_t> label, std::span<const InteriorEdge> edges) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::int64_t> sums;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<std::int64_t, std::int64_t>> sums;
   for (const InteriorEdge& e : edges) {
     const std::uint32_t a = label[e.t0], b = label[e.t1];
-    if (a != b) sums[{std::min(a, b), std::max(a, b)}] += e.length;
+    if (a == b) continue;
+    auto& [length, crease_length] = sums[{std::min(a, b), std::max(a, b)}];
+    length += e.length;
+    if (e.crease) crease_length += e.length;
   }
   std::vector<LocalBoundary> out;
   out.reserve(sums.size());
-  for (const auto& [pair, length] : sums) out.push_back({pair.first, pair.second, length});
+  for (const auto& [pair, lengths] : sums) out.push_back({pair.first, pair.second, lengths.first, lengths.second});
   return out;
 }
 
@@ -222,7 +236,7 @@ void BorderTable::set_labels(TileId tile, std::span<const std::uint32_t> label_o
   for (std::uint64_t s = tile_begin[tile]; s < tile_begin[tile + 1]; ++s) side_label[s] = label_of_triangle[side_triangle[s]];
 }
 
-BorderTable match_border(std::vector<std::vector<BorderSide>>& sides_per_tile) {
+BorderTable match_border(std::vector<std::vector<BorderSide>>& sides_per_tile, double crease_cos) {
   BorderTable table;
   table.tile_begin.push_back(0);
   std::vector<BorderSide> all;
@@ -248,7 +262,8 @@ BorderTable match_border(std::vector<std::vector<BorderSide>>& sides_per_tile) {
     if (j - i == 1) {
       ++table.boundary_edges;
     } else if (j - i == 2) {
-      table.pairs.push_back({order[i], order[i + 1], all[order[i]].length});
+      const BorderSide &p = all[order[i]], &q = all[order[i + 1]];
+      table.pairs.push_back({order[i], order[i + 1], p.length, is_crease(p.face_normal, q.face_normal, crease_cos)});
     } else {
       ++table.non_manifold_edges;
     }

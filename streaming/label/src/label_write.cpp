@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numbers>
 
 #include "label_internal.hpp"
 
@@ -49,7 +50,7 @@ Status write_tile(Context& ctx, const FinalRegions& fr, TileId id, TileResult& o
   Tile tile = *loaded.value();
   loaded.value().reset();
   const std::uint32_t n = tile.triangle_count();
-  auto data = triangle_data(tile, ctx.ghost_normals[id], ctx.store.tile_path(id));
+  auto data = triangle_data(tile, ctx.ghost_normals[id], ctx.store.tile_path(id), ctx.normal_source());
   GRAIN_TRY(data);
   const TriangleData& d = data.value();
   auto local = read_labels(labels_path(ctx.store.work_dir(), fr.label_kind, id), n);
@@ -88,7 +89,8 @@ Status write_tile(Context& ctx, const FinalRegions& fr, TileId id, TileResult& o
     s.weight_sum += d.area[t];
     s.plain_sum += e;
   }
-  const TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
+  TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
+  mark_creases(edges.interior, d, ctx.crease_cos);
   out.boundaries = local_boundaries(final_id, edges.interior);
   ctx.border.set_labels(id, final_id);
   tile.set_triangle_attribute(std::string(kRegionStream), std::move(region_stream));
@@ -108,19 +110,23 @@ Result<std::vector<RegionRecord>> write_regions(Context& ctx, const FinalRegions
   const std::size_t count = fr.frames.size();
   std::vector<Totals> totals(count);
   std::vector<std::map<std::uint32_t, std::int64_t>> neighbours(count);
-  const auto add_boundary = [&](std::uint32_t a, std::uint32_t b, std::int64_t length) {
+  std::vector<std::int64_t> crease_length(count, 0);
+  const auto add_boundary = [&](std::uint32_t a, std::uint32_t b, std::int64_t length, std::int64_t crease) {
     neighbours[a][b] += length;
     neighbours[b][a] += length;
+    crease_length[a] += crease;
+    crease_length[b] += crease;
   };
   for (TileId t = 0; t < tiles; ++t) {
     for (const auto& [r, s] : per_tile[t].totals) totals[r].add(s);
-    for (const LocalBoundary& b : per_tile[t].boundaries) add_boundary(b.a, b.b, b.length);
+    for (const LocalBoundary& b : per_tile[t].boundaries) add_boundary(b.a, b.b, b.length, b.crease_length);
   }
   const BorderTable& border = ctx.border;
   for (const BorderTable::Pair& p : border.pairs) {
     const std::uint32_t a = border.side_label[p.s0], b = border.side_label[p.s1];
-    if (a != b) add_boundary(a, b, p.length);
+    if (a != b) add_boundary(a, b, p.length, p.crease ? p.length : 0);
   }
+  const double chart_angle = chart_half_angle_rad(ctx.options.max_elongation_percent);
   std::vector<RegionRecord> out(count);
   for (std::uint32_t r = 0; r < count; ++r) {
     RegionRecord& rec = out[r];
@@ -135,8 +141,8 @@ Result<std::vector<RegionRecord>> write_regions(Context& ctx, const FinalRegions
     rec.v = fr.frames[r].axes.v;
     rec.origin_mm = {s.u0, s.v0};
     rec.extent_mm = {s.u1 - s.u0, s.v1 - s.v0};
-    if (fr.bin[r] != kNoBin) {
-      const double theta = ctx.bins.max_angle_rad(fr.bin[r]);
+    if (ctx.charts() || fr.bin[r] != kNoBin) {
+      const double theta = ctx.charts() ? chart_angle : ctx.bins.max_angle_rad(fr.bin[r]);
       rec.elongation_bound_percent = finite(elongation_percent(theta));
       rec.elongation_bound2_percent = finite(elongation2_percent(theta));
     }
@@ -145,7 +151,14 @@ Result<std::vector<RegionRecord>> write_regions(Context& ctx, const FinalRegions
       rec.elongation_mean_percent =
           s.weight_sum > 0 ? s.elongation_sum / s.weight_sum : s.plain_sum / static_cast<double>(s.with_normal);
     }
-    for (const auto& [other, length] : neighbours[r]) rec.neighbours.push_back({other, from_fixed(length)});
+    if (fr.frames[r].cone_half_angle_rad) rec.cone_angle_deg = *fr.frames[r].cone_half_angle_rad * 180.0 / std::numbers::pi;
+    std::int64_t border_length = 0;
+    for (const auto& [other, length] : neighbours[r]) {
+      rec.neighbours.push_back({other, from_fixed(length)});
+      border_length += length;
+    }
+    rec.border_length_mm = from_fixed(border_length);
+    rec.crease_border_length_mm = from_fixed(crease_length[r]);
   }
   return out;
 }

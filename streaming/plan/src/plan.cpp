@@ -121,6 +121,9 @@ std::vector<PlannedRegion> planned_regions(const RegionsRecord& labels, const Re
     p.elongation_bound2_percent = r.elongation_bound2_percent;
     p.elongation_max_percent = r.elongation_max_percent;
     p.elongation_mean_percent = r.elongation_mean_percent;
+    p.cone_angle_deg = r.cone_angle_deg;
+    p.border_length_mm = r.border_length_mm;
+    p.crease_border_length_mm = r.crease_border_length_mm;
   }
   for (std::uint32_t rank = 0; rank < order.sequence.size(); ++rank) out[order.sequence[rank]].order = rank;
   return out;

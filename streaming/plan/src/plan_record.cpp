@@ -2,6 +2,7 @@
 // offset, order and figures, and the totals; written atomically, read strictly (apply's input).
 #include <string>
 
+#include "grain/streaming/label_record.hpp"
 #include "grain/streaming/records.hpp"
 #include "plan_internal.hpp"
 
@@ -9,7 +10,7 @@ namespace grain::streaming {
 
 namespace {
 
-constexpr std::uint32_t kPlanVersion = 1;
+constexpr std::uint32_t kPlanVersion = 2;
 using detail::hex64;
 using detail::optional_json;
 using detail::ordered_json;
@@ -36,6 +37,9 @@ ordered_json region_json(const PlannedRegion& r) {
           {"elongation_bound2_percent", optional_json(r.elongation_bound2_percent)},
           {"elongation_max_percent", optional_json(r.elongation_max_percent)},
           {"elongation_mean_percent", optional_json(r.elongation_mean_percent)},
+          {"cone_angle_deg", optional_json(r.cone_angle_deg)},
+          {"border_length_mm", r.border_length_mm},
+          {"crease_border_length_mm", r.crease_border_length_mm},
           {"band_vertices", r.band_vertices},
           {"excluded_vertices", r.excluded_vertices},
           {"placement_candidates", r.placement_candidates},
@@ -64,12 +68,9 @@ ordered_json parameters_json(const PlanParameters& p) {
 }
 
 ordered_json label_json(const LabelParameters& l) {
-  return {{"bins", bin_spec_name(l.bins)},
-          {"eject", vec_json(l.eject)},
-          {"projection", std::string(projection_rule_name(l.projection))},
-          {"min_region_area_mm2", l.min_region_area_mm2},
-          {"max_extent_mm", optional_json(l.max_extent_mm)},
-          {"smoothing_passes", l.smoothing_passes}};
+  ordered_json j = ordered_json::object();
+  add_label_parameters_json(j, l);
+  return j;
 }
 
 Status read_parameters(const Reader& in, const ordered_json& root, PlanParameters& p) {
@@ -120,31 +121,10 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
 Status read_label(const Reader& in, const ordered_json& root, PlanRecord& r) {
   auto label = in.member(root, "", "label");
   GRAIN_TRY(label);
-  const ordered_json& j = *label.value();
-  const std::string at = "label";
-  auto bins = in.text(j, at, "bins");
-  GRAIN_TRY(bins);
-  auto spec = parse_bin_spec(bins.value());
-  if (!spec.ok()) return in.bad(at + ".bins", "is not a bin scheme");
-  r.label.bins = spec.value();
-  r.bins = bins.value();
-  auto eject = in.vec(j, at, "eject");
-  GRAIN_TRY(eject);
-  r.label.eject = eject.value();
-  auto projection = in.text(j, at, "projection");
-  GRAIN_TRY(projection);
-  auto rule = parse_projection_rule(projection.value());
-  if (!rule.ok()) return in.bad(at + ".projection", "is not a projection rule");
-  r.label.projection = rule.value();
-  auto area = in.number(j, at, "min_region_area_mm2");
-  GRAIN_TRY(area);
-  r.label.min_region_area_mm2 = area.value();
-  auto extent = in.optional_number(j, at, "max_extent_mm");
-  GRAIN_TRY(extent);
-  r.label.max_extent_mm = extent.value();
-  auto passes = in.u64(j, at, "smoothing_passes");
-  GRAIN_TRY(passes);
-  r.label.smoothing_passes = static_cast<std::uint32_t>(passes.value());
+  auto parameters = read_label_parameters(in, *label.value(), "label");
+  GRAIN_TRY(parameters);
+  r.label = parameters.value();
+  r.bins = bin_spec_name(r.label.bins);
   return {};
 }
 
@@ -205,11 +185,19 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
       {"elongation_bound2_percent", &r.elongation_bound2_percent},
       {"elongation_max_percent", &r.elongation_max_percent},
       {"elongation_mean_percent", &r.elongation_mean_percent},
+      {"cone_angle_deg", &r.cone_angle_deg},
       {"placement_rms", &r.placement_rms},
       {"seam_rms_before", &r.seam_rms_before},
       {"seam_rms_after", &r.seam_rms_after}};
   for (const auto& [key, out] : optionals) {
     auto v = in.optional_number(j, at, key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  const std::pair<const char*, double*> lengths[] = {{"border_length_mm", &r.border_length_mm},
+                                                     {"crease_border_length_mm", &r.crease_border_length_mm}};
+  for (const auto& [key, out] : lengths) {
+    auto v = in.number(j, at, key);
     GRAIN_TRY(v);
     *out = v.value();
   }

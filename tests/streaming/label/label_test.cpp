@@ -31,9 +31,11 @@ using namespace test_util;
 
 constexpr double kPi = std::numbers::pi;
 
+// The paper's bins (most tests here are about them); chart tests set RegionMode::Charts.
 LabelOptions label_options(const std::filesystem::path& work, std::string_view bins = "latlong:4x8") {
   LabelOptions o;
   o.work_dir = work;
+  o.regions = RegionMode::Bins;
   auto spec = parse_bin_spec(bins);
   EXPECT_TRUE(spec.ok());
   o.bins = spec.value();

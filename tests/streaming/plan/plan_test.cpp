@@ -92,6 +92,7 @@ PlanOptions plan_options(const std::filesystem::path& work, const std::filesyste
   o.pixel_size_mm = kPixelMm;
   auto bins = parse_bin_spec("latlong:4x8");
   EXPECT_TRUE(bins.ok());
+  o.label.regions = RegionMode::Bins;  // small parts whose bins these tests were written for
   o.label.bins = bins.value();
   o.loops = 9;
   o.blend_loops = 2;
@@ -393,7 +394,7 @@ TEST_F(PlanOctant, ThePlanIsReadStrictlyNamingTheFileAndKey) {
   const std::string good = test::read_bytes(plan_path(w));
   ASSERT_TRUE(read_plan(w).ok());
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed plans).
-  const RecordEdit edits[] = {{"\"version\": 1", "\"version\": 9", "version"},
+  const RecordEdit edits[] = {{"\"version\": 2", "\"version\": 9", "version"},
                               {"\"texture_hash\": \"", "\"texture_hash\": \"z", "texture_hash"},
                               {"\"offset_px\": [", "\"offset_px\": [\"x\", ", "offset_px"},
                               {"\"order\": ", "\"order\": -", "order"},

@@ -43,6 +43,31 @@ std::string_view projection_rule_name(ProjectionRule rule);
 /// Errors: InvalidArgument naming `projection` and the accepted names.
 Result<ProjectionRule> parse_projection_rule(std::string_view name);
 
+/// How the surface is cut into regions: the paper's connected same-bin components (Miura 2011 §4.1), or charts that
+/// follow the part (docs/design.md §7, "Charts").
+enum class RegionMode {
+  Bins,    ///< connected components of triangles whose normals fall in the same bin of `bins`
+  Charts,  ///< connected charts whose normals fit in a cone of half angle arccos(1/(1 + ε)), borders along creases
+};
+/// "bins", "charts".
+std::string_view region_mode_name(RegionMode mode);
+/// Errors: InvalidArgument naming `regions` and the accepted names.
+Result<RegionMode> parse_region_mode(std::string_view name);
+inline constexpr RegionMode kDefaultRegionMode = RegionMode::Charts;
+/// ε of the charts, percent: 3.7 %, the worst bound of the default latlong:12x12 bins, so the two compare at equal
+/// distortion.
+inline constexpr double kDefaultMaxElongationPercent = 3.7;
+/// Faces meeting at more than this (degrees) make a crease: charts do not grow across one before they have grown
+/// everywhere else, so their borders (and the seams there) lie along creases, where relief hides them.
+inline constexpr double kDefaultCreaseAngleDeg = 30.0;
+
+/// The cone half angle θ = arccos(1/(1 + ε)) (radians) whose normals are stretched by at most ε (a fraction) by a
+/// projection along the cone's axis (eq. 4.1).
+double chart_half_angle_rad(double max_elongation_percent);
+/// The atoms the charts are grown from: the coarsest healpix bins whose every pixel's radius is at most a third of
+/// θ, so atoms are small against a chart and their borders follow the normal field closely.
+BinSpec chart_atom_bins(double max_elongation_percent);
+
 /// The projection rule when none is asked for: minimax, which measured lowest on the demo parts for both the
 /// largest and the mean elongation (docs/design.md §7, "Regions").
 inline constexpr ProjectionRule kDefaultProjection = ProjectionRule::Minimax;
@@ -52,8 +77,15 @@ inline constexpr double kDefaultMinRegionAreaMm2 = 1.0;
 
 struct LabelOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
-  BinSpec bins{};                  ///< default latlong:12x12, the paper's bins for its car part
+  RegionMode regions = kDefaultRegionMode;
+  BinSpec bins{};                  ///< bins mode: default latlong:12x12, the paper's bins for its car part
+  /// Charts mode: the largest elongation (eq. 4.1, percent, in (0, 50]) a chart's projection may give any triangle.
+  double max_elongation_percent = kDefaultMaxElongationPercent;
+  /// Degrees in (0, 180): edges whose two faces' geometric normals differ by more are creases (both modes count
+  /// the border length along creases; charts prefer their borders there).
+  double crease_angle_deg = kDefaultCreaseAngleDeg;
   Vec3d eject{0, 0, 1};            ///< ejection direction; any non-zero finite vector, normalised
+  /// Bins mode only: charts always project along the axis of their smallest cone (minimax), which their bound needs.
   ProjectionRule projection = kDefaultProjection;
   /// Regions under this area (mm², >= 0; 0: no merging) merge into the neighbour with the longest shared boundary.
   double min_region_area_mm2 = kDefaultMinRegionAreaMm2;
@@ -75,7 +107,10 @@ struct LabelOptions {
 
 /// The parameters that decide the result; a finished stage with the same ones is not redone.
 struct LabelParameters {
-  BinSpec bins{};
+  RegionMode regions = kDefaultRegionMode;
+  BinSpec bins{};  ///< charts: their atoms' bins (chart_atom_bins())
+  double max_elongation_percent = kDefaultMaxElongationPercent;
+  double crease_angle_deg = kDefaultCreaseAngleDeg;
   Vec3d eject{0, 0, 1};  ///< normalised
   ProjectionRule projection = kDefaultProjection;
   double min_region_area_mm2 = kDefaultMinRegionAreaMm2;
@@ -109,6 +144,10 @@ struct RegionRecord {
   /// or when no triangle has a normal.
   std::optional<double> elongation_max_percent;
   std::optional<double> elongation_mean_percent;
+  /// Half angle of the smallest cone holding its binning normals (minimax and charts); nullopt otherwise.
+  std::optional<double> cone_angle_deg;
+  double border_length_mm = 0;         ///< Σ shared_length_mm: its border with other regions
+  double crease_border_length_mm = 0;  ///< the part of it that runs along creases
   std::vector<RegionNeighbour> neighbours;  ///< ascending region id
 };
 
@@ -116,13 +155,16 @@ struct LabelTotals {
   std::uint64_t triangles = 0;
   std::uint64_t regions = 0;
   std::uint64_t parts = 0;
-  std::uint64_t bin_components = 0;     ///< connected same-bin components before merging and splitting
+  std::uint64_t bin_components = 0;     ///< connected same-bin components (charts: the atoms) before merging
+  std::uint64_t chart_merges_refused = 0;  ///< charts: merges refused by the cone bound
   std::uint64_t merged_regions = 0;     ///< components merged into a neighbour (small, or without a normal)
   std::uint64_t split_regions = 0;      ///< regions split for max_extent_mm
   std::uint64_t boundary_edges = 0;     ///< edges of one triangle
   std::uint64_t non_manifold_edges = 0; ///< edges of three or more triangles: they connect nothing
   std::uint64_t degenerate_triangles = 0;  ///< zero area (normals.hpp's rule)
   std::uint64_t unbinned_triangles = 0;    ///< neither a smoothed nor a geometric normal: merged into a neighbour
+  double border_length_mm = 0;         ///< every border between two regions, once
+  double crease_border_length_mm = 0;  ///< the part of it along creases
   double seconds = 0;
   std::uint64_t peak_rss_bytes = 0;
 };
@@ -155,8 +197,13 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 ///  - Adjacency: two triangles are adjacent when they share an edge (the same two vertices) that exactly two
 ///    triangles use. An edge of three or more triangles (non-manifold) is counted and connects nothing, for regions
 ///    and for parts alike.
-///  - Regions: connected components of adjacent same-bin triangles; merged (core merge_small_regions(), areas and
-///    lengths in fixed point so the result does not depend on summation order); then, with max_extent_mm, split on
+///  - Regions (bins): connected components of adjacent same-bin triangles; merged (core merge_small_regions(), areas
+///    and lengths in fixed point so the result does not depend on summation order).
+///  - Regions (charts): atoms are the connected components of same-bin triangles of chart_atom_bins() that do not
+///    cross a crease; core merge_charts() grows charts from them (largest smooth shared border first) while each
+///    chart's binning normals fit in the cone of half angle chart_half_angle_rad(); then charts under the minimum
+///    area merge like regions (their elongation may then pass the bound; counted in the table).
+///  - Then, for both, with max_extent_mm, split on
 ///    a grid of cells of side max_extent_mm - 4/3 × the region's longest edge in its plane (each triangle by its
 ///    centroid, so every piece's projection fits), pieces re-split into connected components, and pieces under
 ///    the minimum area merged into a piece of the same region when the union still fits. Pieces keep their

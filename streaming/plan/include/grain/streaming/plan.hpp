@@ -109,6 +109,8 @@ struct PlannedRegion {
   bool initial = false;     ///< textured by plain projection (first of its part, §4.2)
   std::optional<double> elongation_bound_percent, elongation_bound2_percent, elongation_max_percent,
       elongation_mean_percent;
+  std::optional<double> cone_angle_deg;  ///< regions.json's: the half angle of its normals' smallest cone
+  double border_length_mm = 0, crease_border_length_mm = 0;  ///< regions.json's
   // Band, placement and seam figures (nullopt for initial regions and regions without a band).
   std::uint64_t band_vertices = 0;     ///< band nodes in the textured set
   std::uint64_t excluded_vertices = 0; ///< of those, left out for their normal (creases) or outside the texture

@@ -1,0 +1,170 @@
+// merge_charts: greedy pairwise merging of atoms into charts under a cone bound, longest smooth border first.
+#include "grain/core/chart_merge.hpp"
+
+#include <algorithm>
+#include <map>
+#include <queue>
+#include <tuple>
+#include <utility>
+
+#include "grain/core/assert.hpp"
+
+namespace grain {
+
+namespace {
+
+struct SharedBorder {
+  std::int64_t length = 0;
+  std::int64_t crease_length = 0;
+  bool refused = false;  ///< the two charts' union does not fit: stays so, as charts only grow
+};
+
+struct Chart {
+  std::vector<Vec3d> directions;  ///< the support candidates of its normals
+  std::optional<DirectionCone> cone;  ///< none without directions
+  std::uint64_t version = 0;
+  std::map<std::uint32_t, SharedBorder> neighbours;
+};
+
+// A candidate merge as it was when pushed: stale once either chart's version moved on.
+struct Candidate {
+  std::int64_t larger_area = 0;
+  double weight = 0;
+  std::uint32_t a = 0, b = 0;  // a < b
+  std::uint64_t version_a = 0, version_b = 0;
+  bool operator<(const Candidate& o) const {  // max-heap: larger chart first, larger weight, then the lower pair
+    return std::tie(larger_area, weight, o.a, o.b) < std::tie(o.larger_area, o.weight, a, b);
+  }
+};
+
+class ChartMerger {
+ public:
+  ChartMerger(std::span<const std::int64_t> area, std::span<const std::vector<Vec3d>> directions,
+              std::span<const ChartBorder> borders, const ChartMergeOptions& options)
+      : options_(options), area_(area.begin(), area.end()), charts_(directions.size()), alive_(directions.size(), 1), merged_into_(directions.size()) {
+    for (std::uint32_t i = 0; i < merged_into_.size(); ++i) merged_into_[i] = i;
+    for (std::size_t i = 0; i < directions.size(); ++i) {
+      charts_[i].directions = directions[i];
+      if (!directions[i].empty()) charts_[i].cone = smallest_enclosing_cone(directions[i]);
+    }
+    for (const ChartBorder& b : borders) {
+      GRAIN_ASSERT(b.a < charts_.size() && b.b < charts_.size() && b.a != b.b);
+      GRAIN_ASSERT(b.crease_length >= 0 && b.crease_length <= b.length);
+      for (const auto& [from, to] : {std::pair(b.a, b.b), std::pair(b.b, b.a)}) {
+        SharedBorder& s = charts_[from].neighbours[to];
+        s.length += b.length;
+        s.crease_length += b.crease_length;
+      }
+    }
+    for (std::uint32_t i = 0; i < charts_.size(); ++i) {
+      for (const auto& [other, border] : charts_[i].neighbours) {
+        if (i < other) push(i, other, border);
+      }
+    }
+  }
+
+  ChartMergeResult run() {
+    ChartMergeResult result;
+    while (!queue_.empty()) {
+      const Candidate c = queue_.top();
+      queue_.pop();
+      if (!alive_[c.a] || !alive_[c.b] || charts_[c.a].version != c.version_a || charts_[c.b].version != c.version_b) {
+        continue;
+      }
+      if (try_merge(c.a, c.b)) {
+        ++result.merges;
+      } else {
+        ++result.rejected;
+      }
+    }
+    result.chart_of_atom.resize(charts_.size());
+    for (std::uint32_t i = 0; i < charts_.size(); ++i) result.chart_of_atom[i] = find(i);
+    return result;
+  }
+
+ private:
+  double weight(const SharedBorder& s) const {
+    const auto smooth = static_cast<double>(s.length - s.crease_length);
+    return smooth + options_.crease_weight * static_cast<double>(s.crease_length);
+  }
+
+  // Region growing, largest chart first: the candidate's rank is the larger chart's area, then the weighted border.
+  void push(std::uint32_t a, std::uint32_t b, const SharedBorder& s) {
+    if (s.refused) return;
+    if (a > b) std::swap(a, b);
+    queue_.push({std::max(area_[a], area_[b]), weight(s), a, b, charts_[a].version, charts_[b].version});
+  }
+
+  std::uint32_t find(std::uint32_t i) {
+    while (merged_into_[i] != i) i = merged_into_[i];
+    return i;
+  }
+
+  // The union's directions and cone when it fits the bound.
+  struct Union {
+    std::vector<Vec3d> directions;
+    std::optional<DirectionCone> cone;
+  };
+  std::optional<Union> fitting_union(const Chart& x, const Chart& y) const {
+    if (x.directions.empty()) return Union{y.directions, y.cone};
+    if (y.directions.empty()) return Union{x.directions, x.cone};
+    if (!x.cone || !y.cone) return std::nullopt;
+    std::vector<Vec3d> all = x.directions;
+    all.insert(all.end(), y.directions.begin(), y.directions.end());
+    const Vec3d mid = x.cone->axis + y.cone->axis;
+    const Vec3d centre = norm(mid) > 1e-9 ? normalized(mid) : x.cone->axis;
+    Union u{cone_support_candidates(all, centre), std::nullopt};
+    u.cone = smallest_enclosing_cone(u.directions);
+    if (!u.cone || u.cone->half_angle_rad > options_.max_half_angle_rad) return std::nullopt;
+    return u;
+  }
+
+  bool try_merge(std::uint32_t keep, std::uint32_t gone) {
+    auto joined = fitting_union(charts_[keep], charts_[gone]);
+    if (!joined) {
+      charts_[keep].neighbours[gone].refused = true;
+      charts_[gone].neighbours[keep].refused = true;
+      return false;
+    }
+    Chart& k = charts_[keep];
+    Chart& g = charts_[gone];
+    area_[keep] += area_[gone];
+    k.directions = std::move(joined->directions);
+    k.cone = joined->cone;
+    ++k.version;
+    k.neighbours.erase(gone);
+    g.neighbours.erase(keep);
+    for (const auto& [other, border] : g.neighbours) {
+      SharedBorder& s = k.neighbours[other];
+      s.length += border.length;
+      s.crease_length += border.crease_length;
+      s.refused = s.refused || border.refused;  // a part of the union refused: so does the union
+      auto& theirs = charts_[other].neighbours;
+      theirs.erase(gone);
+      theirs[keep] = s;
+    }
+    g = Chart{};
+    alive_[gone] = 0;
+    merged_into_[gone] = keep;
+    for (const auto& [other, border] : k.neighbours) push(keep, other, border);
+    return true;
+  }
+
+  ChartMergeOptions options_;
+  std::vector<std::int64_t> area_;
+  std::vector<Chart> charts_;
+  std::vector<std::uint8_t> alive_;
+  std::vector<std::uint32_t> merged_into_;  ///< itself while alive
+  std::priority_queue<Candidate> queue_;
+};
+
+}  // namespace
+
+ChartMergeResult merge_charts(std::span<const std::int64_t> area, std::span<const std::vector<Vec3d>> directions,
+                              std::span<const ChartBorder> borders, const ChartMergeOptions& options) {
+  GRAIN_ASSERT(options.max_half_angle_rad > 0 && options.max_half_angle_rad < 1.5707963267948966);
+  GRAIN_ASSERT(area.size() == directions.size());
+  return ChartMerger(area, directions, borders, options).run();
+}
+
+}  // namespace grain
