@@ -30,6 +30,7 @@ add_library(grain_core
   src/refine_mesh2d.cpp
   src/refine_optimise.cpp
   src/displacement.cpp
+  src/jump_quantiles.cpp
   src/preview.cpp
 )
 add_library(grain::core ALIAS grain_core)

@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "grain/streaming/apply.hpp"
 #include "progress.hpp"
+#include "seam_report.hpp"
 #include "stage_meter.hpp"
 #include "stage_options.hpp"
 
@@ -35,6 +36,7 @@ void print_summary(const std::string& work, const streaming::ApplyReport& r, con
   } else {
     std::printf("  draft rule off: full depth everywhere\n");
   }
+  print_seam_excess(r.seam_excess);
   std::printf("  resources: %s\n", describe(figures).c_str());
 }
 

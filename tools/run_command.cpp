@@ -23,6 +23,7 @@
 #include "mesh_check.hpp"
 #include "preview_output.hpp"
 #include "progress.hpp"
+#include "seam_report.hpp"
 #include "stage_meter.hpp"
 #include "stage_options.hpp"
 
@@ -65,6 +66,7 @@ struct RunRecord {
   bool default_texture = false;
   std::vector<StageResult> stages;
   std::optional<streaming::MergeReport> merged;
+  std::optional<streaming::SeamExcess> seam;  ///< from apply
   std::optional<MeshFileReport> check;
 };
 
@@ -164,6 +166,7 @@ Status run_apply(const RunArgs& args, std::uint64_t memory, const DisplacementRu
     o.on_phase_done = display.phase_done_callback();
     auto r = streaming::apply_displacement(o);
     GRAIN_TRY(r);
+    record.seam = r.value().seam_excess;
     return r.value().tiles_applied == 0;
   });
 }
@@ -212,7 +215,8 @@ ordered_json stage_json(const StageResult& s) {
           {"bytes_written", f.bytes_written}};
 }
 
-ordered_json output_json(const RunArgs& args, const streaming::MergeReport& m) {
+ordered_json output_json(const RunArgs& args, const streaming::MergeReport& m,
+                         const std::optional<streaming::SeamExcess>& seam) {
   const streaming::ApplyFigures& f = m.figures;
   std::error_code ec;
   const auto bytes = std::filesystem::file_size(args.output, ec);
@@ -230,7 +234,8 @@ ordered_json output_json(const RunArgs& args, const streaming::MergeReport& m) {
           {"base", std::string(grain_base_name(m.parameters.base))},
           {"invert", m.parameters.invert},
           {"draft_deg_per_mm", m.parameters.draft_deg_per_mm ? ordered_json(*m.parameters.draft_deg_per_mm)
-                                                             : ordered_json(nullptr)}};
+                                                             : ordered_json(nullptr)},
+          {"seam_excess", seam ? seam_excess_json(*seam) : ordered_json(nullptr)}};
 }
 
 ordered_json check_json(const std::optional<MeshFileReport>& check) {
@@ -265,7 +270,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
       {"edge_mm", record.edge_mm},
       {"stages", stages},
       {"plan", plan},
-      {"output", record.merged ? output_json(args, *record.merged) : ordered_json(nullptr)},
+      {"output", record.merged ? output_json(args, *record.merged, record.seam) : ordered_json(nullptr)},
       {"check", check_json(record.check)}};
   auto file = io::AtomicFile::create(args.report);
   GRAIN_TRY(file);
@@ -291,6 +296,7 @@ void print_summary(const RunArgs& args, const RunRecord& record) {
     std::printf("  draft rule %g deg/mm: depth reduced on %.1f of %.1f mm2 (%.2f %%)\n", *m.parameters.draft_deg_per_mm,
                 f.reduced_area_mm2, f.area_mm2, f.area_mm2 > 0 ? 100.0 * f.reduced_area_mm2 / f.area_mm2 : 0.0);
   }
+  if (record.seam) print_seam_excess(*record.seam);
   if (record.check) {
     const MeshStatistics& s = record.check->stats;
     std::printf("  check: %llu boundary edges, %llu non-manifold edges (%s)\n", u(s.boundary_edge_count),
@@ -391,7 +397,7 @@ void register_run(CLI::App& app, Action& action) {
   add_attributes_option(cmd, args->attributes);
   add_preview_options(cmd, args->preview);
   cmd->add_option("--report", args->report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
-                                            "output's counts and displacement; the check");
+                                            "output's counts, displacement and seam_excess; the check");
   cmd->add_flag("--check", args->check,
                 "Read the output back, weld it and count boundary and non-manifold edges (in memory, about 40 B a "
                 "triangle, beyond --memory)");

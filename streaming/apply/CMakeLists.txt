@@ -4,5 +4,6 @@ grain_add_streaming_library(apply
     src/apply.cpp
     src/apply_record.cpp
     src/merge.cpp
+    src/seam_edges.cpp
   PUBLIC_LIBS grain::export
   PRIVATE_LIBS grain::plan grain::label grain::normals grain::io TBB::tbb)

@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "apply_internal.hpp"
+#include "seam_edges.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
@@ -41,6 +42,25 @@ Result<TileRange> parse_tile_range(std::string_view text) {
   return TileRange{*first, *last};
 }
 
+void SeamEdgeCounts::add(const SeamEdgeCounts& other) {
+  border_edges += other.border_edges;
+  border_exceeding += other.border_exceeding;
+  all_edges += other.all_edges;
+  all_exceeding += other.all_exceeding;
+  excluded_crease_edges += other.excluded_crease_edges;
+}
+
+SeamExcess seam_excess(const SeamEdgeCounts& counts, JumpQuantileTable quantiles) {
+  const auto score = [](std::uint64_t exceeding, std::uint64_t edges) -> std::optional<double> {
+    if (edges == 0) return std::nullopt;
+    return static_cast<double>(exceeding) / static_cast<double>(edges) / kSeamExcessShare;
+  };
+  return SeamExcess{.counts = counts,
+                    .border = score(counts.border_exceeding, counts.border_edges),
+                    .all = score(counts.all_exceeding, counts.all_edges),
+                    .quantiles = std::move(quantiles)};
+}
+
 void ApplyFigures::add(const ApplyFigures& other) {
   if (other.vertices > 0) {
     offset_min_mm = vertices > 0 ? std::min(offset_min_mm, other.offset_min_mm) : other.offset_min_mm;
@@ -53,6 +73,7 @@ void ApplyFigures::add(const ApplyFigures& other) {
   reduced_vertices += other.reduced_vertices;
   area_mm2 += other.area_mm2;
   reduced_area_mm2 += other.reduced_area_mm2;
+  seam.add(other.seam);
 }
 
 namespace {
@@ -67,6 +88,8 @@ struct Context {
   const HeightMap& texture;
   DisplacementRule rule;
   ApplyParameters parameters;
+  JumpQuantileTable quantiles;
+  const apply_detail::CreaseField* creases = nullptr;  // set while tiles are displaced
 };
 
 Status check_options(const ApplyOptions& o) {
@@ -124,19 +147,28 @@ std::optional<float> override_at(std::span<const IndexedFloat> overrides, std::u
   return it->value;
 }
 
+// A local vertex as the seam measure sees it: its plan height (texture units) and where it comes from.
+struct VertexHeight {
+  double height = 0;
+  std::int32_t region = -1;  // -1: a vertex of no triangle (no height)
+  bool has_override = false;
+};
+
 // Owned vertex `local` of `tile`, displaced: the one formula every copy of the vertex goes through.
 Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, const VertexInputs& in,
-                                       std::uint32_t local) {
+                                       std::uint32_t local, VertexHeight& height) {
   const Vec3f p = tile.owned_positions[local];
   const std::int32_t region = in.regions[local];
+  const std::optional<float> override_value = override_at(in.overrides, local);
+  height = VertexHeight{0.0, region, override_value.has_value()};
   if (region < 0) return DisplacedVertex{p, 0.0f, false};  // a vertex of no triangle
   if (static_cast<std::size_t>(region) >= ctx.plan.regions.size()) {
     return error_in(ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
                     "vertex " + std::to_string(local) + " has plan region " + std::to_string(region) +
                         ", beyond the plan's " + std::to_string(ctx.plan.regions.size()));
   }
-  const double h =
-      plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_at(in.overrides, local), p);
+  const double h = plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_value, p);
+  height.height = h;
   return displace_vertex(ctx.rule, p, in.normals[local], h);
 }
 
@@ -145,20 +177,18 @@ struct DisplacedTile {
   ApplyFigures figures;
 };
 
-// Every local vertex of `tile` displaced (owned from the tile, ghosts from their owners) and whether it has an
-// override; fills the owned figures.
+// Every local vertex of `tile` displaced (owned from the tile, ghosts from their owners) with its plan height.
 Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<DisplacedVertex>& out,
-                         std::vector<std::uint8_t>& has_override) {
+                         std::vector<VertexHeight>& heights) {
   auto own = vertex_inputs(ctx.store, tile);
   GRAIN_TRY(own);
   out.resize(tile.vertex_count());
-  has_override.assign(tile.vertex_count(), 0);
+  heights.resize(tile.vertex_count());
   for (std::uint32_t v = 0; v < tile.owned_count(); ++v) {
-    auto d = displace_owned(ctx, tile, own.value(), v);
+    auto d = displace_owned(ctx, tile, own.value(), v, heights[v]);
     GRAIN_TRY(d);
     out[v] = d.value();
   }
-  for (const IndexedFloat& e : own.value().overrides) has_override[e.index] = 1;
   // Ghosts grouped by owner, so each owner tile is fetched once.
   std::vector<std::uint32_t> order(tile.ghost_count());
   for (std::uint32_t g = 0; g < order.size(); ++g) order[g] = g;
@@ -181,10 +211,9 @@ Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<Displ
           ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
           "ghost " + std::to_string(g) + " refers past the owned vertices of tile " + std::to_string(ghost.owner));
     }
-    auto d = displace_owned(ctx, *owner, owner_in, ghost.owner_local);
+    auto d = displace_owned(ctx, *owner, owner_in, ghost.owner_local, heights[tile.owned_count() + g]);
     GRAIN_TRY(d);
     out[tile.owned_count() + g] = d.value();
-    has_override[tile.owned_count() + g] = override_at(owner_in.overrides, ghost.owner_local) ? 1 : 0;
   }
   return {};
 }
@@ -207,12 +236,44 @@ ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>&
   return f;
 }
 
+// |p − q| in pixels, the same bits in either direction.
+double edge_length_px(Vec3f p, Vec3f q, double pixel_size_mm) {
+  const double dx = double{p.x} - double{q.x}, dy = double{p.y} - double{q.y}, dz = double{p.z} - double{q.z};
+  return std::sqrt(dx * dx + dy * dy + dz * dz) / pixel_size_mm;
+}
+
+// The seam_excess counts of the edges this tile counts (SeamExcess in apply.hpp).
+SeamEdgeCounts count_seam_edges(const Context& ctx, const Tile& tile, const std::vector<VertexHeight>& heights) {
+  SeamEdgeCounts c;
+  for (const apply_detail::TileEdge& e : apply_detail::tile_edges(tile)) {
+    if (!ctx.creases->counts(tile.id, e, tile.global_id(e.lo), tile.global_id(e.hi))) continue;
+    const VertexHeight& p = heights[e.lo];
+    const VertexHeight& q = heights[e.hi];
+    if (p.region < 0 || q.region < 0) continue;  // not from a plan (a corrupt stream would be refused before)
+    if (ctx.creases->is_near(tile, e.lo) || ctx.creases->is_near(tile, e.hi)) {
+      ++c.excluded_crease_edges;
+      continue;
+    }
+    const double distance_px = edge_length_px(tile.position(e.lo), tile.position(e.hi), ctx.plan.parameters.pixel_size_mm);
+    const bool exceeds = std::abs(p.height - q.height) > ctx.quantiles.at(distance_px);
+    const bool border = p.region != q.region || p.has_override || q.has_override;
+    ++c.all_edges;
+    c.all_exceeding += exceeds ? 1 : 0;
+    if (border) {
+      ++c.border_edges;
+      c.border_exceeding += exceeds ? 1 : 0;
+    }
+  }
+  return c;
+}
+
 Result<DisplacedTile> displace_tile(const Context& ctx, const Tile& tile) {
   std::vector<DisplacedVertex> displaced;
-  std::vector<std::uint8_t> has_override;
-  GRAIN_TRY(displace_vertices(ctx, tile, displaced, has_override));
+  std::vector<VertexHeight> heights;
+  GRAIN_TRY(displace_vertices(ctx, tile, displaced, heights));
   DisplacedTile out;
   out.figures = owned_figures(tile, displaced);
+  out.figures.seam = count_seam_edges(ctx, tile, heights);
   Tile& t = out.tile;
   t.id = tile.id;
   t.ghosts = tile.ghosts;
@@ -240,7 +301,7 @@ Result<DisplacedTile> displace_tile(const Context& ctx, const Tile& tile) {
     if (displaced[refs[0]].reduced || displaced[refs[1]].reduced || displaced[refs[2]].reduced) {
       out.figures.reduced_area_mm2 += area;
     }
-    seam_band[i] = has_override[refs[0]] | has_override[refs[1]] | has_override[refs[2]];
+    seam_band[i] = heights[refs[0]].has_override || heights[refs[1]].has_override || heights[refs[2]].has_override;
   }
   t.set_vertex_attribute(std::string(kDisplacementStream), std::move(offsets));
   t.set_triangle_attribute(std::string(kSeamBandStream), std::move(seam_band));
@@ -309,7 +370,7 @@ Result<TileRange> chosen_range(const ApplyOptions& o, const TileStore& store) {
   return *o.tiles;
 }
 
-Status run_tiles(const Context& ctx, TileRange range, ApplyReport& report) {
+Status run_tiles(Context& ctx, TileRange range, ApplyReport& report) {
   const std::uint32_t count = range.last - range.first + 1;
   std::vector<ApplyFigures> figures(count);
   std::vector<std::uint8_t> todo(count, 1);
@@ -325,16 +386,31 @@ Status run_tiles(const Context& ctx, TileRange range, ApplyReport& report) {
   if (ec) return io_error(applied_dir(ctx.store.work_dir()), "cannot create the folder", ec.value());
   tbb::task_arena arena(
       detail::tiles_in_flight(ctx.store, ctx.options.memory_budget_bytes / 4, kBytesPerTriangleInFlight));
+  apply_detail::CreaseField creases;
+  if (std::find(todo.begin(), todo.end(), 1) != todo.end()) {
+    const auto crease_start = Clock::now();
+    auto found = apply_detail::find_crease_field(
+        ctx.store, arena, {.on_progress = ctx.options.on_progress, .is_cancelled = ctx.options.is_cancelled});
+    GRAIN_TRY(found);
+    creases = std::move(found).value();
+    report.seam_excess.crease_edges = creases.crease_edges;
+    if (ctx.options.on_phase_done) ctx.options.on_phase_done("creases", detail::seconds_since(crease_start));
+  }
+  ctx.creases = &creases;
   const auto start = Clock::now();
   GRAIN_TRY(detail::for_each_tile(
       arena, count,
       [&](TileId i) -> Status { return todo[i] ? apply_tile(ctx, range.first + i, figures[i]) : Status{}; },
       ctx.options.on_progress, "displace"));
   if (ctx.options.on_phase_done) ctx.options.on_phase_done("displace", detail::seconds_since(start));
+  ctx.creases = nullptr;
   for (std::uint32_t i = 0; i < count; ++i) {
     report.tiles_applied += todo[i];
     report.figures.add(figures[i]);
   }
+  const std::uint64_t crease_edges = report.seam_excess.crease_edges;
+  report.seam_excess = seam_excess(report.figures.seam, ctx.quantiles);
+  report.seam_excess.crease_edges = crease_edges;
   return {};
 }
 
@@ -357,7 +433,14 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   GRAIN_TRY(parameters);
   auto range = chosen_range(options, store.value());
   GRAIN_TRY(range);
-  Context ctx{options, store.value(), plan.value(), texture.value(), options.rule, parameters.value()};
+  auto quantiles = jump_quantile_table(texture.value(), {});
+  if (!quantiles.ok()) {
+    return error_in(ErrorCode::InvalidArgument, options.texture.empty() ? plan.value().parameters.texture_path
+                                                                        : options.texture.string(),
+                    "cannot give the seam measure its jump table: " + quantiles.error().message);
+  }
+  Context ctx{options, store.value(), plan.value(), texture.value(), options.rule, parameters.value(),
+              std::move(quantiles).value()};
   ctx.rule.eject = parameters.value().eject;
   ApplyReport report;
   report.parameters = parameters.value();

@@ -10,7 +10,8 @@ namespace grain::streaming {
 
 namespace {
 
-constexpr std::uint32_t kAppliedVersion = 1;
+// 2: the seam edge counts (figures.seam).
+constexpr std::uint32_t kAppliedVersion = 2;
 using detail::ordered_json;
 using Reader = detail::JsonReader;
 
@@ -23,6 +24,31 @@ ordered_json parameters_json(const ApplyParameters& p) {
           {"plan_hash", detail::hex64(p.plan_hash)}};
 }
 
+ordered_json seam_json(const SeamEdgeCounts& c) {
+  return {{"border_edges", c.border_edges},
+          {"border_exceeding", c.border_exceeding},
+          {"all_edges", c.all_edges},
+          {"all_exceeding", c.all_exceeding},
+          {"excluded_crease_edges", c.excluded_crease_edges}};
+}
+
+Result<SeamEdgeCounts> read_seam(const Reader& in, const ordered_json& figures) {
+  auto member = in.member(figures, "figures", "seam");
+  GRAIN_TRY(member);
+  SeamEdgeCounts c;
+  const std::pair<const char*, std::uint64_t*> counts[] = {{"border_edges", &c.border_edges},
+                                                            {"border_exceeding", &c.border_exceeding},
+                                                            {"all_edges", &c.all_edges},
+                                                            {"all_exceeding", &c.all_exceeding},
+                                                            {"excluded_crease_edges", &c.excluded_crease_edges}};
+  for (const auto& [key, out] : counts) {
+    auto v = in.u64(*member.value(), "figures.seam", key);
+    GRAIN_TRY(v);
+    *out = v.value();
+  }
+  return c;
+}
+
 ordered_json figures_json(const ApplyFigures& f) {
   return {{"vertices", f.vertices},
           {"triangles", f.triangles},
@@ -31,7 +57,8 @@ ordered_json figures_json(const ApplyFigures& f) {
           {"offset_sum_mm", f.offset_sum_mm},
           {"reduced_vertices", f.reduced_vertices},
           {"area_mm2", f.area_mm2},
-          {"reduced_area_mm2", f.reduced_area_mm2}};
+          {"reduced_area_mm2", f.reduced_area_mm2},
+          {"seam", seam_json(f.seam)}};
 }
 
 Result<ApplyParameters> read_parameters(const Reader& in, const ordered_json& root) {
@@ -85,6 +112,9 @@ Result<ApplyFigures> read_figures(const Reader& in, const ordered_json& root) {
     GRAIN_TRY(v);
     *out = v.value();
   }
+  auto seam = read_seam(in, j);
+  GRAIN_TRY(seam);
+  f.seam = seam.value();
   return f;
 }
 

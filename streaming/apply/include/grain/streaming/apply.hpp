@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "grain/core/displacement.hpp"
+#include "grain/core/jump_quantiles.hpp"
 #include "grain/core/status.hpp"
 #include "grain/streaming/progress.hpp"
 #include "grain/streaming/tile.hpp"
@@ -59,6 +60,15 @@ struct ApplyParameters {
   friend bool operator==(const ApplyParameters&, const ApplyParameters&) = default;
 };
 
+/// The edge counts behind seam_excess (see SeamExcess), over a set of tiles; each mesh edge is counted in one tile.
+struct SeamEdgeCounts {
+  std::uint64_t border_edges = 0, border_exceeding = 0;  ///< edges at region borders and in seam bands
+  std::uint64_t all_edges = 0, all_exceeding = 0;        ///< every measured edge (the border ones included)
+  std::uint64_t excluded_crease_edges = 0;  ///< left out: an end within 0.3 mm of a crease (in neither set)
+  void add(const SeamEdgeCounts& other);
+  friend bool operator==(const SeamEdgeCounts&, const SeamEdgeCounts&) = default;
+};
+
 /// Figures of a set of displaced tiles (one tile's record, or summed over tiles in tile order).
 struct ApplyFigures {
   std::uint64_t tiles = 0, vertices = 0, triangles = 0;
@@ -67,16 +77,39 @@ struct ApplyFigures {
   std::uint64_t reduced_vertices = 0;  ///< vertices whose depth the draft limit lowered
   double area_mm2 = 0;                 ///< of the triangles before displacement
   double reduced_area_mm2 = 0;         ///< of the triangles with a corner of lowered depth
+  SeamEdgeCounts seam;
   double offset_mean_mm() const { return vertices > 0 ? offset_sum_mm / static_cast<double>(vertices) : 0.0; }
   /// Adds `other` (min / max over both, sums added).
   void add(const ApplyFigures& other);
 };
+
+/// How visible the seams are. For a mesh edge (p, q): its height jump |h(p) − h(q)| (plan_height(), texture units,
+/// before depth, base, invert and the draft limit) against Q(d), the texture's own 99.5 % jump quantile at the same
+/// distance d = |p − q| / pixel size (jump_quantile_table(), linear between buckets of 0.25 px up to 8 px, the last
+/// bucket beyond); the edge exceeds when its jump > Q(d). seam_excess of a set of edges = (share of them that
+/// exceed) / 0.005, so a quilt without visible seams scores about 1. Sets: `border` = edges whose ends take their
+/// heights from different plan regions or where an end has a height override (the seam and its blend band);
+/// `all` = every edge. Both leave out edges with an end within 0.3 mm (shortest path over mesh edges) of a crease
+/// vertex, an end of an edge whose two triangles' geometric normals differ by more than 30° (three or more
+/// triangles: a crease too). Every edge is counted once, in one tile; the figures do not depend on the tiling or
+/// the thread count (exact for meshes whose edges have at most two triangles).
+struct SeamExcess {
+  SeamEdgeCounts counts;
+  std::optional<double> border, all;  ///< nullopt for an empty set
+  std::uint64_t crease_edges = 0;     ///< found over the whole mesh; 0 when every tile was already applied
+  JumpQuantileTable quantiles;
+};
+/// The share of exceeding edges that scores 1: the quantile's complement.
+inline constexpr double kSeamExcessShare = 0.005;
+/// seam_excess of `counts` with the table `quantiles`.
+SeamExcess seam_excess(const SeamEdgeCounts& counts, JumpQuantileTable quantiles);
 
 struct ApplyReport {
   std::uint64_t tiles_applied = 0;       ///< displaced in this call
   std::uint64_t tiles_already_done = 0;  ///< of the range, found done with the same parameters
   ApplyParameters parameters;
   ApplyFigures figures;                  ///< over the whole range (done now or before)
+  SeamExcess seam_excess;                ///< over the range's figures.seam
   std::uint64_t peak_rss_bytes = 0;
   double seconds = 0;
 };
@@ -90,8 +123,12 @@ struct ApplyReport {
 /// Resuming: a tile whose record has the same parameters is skipped (counted in tiles_already_done), so a killed
 /// run continues and ranges may run as separate processes on one shared folder. The manifest's "apply" stage is
 /// marked done when every tile of the folder is applied with one set of parameters.
+/// Before displacing, when a tile of the range is to be applied: the crease field of the whole mesh for seam_excess
+/// (one read of every tile, then of the tiles near creases per relaxation pass; phase "creases"); each tile's
+/// record holds its seam edge counts, so a resumed or split run sums them.
 /// Deterministic: the same files at any thread count, tile range split or memory budget.
-/// Memory: the texture, a quarter of the budget for the tile cache, and per tile in flight the tile and its copy.
+/// Memory: the texture, a quarter of the budget for the tile cache, per tile in flight the tile and its copy, and
+/// the crease field (12 B per vertex within 0.3 mm of a crease, about 70 B per edge on a tile border while found).
 /// Errors: InvalidArgument (options, a folder without a finished plan, a range beyond the tiles), TooLarge (the
 /// texture does not fit half the budget), Malformed (the texture is not the plan's, naming it), those of the store,
 /// the texture reader and the tile writer (naming the files), Cancelled.

@@ -1,0 +1,86 @@
+// jump_quantile_table: the 99.5 % quantile of a texture's own height jumps, bucket by bucket of distance.
+#include "grain/core/jump_quantiles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "grain/core/quilting.hpp"
+
+namespace grain {
+
+namespace {
+
+// Uniform in [0, 1) from the top 53 bits.
+double unit_uniform(quilting::QuiltRng& rng) { return static_cast<double>(rng.next() >> 11) * 0x1.0p-53; }
+
+Status check(const HeightMap& texture, const JumpQuantileOptions& o) {
+  if (!(o.quantile > 0 && o.quantile < 1)) return error_in(ErrorCode::InvalidArgument, "`quantile`", "must be in (0, 1)");
+  if (!(o.step_px > 0 && std::isfinite(o.step_px))) {
+    return error_in(ErrorCode::InvalidArgument, "`step_px`", "must be positive and finite");
+  }
+  if (!(o.max_distance_px >= o.step_px && o.max_distance_px / o.step_px <= 4096)) {
+    return error_in(ErrorCode::InvalidArgument, "`max_distance_px`", "must be at least step_px and at most 4096 steps");
+  }
+  if (o.samples_per_bucket < 1000) {
+    return error_in(ErrorCode::InvalidArgument, "`samples_per_bucket`", "must be at least 1000");
+  }
+  const double least_side = 2 * o.max_distance_px + 2;
+  if (texture.is_empty() || texture.width() < least_side || texture.height() < least_side) {
+    return error_in(ErrorCode::InvalidArgument, "texture", "is empty or too small for the largest distance");
+  }
+  for (const float s : texture.samples()) {
+    if (!std::isfinite(s)) return error_in(ErrorCode::InvalidArgument, "texture", "has a non-finite sample");
+  }
+  return {};
+}
+
+// The quantile of the jumps at distance d: pairs drawn from the bucket's own stream.
+double bucket_quantile(const HeightMap& texture, const JumpQuantileOptions& o, std::size_t bucket, double d,
+                       std::vector<float>& jumps) {
+  quilting::QuiltRng rng = quilting::QuiltRng::for_stream(o.seed, bucket);
+  // x kept d + 0.5 px inside, so both samples are interpolated between real pixel centres, none clamped.
+  const double margin = d + 0.5;
+  const double span_x = static_cast<double>(texture.width()) - 2 * margin;
+  const double span_y = static_cast<double>(texture.height()) - 2 * margin;
+  jumps.resize(o.samples_per_bucket);
+  for (float& jump : jumps) {
+    const double x = margin + span_x * unit_uniform(rng);
+    const double y = margin + span_y * unit_uniform(rng);
+    const double angle = 2 * std::numbers::pi * unit_uniform(rng);
+    const float a = texture.sample_bilinear_px(x, y, Wrap::Clamp);
+    const float b = texture.sample_bilinear_px(x + d * std::cos(angle), y + d * std::sin(angle), Wrap::Clamp);
+    jump = std::abs(a - b);
+  }
+  // The smallest jump with at least `quantile` of the samples at or below it.
+  const auto rank = static_cast<std::size_t>(std::ceil(o.quantile * static_cast<double>(jumps.size()))) - 1;
+  std::nth_element(jumps.begin(), jumps.begin() + static_cast<std::ptrdiff_t>(rank), jumps.end());
+  return jumps[rank];
+}
+
+}  // namespace
+
+double JumpQuantileTable::at(double distance_px) const {
+  if (values.empty()) return 0;
+  const double position = std::max(0.0, distance_px) / step_px;
+  const auto below = static_cast<std::size_t>(std::floor(position));
+  if (below + 1 >= values.size()) return values.back();
+  const double t = position - static_cast<double>(below);
+  return values[below] + t * (values[below + 1] - values[below]);
+}
+
+Result<JumpQuantileTable> jump_quantile_table(const HeightMap& texture, const JumpQuantileOptions& options) {
+  GRAIN_TRY(check(texture, options));
+  JumpQuantileTable table;
+  table.quantile = options.quantile;
+  table.step_px = options.step_px;
+  const auto buckets = static_cast<std::size_t>(std::floor(options.max_distance_px / options.step_px + 1e-9)) + 1;
+  table.values.assign(buckets, 0.0);
+  std::vector<float> jumps;
+  for (std::size_t i = 1; i < buckets; ++i) {
+    table.values[i] = bucket_quantile(texture, options, i, options.step_px * static_cast<double>(i), jumps);
+  }
+  return table;
+}
+
+}  // namespace grain
