@@ -10,6 +10,7 @@ grain_add_test(grain_core_tests
     mesh_analysis_test.cpp
     refine_test.cpp
     displacement_test.cpp
+    jump_quantiles_test.cpp
     preview_test.cpp
     # the quilting core, 2D image quilting (grain synth) and placement; the FFT search and the coarse-to-fine steps
     # through their private headers
