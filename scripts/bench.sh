@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
 # Builds Release with benchmarks and runs every Google Benchmark binary, writing JSON results to out/bench/
 # (or the folder given): scripts/bench.sh [OUT_DIR] [--benchmark_filter=REGEX ...]
+# scripts/bench.sh e2e [OUT_DIR] [CASE ...]: the end-to-end table instead (scripts/bench_e2e.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+if [ "${1:-}" = e2e ]; then
+  shift
+  exec "$root/scripts/bench_e2e.sh" "$@"
+fi
 out=${1:-$root/out/bench}
 shift || true
 mkdir -p "$root/build" "$out"

@@ -10,7 +10,7 @@ packages=(
   libpng-dev libjpeg62-turbo-dev libtiff-dev zlib1g-dev
   libcli11-dev nlohmann-json3-dev libeigen3-dev libboost-graph-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  time ccache
+  time ccache jq
 )
 
 missing=()
