@@ -10,6 +10,7 @@ out=${1:-$root/out/bench-e2e}
 shift || true
 filters=("$@")
 data=$root/../shared/data
+[ -d "$data" ] && data=$(cd "$data" && pwd)
 grain=$root/build/release/tools/grain
 mkdir -p "$out/runs" "$out/inputs"
 "$root/scripts/setup.sh"
