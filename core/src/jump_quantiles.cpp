@@ -15,15 +15,15 @@ namespace {
 double unit_uniform(quilting::QuiltRng& rng) { return static_cast<double>(rng.next() >> 11) * 0x1.0p-53; }
 
 Status check(const HeightMap& texture, const JumpQuantileOptions& o) {
-  if (!(o.quantile > 0 && o.quantile < 1)) return error_in(ErrorCode::InvalidArgument, "`quantile`", "must be in (0, 1)");
+  if (!(o.quantile > 0 && o.quantile < 1)) return error_in(ErrorCode::InvalidArgument, "jump table", "its quantile must be in (0, 1)");
   if (!(o.step_px > 0 && std::isfinite(o.step_px))) {
-    return error_in(ErrorCode::InvalidArgument, "`step_px`", "must be positive and finite");
+    return error_in(ErrorCode::InvalidArgument, "jump table", "its bucket step must be positive and finite");
   }
   if (!(o.max_distance_px >= o.step_px && o.max_distance_px / o.step_px <= 4096)) {
-    return error_in(ErrorCode::InvalidArgument, "`max_distance_px`", "must be at least step_px and at most 4096 steps");
+    return error_in(ErrorCode::InvalidArgument, "jump table", "its largest distance must be at least one step and at most 4096 steps");
   }
   if (o.samples_per_bucket < 1000) {
-    return error_in(ErrorCode::InvalidArgument, "`samples_per_bucket`", "must be at least 1000");
+    return error_in(ErrorCode::InvalidArgument, "jump table", "needs at least 1000 samples a bucket");
   }
   const double least_side = 2 * o.max_distance_px + 2;
   if (texture.is_empty() || texture.width() < least_side || texture.height() < least_side) {

@@ -129,7 +129,8 @@ struct ApplyReport {
 /// Deterministic: the same files at any thread count, tile range split or memory budget.
 /// Memory: the texture, a quarter of the budget for the tile cache, per tile in flight the tile and its copy, and
 /// the crease field (12 B per vertex within 0.3 mm of a crease, about 70 B per edge on a tile border while found).
-/// Errors: InvalidArgument (options, a folder without a finished plan, a range beyond the tiles), TooLarge (the
+/// Errors: InvalidArgument (options, a folder without a finished plan, a range beyond the tiles, a texture under
+/// 18 px a side, which gives no seam_excess jump table), TooLarge (the
 /// texture does not fit half the budget), Malformed (the texture is not the plan's, naming it), those of the store,
 /// the texture reader and the tile writer (naming the files), Cancelled.
 Result<ApplyReport> apply_displacement(const ApplyOptions& options);
