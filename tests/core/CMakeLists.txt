@@ -23,6 +23,7 @@ grain_add_test(grain_core_tests
     normal_bins_test.cpp
     union_find_test.cpp
     direction_cone_test.cpp
+    chart_merge_test.cpp
     region_merge_test.cpp
     # the paper's overlap-band loops and loop-tracing seam on local patches
     band_loops_test.cpp

@@ -42,6 +42,13 @@ LabelOptions label_options(const std::filesystem::path& work, std::string_view b
   return o;
 }
 
+LabelOptions chart_options(const std::filesystem::path& work) {
+  LabelOptions o;
+  o.work_dir = work;
+  o.regions = RegionMode::Charts;
+  return o;
+}
+
 Result<LabelReport> label(const LabelOptions& o, int threads = 2) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   return label_regions(o);
@@ -173,13 +180,13 @@ TEST(Regions, SameRegionsAtEveryTileSizeThreadCountAndBudgetWithIdsInTriangleKey
   const Run runs[] = {{kMinTileTriangles, 1, std::uint64_t{1} << 30},
                       {kMinTileTriangles, 2, kMinLabelMemoryBytes},
                       {kMaxTileTriangles, 2, std::uint64_t{1} << 30}};
-  for (const char* bins : {"healpix:2", "latlong:12x12"}) {
+  for (const char* bins : {"healpix:2", "latlong:12x12", "charts"}) {
     std::vector<std::map<Key, Labelled>> labels;
     std::vector<RegionsRecord> records;
     for (const Run& run : runs) {
       const std::filesystem::path work = dir / (std::string(bins).substr(0, 4) + std::to_string(&run - runs));
       ingest_and_normals(dir / "box.stl", work, run.tile_triangles);
-      LabelOptions o = label_options(work, bins);
+      LabelOptions o = std::string_view(bins) == "charts" ? chart_options(work) : label_options(work, bins);
       o.max_extent_mm = 25.0;
       o.memory_budget_bytes = run.memory;
       auto report = label(o, run.threads);
@@ -207,6 +214,9 @@ TEST(Regions, SameRegionsAtEveryTileSizeThreadCountAndBudgetWithIdsInTriangleKey
         EXPECT_EQ(a.area_mm2, b.area_mm2);  // fixed-point sums: exact
         EXPECT_EQ(a.normal, b.normal);
         EXPECT_EQ(a.elongation_max_percent, b.elongation_max_percent);
+        EXPECT_EQ(a.cone_angle_deg, b.cone_angle_deg);
+        EXPECT_EQ(a.border_length_mm, b.border_length_mm);
+        EXPECT_EQ(a.crease_border_length_mm, b.crease_border_length_mm);
         EXPECT_NEAR(*a.elongation_mean_percent, *b.elongation_mean_percent, 1e-9);
         ASSERT_EQ(a.neighbours.size(), b.neighbours.size());
         for (std::size_t n = 0; n < a.neighbours.size(); ++n) {
@@ -230,6 +240,93 @@ TEST(Regions, SameRegionsAtEveryTileSizeThreadCountAndBudgetWithIdsInTriangleKey
       EXPECT_EQ(members[r].size(), records[0].regions[r].triangles);
     }
   }
+}
+
+// ---- Charts ----
+
+TEST(Charts, FewerRegionsAndShorterBordersThanTheBinsWithEveryChartInsideItsBound) {
+  ScratchDir dir;
+  write_demo_part(dir / "box.stl", DemoShape::Box, 1.0);
+  ingest_and_normals(dir / "box.stl", dir / "bins", 1u << 14);
+  ingest_and_normals(dir / "box.stl", dir / "charts", 1u << 14);
+  auto bins = label(label_options(dir / "bins", "latlong:12x12"));
+  auto charts = label(chart_options(dir / "charts"));
+  ASSERT_TRUE(bins.ok() && charts.ok());
+  const RegionsRecord &b = bins.value().record, &c = charts.value().record;
+  EXPECT_EQ(c.parameters.regions, RegionMode::Charts);
+  EXPECT_EQ(c.parameters.projection, ProjectionRule::Minimax);
+  EXPECT_LE(3 * c.totals.regions, b.totals.regions) << c.totals.regions << " charts, " << b.totals.regions << " regions";
+  EXPECT_LE(2 * c.totals.border_length_mm, b.totals.border_length_mm);
+  const double bound = kDefaultMaxElongationPercent;
+  const double half_angle_deg = chart_half_angle_rad(bound) * 180 / kPi;
+  EXPECT_NEAR(half_angle_deg, 15.351, 0.001);  // arccos(1 / 1.037)
+  double border_sum = 0;
+  for (const RegionRecord& r : c.regions) {
+    ASSERT_TRUE(r.elongation_bound_percent && r.elongation_max_percent && r.cone_angle_deg) << "chart " << r.id;
+    EXPECT_NEAR(*r.elongation_bound_percent, bound, 1e-9);
+    EXPECT_LE(*r.elongation_max_percent, bound + 1e-9) << "chart " << r.id;
+    EXPECT_LE(*r.cone_angle_deg, half_angle_deg + 1e-9) << "chart " << r.id;
+    EXPECT_LE(*r.elongation_mean_percent, *r.elongation_max_percent + 1e-12);
+    border_sum += r.border_length_mm;
+  }
+  EXPECT_NEAR(c.totals.border_length_mm, border_sum / 2, 1e-6);
+}
+
+TEST(Charts, ACubesChartsAreItsFacesAndAllTheirBordersAreCreases) {
+  ScratchDir dir;
+  write_stl(dir / "cube.stl", test::box_triangles({0, 0, 0}, {10, 10, 10}));
+  IngestOptions io = small_options(dir / "cube.stl", dir / "w");
+  io.edge_length_mm = 0.5;
+  auto ingested = ingest_mesh(io);
+  ASSERT_TRUE(ingested.ok()) << ingested.error().message;
+  NormalsOptions n;
+  n.work_dir = dir / "w";
+  ASSERT_TRUE(compute_normals(n).ok());
+  auto report = label(chart_options(dir / "w"));
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  const RegionsRecord& r = report.value().record;
+  ASSERT_EQ(r.totals.regions, 6u);
+  EXPECT_NEAR(r.totals.border_length_mm, 120.0, 1e-6);  // 12 edges of 10 mm
+  EXPECT_NEAR(r.totals.crease_border_length_mm, 120.0, 1e-6);
+  for (const RegionRecord& g : r.regions) {
+    EXPECT_NEAR(g.area_mm2, 100.0, 1e-6);
+    EXPECT_EQ(g.neighbours.size(), 4u);
+    EXPECT_NEAR(*g.cone_angle_deg, 0.0, 1e-6) << "a face's normals are one direction";
+    EXPECT_NEAR(*g.elongation_max_percent, 0.0, 1e-9);
+  }
+  // The bins of the smoothed normals, by contrast, cut the cube's faces near their edges.
+  auto bins = label(label_options(dir / "w", "latlong:12x12"));
+  ASSERT_TRUE(bins.ok());
+  EXPECT_LT(bins.value().record.totals.crease_border_length_mm, bins.value().record.totals.border_length_mm);
+}
+
+TEST(Charts, BadElongationOrCreaseAngleIsRefusedByName) {
+  ScratchDir dir;
+  write_demo_part(dir / "octant.stl", DemoShape::Octant, 2.0);
+  ingest_and_normals(dir / "octant.stl", dir / "w");
+  for (const double e : {0.0, -1.0, 50.5, std::nan("")}) {
+    LabelOptions o = chart_options(dir / "w");
+    o.max_elongation_percent = e;
+    auto r = label(o);
+    ASSERT_FALSE(r.ok()) << e;
+    EXPECT_NE(r.error().message.find("max_elongation_percent"), std::string::npos) << r.error().message;
+  }
+  for (const double a : {0.0, 180.0}) {
+    LabelOptions o = chart_options(dir / "w");
+    o.crease_angle_deg = a;
+    auto r = label(o);
+    ASSERT_FALSE(r.ok()) << a;
+    EXPECT_NE(r.error().message.find("crease_angle_deg"), std::string::npos) << r.error().message;
+  }
+  // A looser bound is another labelling: redone, with fewer charts.
+  auto tight = label(chart_options(dir / "w"));
+  LabelOptions loose = chart_options(dir / "w");
+  loose.max_elongation_percent = 10;
+  auto relabelled = label(loose);
+  ASSERT_TRUE(tight.ok() && relabelled.ok());
+  EXPECT_FALSE(relabelled.value().already_done);
+  EXPECT_LT(relabelled.value().record.totals.regions, tight.value().record.totals.regions);
+  EXPECT_TRUE(label(loose).value().already_done);
 }
 
 // ---- Parts, merging, splitting ----
