@@ -1,12 +1,15 @@
 // plan_quilting: options, the label stage underneath, resuming, the phases in order (index, seeds, bands, write),
 // the plan record and the manifest's stage; and the height function every later stage uses.
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <system_error>
+#include <unordered_set>
 
 #include "grain/io/height_map_io.hpp"
 #include "plan_internal.hpp"
@@ -92,6 +95,7 @@ Status check_options(const PlanOptions& o) {
   if (!(o.tolerance >= 0) || std::isnan(o.tolerance)) {
     return error_in(ErrorCode::InvalidArgument, "`tolerance`", "must be >= 0");
   }
+  if (o.wave_window < 1) return error_in(ErrorCode::InvalidArgument, "`wave_window`", "must be at least 1");
   if (!(o.crease_angle_deg > 0 && o.crease_angle_deg <= 90)) {
     return error_in(ErrorCode::InvalidArgument, "`crease_angle_deg`", "must be in (0, 90] degrees");
   }
@@ -145,18 +149,127 @@ class Phases {
   Clock::time_point start_ = Clock::now();
 };
 
+// ---- The bands phase: regions in waves ----
+//
+// The regions are planned in waves over a window of the next unplanned regions in the texturing order, whose bands
+// are gathered in parallel. A region joins the current wave unless an earlier region of the window, planned now or
+// later, could change what it reads or read what it writes: their bands share a vertex, or one's band holds a vertex
+// whose home is the other. A region then sees exactly the heights and offsets the one-at-a-time order gives it, so
+// the plan is the same at any thread count and window (docs/design.md §7, "Plan").
+
+constexpr std::uint64_t kBandBytesPerVertex = 100;  // ids, positions, normals, rings, triangles, edges
+
+struct Pending {
+  std::uint32_t rank = 0;
+  Band band;
+};
+
+// Members of the next wave: indices into the window, in rank order; never empty for a non-empty window.
+std::vector<std::size_t> select_wave(const Context& ctx, const std::vector<Pending>& window) {
+  std::unordered_set<std::uint64_t> claimed;     // band vertices of the earlier regions of the window
+  std::unordered_set<std::uint32_t> earlier;     // their ranks
+  std::unordered_set<std::uint32_t> homes_read;  // the home ranks of their band vertices
+  std::vector<std::size_t> wave;
+  for (std::size_t i = 0; i < window.size(); ++i) {
+    const Pending& p = window[i];
+    bool blocked = homes_read.count(p.rank) != 0;
+    for (std::size_t k = 0; k < p.band.id.size() && !blocked; ++k) {
+      const GlobalVertexId g = p.band.id[k];
+      const std::uint32_t home = ctx.vertices.rank_of(g);
+      blocked = claimed.count(g.value) != 0 || (home != p.rank && earlier.count(home) != 0);
+    }
+    if (!blocked) wave.push_back(i);
+    for (const GlobalVertexId g : p.band.id) {
+      const std::uint32_t home = ctx.vertices.rank_of(g);
+      if (home == p.rank) continue;
+      claimed.insert(g.value);
+      homes_read.insert(home);
+    }
+    earlier.insert(p.rank);
+  }
+  return wave;
+}
+
+// Runs body(i) for i in [begin, end) on TBB; the first error by index wins.
+Status parallel_each(std::size_t begin, std::size_t end, const std::function<Status(std::size_t)>& body) {
+  std::vector<Status> status(end - begin);
+  tbb::parallel_for(begin, end, [&](std::size_t i) { status[i - begin] = body(i); });
+  for (Status& s : status) GRAIN_TRY(s);
+  return {};
+}
+
+std::uint64_t band_bytes(const std::vector<Pending>& window) {
+  std::uint64_t bytes = 0;
+  for (const Pending& p : window) bytes += kBandBytesPerVertex * p.band.id.size();
+  return bytes;
+}
+
+// Adds the next regions to the window, a batch of one per thread at a time, while it has room and its bands fit
+// the share of the budget.
+Status fill_window(Context& ctx, ViewCache& views, std::vector<Pending>& window, std::uint32_t& next) {
+  const std::uint32_t total = static_cast<std::uint32_t>(ctx.order.sequence.size());
+  const std::uint64_t limit = ctx.options.memory_budget_bytes / 8;
+  const auto batch = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t room = ctx.options.wave_window;
+  while (next < total && window.size() < room && (window.empty() || band_bytes(window) < limit)) {
+    const std::size_t first = window.size();
+    while (next < total && window.size() < std::min(room, first + batch)) window.push_back({next++, {}});
+    const Status gathered = parallel_each(first, window.size(), [&](std::size_t i) -> Status {
+      Pending& p = window[i];
+      if (ctx.regions[ctx.order.sequence[p.rank]].initial) return {};  // placed without a band
+      auto band = gather_band(ctx, views, p.rank);
+      GRAIN_TRY(band);
+      p.band = std::move(band).value();
+      return {};
+    });
+    GRAIN_TRY(gathered);
+  }
+  return {};
+}
+
 Status plan_bands(Context& ctx, PlanTotals& totals) {
   ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 4);
-  SeamSums sums;
-  detail::PhaseProgress progress(ctx.options.on_progress, "bands", ctx.order.sequence.size(), "regions");
-  for (std::uint32_t rank = 0; rank < ctx.order.sequence.size(); ++rank) {
+  const std::size_t count = ctx.order.sequence.size();
+  std::vector<SeamSums> region_sums(count);  // by rank, summed in rank order at the end
+  detail::PhaseProgress progress(ctx.options.on_progress, "bands", count, "regions");
+  std::vector<Pending> window;
+  std::uint32_t next = 0;
+  while (next < count || !window.empty()) {
     if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
       return Error{ErrorCode::Cancelled, "plan stage cancelled"};
     }
-    GRAIN_TRY(plan_region(ctx, views, rank, sums));
-    progress.advance();
+    GRAIN_TRY(fill_window(ctx, views, window, next));
+    const std::vector<std::size_t> wave = select_wave(ctx, window);
+    std::vector<RegionOutcome> outcomes(wave.size());
+    const Status planned = parallel_each(0, wave.size(), [&](std::size_t k) {
+      return plan_region(ctx, window[wave[k]].rank, window[wave[k]].band, outcomes[k]);
+    });
+    GRAIN_TRY(planned);
+    for (std::size_t k = 0; k < wave.size(); ++k) {  // disjoint vertices: any order gives the same tables
+      for (const auto& [g, h] : outcomes[k].overrides) ctx.vertices.set_override(g, h);
+      region_sums[window[wave[k]].rank] = outcomes[k].sums;
+      window[wave[k]].band = {};
+      progress.advance();
+    }
+    std::vector<Pending> rest;
+    for (std::size_t i = 0, k = 0; i < window.size(); ++i) {
+      if (k < wave.size() && wave[k] == i) {
+        ++k;
+      } else {
+        rest.push_back(std::move(window[i]));
+      }
+    }
+    window = std::move(rest);
+    ++totals.waves;
   }
   progress.finish();
+  SeamSums sums;
+  for (const SeamSums& r : region_sums) {
+    sums.before_sq += r.before_sq;
+    sums.before_count += r.before_count;
+    sums.after_sq += r.after_sq;
+    sums.after_count += r.after_count;
+  }
   totals.tiles_paged = views.loads();
   if (sums.before_count > 0) totals.seam_rms_before = std::sqrt(sums.before_sq / static_cast<double>(sums.before_count));
   if (sums.after_count > 0) totals.seam_rms_after = std::sqrt(sums.after_sq / static_cast<double>(sums.after_count));

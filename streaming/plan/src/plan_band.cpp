@@ -76,9 +76,21 @@ class Walk {
  public:
   Walk(Context& ctx, ViewCache& views, std::uint32_t rank) : ctx_(ctx), views_(views), rank_(rank) {}
 
+  // The last few views used stay at hand: walks run in parallel, and one shared-cache lookup per vertex would make
+  // them queue for its lock. A few, so a walk pins little beyond the cache's budget.
   Result<std::shared_ptr<const TileView>> view(TileId id) {
+    for (std::size_t i = 0; i < recent_.size(); ++i) {
+      if (recent_[i] && recent_[i]->tile->id == id) {
+        std::rotate(recent_.begin(), recent_.begin() + static_cast<std::ptrdiff_t>(i), recent_.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+        return recent_[0];
+      }
+    }
     touched_.insert(id);
-    return views_.get(id);
+    auto v = views_.get(id);
+    GRAIN_TRY(v);
+    std::rotate(recent_.begin(), recent_.end() - 1, recent_.end());
+    recent_[0] = v.value();
+    return v;
   }
 
   // The index of vertex g in the walk, added with its position on first sight.
@@ -145,6 +157,7 @@ class Walk {
   std::unordered_map<std::uint64_t, std::uint32_t> index_;
   std::unordered_set<std::uint64_t> seen_triangles_;
   std::unordered_set<TileId> touched_;
+  std::array<std::shared_ptr<const TileView>, 4> recent_;
 };
 
 // Rings 0 and 1: the region's triangles in its seed tiles that touch textured vertices; their textured corners

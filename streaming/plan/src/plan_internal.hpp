@@ -128,13 +128,20 @@ std::optional<PaperBand> apply_paper_loops(Band& band, std::span<const std::uint
 std::optional<std::vector<std::uint8_t>> paper_seam_sides(const Band& band, const PaperBand& paper,
                                                           std::span<const double> node_error, std::int32_t m);
 
-/// Places, cuts and blends the region at `rank` (initial regions: placement only); writes its overrides into the
-/// vertex tables and its figures into ctx.regions.
 struct SeamSums {
   double before_sq = 0, after_sq = 0;
   std::uint64_t before_count = 0, after_count = 0;
 };
-Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums& sums);
+/// What planning one region changes besides its own record: the overrides of its band's vertices (applied by the
+/// caller once the region's wave is done) and its seam sums.
+struct RegionOutcome {
+  std::vector<std::pair<GlobalVertexId, float>> overrides;
+  SeamSums sums;
+};
+/// Places, cuts and blends the region at `rank` over its band (gather_band(); initial regions: placement only, the
+/// band unused). Reads the vertex tables, writes only the region's figures into ctx.regions and `out`, so regions
+/// whose bands and homes do not meet can be planned at the same time (plan.cpp's waves).
+Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOutcome& out);
 
 /// Phase "write": the plan_region and height_override streams into every tile.
 Status write_plan_tiles(Context& ctx);

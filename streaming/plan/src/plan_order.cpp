@@ -1,5 +1,5 @@
-// The texturing order of the plan stage (Miura 2011 §4.2): an initial region per connected part, then always the
-// region sharing the longest boundary with what is already textured.
+// The texturing order of the plan stage (Miura 2011 §4.2): an initial region per connected part, then fronts of the
+// regions sharing the longest boundaries with what is already textured.
 #include <algorithm>
 #include <cstdint>
 #include <map>
@@ -23,9 +23,11 @@ std::uint32_t initial_region(const std::vector<RegionRecord>& regions, const std
   return *std::min_element(members.begin(), members.end(), better);
 }
 
-// One part: repeatedly the unprocessed region with the longest boundary shared with the textured set.
+// One part, in fronts: the unprocessed regions sharing boundary with the textured set, by that length (longest
+// first), each taken unless it borders one already taken in the same front; then the textured set grows by the
+// whole front. Regions of a front do not touch one another, so most of them can be planned side by side.
 void order_part(const std::vector<RegionRecord>& regions, const std::vector<std::uint32_t>& members, RegionOrder& out) {
-  // Priority key: (shared length, area, -id), largest first; a set keyed that way gives the next region in O(log n).
+  // Priority key: (shared length, area, -id), largest first.
   using Key = std::tuple<double, double, std::int64_t>;
   std::map<std::uint32_t, double> shared;  // unprocessed region -> length shared with the textured set
   std::set<Key> queue;
@@ -35,6 +37,8 @@ void order_part(const std::vector<RegionRecord>& regions, const std::vector<std:
     out.sequence.push_back(r);
     out.initial[r] = initial;
     waiting.erase(r);
+  };
+  const auto textured = [&](std::uint32_t r) {
     for (const RegionNeighbour& n : regions[r].neighbours) {
       if (!waiting.contains(n.region)) continue;
       queue.erase(key(n.region));
@@ -51,11 +55,22 @@ void order_part(const std::vector<RegionRecord>& regions, const std::vector<std:
         if (r != start && shared[r] > 0) queue.insert(key(r));
       }
       take(start, true);
+      textured(start);
       continue;
     }
-    const auto next = static_cast<std::uint32_t>(-std::get<2>(*queue.rbegin()));
-    queue.erase(std::prev(queue.end()));
-    take(next, false);
+    std::vector<std::uint32_t> front;
+    std::set<std::uint32_t> beside_front;
+    for (auto it = queue.rbegin(); it != queue.rend() && std::get<0>(*it) > 0; ++it) {
+      const auto r = static_cast<std::uint32_t>(-std::get<2>(*it));
+      if (beside_front.contains(r)) continue;
+      front.push_back(r);
+      for (const RegionNeighbour& n : regions[r].neighbours) beside_front.insert(n.region);
+    }
+    for (const std::uint32_t r : front) {
+      queue.erase(key(r));
+      take(r, false);
+    }
+    for (const std::uint32_t r : front) textured(r);
   }
 }
 

@@ -207,7 +207,8 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
 Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
   const std::pair<const char*, std::uint64_t*> counts[] = {
       {"parts", &t.parts},           {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
-      {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks}, {"tiles_paged", &t.tiles_paged},     {"peak_rss_bytes", &t.peak_rss_bytes}};
+      {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks}, {"tiles_paged", &t.tiles_paged},
+      {"waves", &t.waves}, {"peak_rss_bytes", &t.peak_rss_bytes}};
   for (const auto& [key, out] : counts) {
     auto v = in.u64(root, "", key);
     GRAIN_TRY(v);
@@ -249,6 +250,7 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"seam_rms_after", optional_json(t.seam_rms_after)},
                              {"peak_rss_bytes", t.peak_rss_bytes},
                              {"tiles_paged", t.tiles_paged},
+                             {"waves", t.waves},
                              {"seconds", t.seconds},
                              {"phases", detail::phase_seconds_json(r.phase_seconds)},
                              {"regions", regions}};

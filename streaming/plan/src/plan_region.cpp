@@ -170,7 +170,8 @@ SeamInput seam_input(const Band& band, const Classes& c, std::span<const std::ui
 
 }  // namespace
 
-Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums& sums) {
+Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOutcome& out) {
+  SeamSums& sums = out.sums;
   const PlanOptions& o = ctx.options;
   const std::uint32_t id = ctx.order.sequence[rank];
   PlannedRegion& region = ctx.regions[id];
@@ -181,9 +182,6 @@ Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums&
     place_initial(ctx, region, rng);
     return {};
   }
-  auto gathered = gather_band(ctx, views, rank);
-  GRAIN_TRY(gathered);
-  Band& band = gathered.value();
   region.tiles_touched = band.tiles_touched;
   const std::size_t n = band.id.size();
   const RegionPixels pixels{region, 1.0 / o.pixel_size_mm};
@@ -277,7 +275,7 @@ Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums&
     const double w = quilting::blend_weight(distance[i], o.blend_loops);
     if (!(w > 0)) continue;
     const auto blended = static_cast<float>(h_old[i] + w * (h_new[i] - h_old[i]));
-    ctx.vertices.set_override(band.id[i], blended);
+    out.overrides.emplace_back(band.id[i], blended);
     h_final[i] = blended;
     ++region.overrides;
   }

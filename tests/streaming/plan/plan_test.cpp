@@ -353,6 +353,46 @@ TEST_F(PlanOctant, TheSamePlanAndHeightsAtAnyTileSizeAndThreadCount) {
   }
 }
 
+// Charts of the demo box: many regions, planned in waves. One at a time, or side by side on 1, 2 or 4 threads, the
+// same tile bytes and the same figures.
+TEST(PlanWaves, TheSameBytesOneAtATimeAndInWavesAtAnyThreadCount) {
+  ScratchDir dir;
+  write_demo_part(dir / "box.stl", DemoShape::Box, 1.0);
+  const auto texture = write_texture(dir);
+  struct Run {
+    const char* name;
+    std::uint32_t window;
+    int threads;
+  };
+  const Run runs[] = {{"sequential", 1, 2}, {"t1", 64, 1}, {"t2", 64, 2}, {"t4", 64, 4}, {"narrow", 3, 4}};
+  std::vector<PlanRecord> records;
+  for (const Run& run : runs) {
+    ingest_and_normals(dir / "box.stl", dir / run.name, 1u << 12);
+    PlanOptions o = plan_options(dir / run.name, texture);
+    o.label.regions = RegionMode::Charts;
+    o.wave_window = run.window;
+    auto r = plan(o, run.threads);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    records.push_back(r.value().record);
+  }
+  ASSERT_GT(records[0].regions.size(), 20u);
+  EXPECT_EQ(records[0].totals.waves, records[0].regions.size());
+  EXPECT_LT(records[2].totals.waves, records[2].regions.size() * 3 / 4) << "fronts give regions planned side by side";
+  for (std::size_t k = 1; k < std::size(runs); ++k) {
+    for (TileId id = 0;; ++id) {
+      const auto x = tile_file_path(dir / runs[0].name, id), y = tile_file_path(dir / runs[k].name, id);
+      if (!std::filesystem::exists(x)) break;
+      EXPECT_EQ(test::read_bytes(x), test::read_bytes(y)) << runs[k].name << " " << x;
+    }
+    EXPECT_EQ(records[k].totals.seam_rms_before, records[0].totals.seam_rms_before) << runs[k].name;
+    EXPECT_EQ(records[k].totals.seam_rms_after, records[0].totals.seam_rms_after) << runs[k].name;
+    for (std::size_t i = 0; i < records[0].regions.size(); ++i) {
+      EXPECT_EQ(records[k].regions[i].offset_px, records[0].regions[i].offset_px) << runs[k].name << " region " << i;
+      EXPECT_EQ(records[k].regions[i].seam_rms_after, records[0].regions[i].seam_rms_after);
+    }
+  }
+}
+
 TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
   const auto w = work("resume");
   PlanOptions o = plan_options(w, texture_);

@@ -67,6 +67,9 @@ struct PlanOptions {
   /// Band vertices whose geometric normal is further than this from the region's projection normal are left out
   /// of the band (the region's texture would be smeared there); degrees in (0, 90].
   double crease_angle_deg = 30;
+  /// How many regions ahead, in the texturing order, the bands phase looks for regions it can plan side by side
+  /// (>= 1; 1: one at a time). Only the speed depends on it, never the plan.
+  std::uint32_t wave_window = 64;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
   /// Called after each phase ("index", "seeds", "bands", "write"; not the label stage's, see label) with its seconds.
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
@@ -131,6 +134,7 @@ struct PlanTotals {
   std::uint64_t band_fallbacks = 0, seam_fallbacks = 0;
   std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
   std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
+  std::uint64_t waves = 0;  ///< waves of regions planned side by side (bands phase; regions / waves = parallelism)
   std::uint64_t peak_rss_bytes = 0;
   double seconds = 0;
 };
@@ -164,9 +168,12 @@ double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32
                    std::optional<float> override_value, Vec3f position);
 
 /// The texturing order (§4.2): per connected part, in ascending part id, an initial region (the largest of the
-/// polar cap's bin, else the largest; ties lower id), then always the unprocessed region of that part with the
-/// longest boundary shared with the textured set (ties: larger area, then lower id); a region sharing nothing
-/// with it starts again as an initial region. Returns the region ids in order; initial[id] tells the starts.
+/// polar cap's bin, else the largest; ties lower id), then fronts: the unprocessed regions of that part sharing
+/// boundary with the textured set, by the length shared (longest first; ties: larger area, then lower id), each
+/// taken unless it borders a region taken earlier in the same front, and then the whole front is textured (the
+/// paper takes one region at a time; a front's regions do not touch, so they can be planned side by side). A region
+/// sharing nothing with it starts again as an initial region. Returns the region ids in order; initial[id] tells the
+/// starts.
 struct RegionOrder {
   std::vector<std::uint32_t> sequence;
   std::vector<std::uint8_t> initial;  ///< per region id
