@@ -2,7 +2,7 @@
 # End-to-end benchmark: `grain run --report` on real and demo parts, gathered into one JSON and one Markdown table
 # (per stage wall seconds, the stages' peak RSS, µs and bytes per triangle, regions, seam_excess, machine, commit).
 # scripts/bench_e2e.sh [OUT_DIR] [CASE ...]  (or scripts/bench.sh e2e ...); CASE picks cases by name: counter_mm
-# fandisk bwb panel huge. The shared-data cases skip when ../shared/data is absent; `huge` (the ~95 M-triangle
+# fandisk bwb box panel huge. The shared-data cases skip when ../shared/data is absent; `huge` (the ~95 M-triangle
 # panel, --memory 2G) runs only with GRAIN_BENCH_HUGE=1. Needs jq (scripts/setup.sh installs it).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,13 +16,14 @@ mkdir -p "$out/runs" "$out/inputs"
 "$root/scripts/setup.sh"
 GRAIN_TARGET=grain "$root/scripts/build.sh" "$root/build/release"
 
-# name | input (data:PATH under shared data, panel:EDGE for a generated panel) | grain run options
+# name | input (data:PATH under shared data, demo:SHAPE:EDGE for a generated demo part) | grain run options
 cases=(
   "counter_mm|data:meshes/counter_mm.stl|--edge 0.2"
   "fandisk|data:meshes/fandisk.obj|--edge 0.1"
   "bwb|data:meshes/bwb_ascii.stl|--edge 0.1"
-  "panel|panel:0.05|--edge 0.05 --memory 1G"
-  "huge|panel:0.025|--edge 0.025 --memory 2G"
+  "box|demo:box:0.1|--edge 0.1"
+  "panel|demo:panel:0.05|--edge 0.05 --memory 1G"
+  "huge|demo:panel:0.025|--edge 0.025 --memory 2G"
 )
 
 wanted() {
@@ -41,9 +42,11 @@ case_input() {
     data:*)
       [ -f "$data/${spec#data:}" ] && echo "$data/${spec#data:}"
       return 0 ;;
-    panel:*)
-      local edge=${spec#panel:} file="$out/inputs/panel_${spec#panel:}.stl"
-      [ -f "$file" ] || "$grain" gen part --shape panel --edge "$edge" -o "$file" >&2
+    demo:*)
+      local shape edge
+      IFS=: read -r _ shape edge <<<"$spec"
+      local file="$out/inputs/${shape}_$edge.stl"
+      [ -f "$file" ] || "$grain" gen part --shape "$shape" --edge "$edge" -o "$file" >&2
       echo "$file" ;;
   esac
 }
