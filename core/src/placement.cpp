@@ -53,10 +53,11 @@ Status check_texture(const HeightMap& texture) {
   return {};
 }
 
-Status check_template(std::int32_t texture_width, std::int32_t texture_height, const PlacementTemplate& t) {
+Status check_template(std::int32_t texture_width, std::int32_t texture_height, const PlacementTemplate& t,
+                      bool wrap) {
   const std::string size = std::to_string(t.width) + "x" + std::to_string(t.height);
   if (t.width <= 0 || t.height <= 0) return invalid("the template is empty (" + size + ")");
-  if (t.width > texture_width || t.height > texture_height) {
+  if (!wrap && (t.width > texture_width || t.height > texture_height)) {
     return invalid("the template (" + size + ") is larger than the texture (" + std::to_string(texture_width) + "x" +
                    std::to_string(texture_height) + ")");
   }
@@ -132,28 +133,37 @@ TemplateGrid halve_template(std::span<const double> weight, std::span<const doub
   return coarse;
 }
 
-// The nonzero pixels of a template in raster order, as offsets into the texture level's samples: the list the
-// error sums run over.
+// The nonzero pixels of a template in raster order, as offsets into the texture level's samples (on the torus as
+// column and row reduced modulo the texture level's size): the list the error sums run over.
 struct PixelList {
-  std::vector<std::int64_t> texel;  // y * texture width + x
+  std::vector<std::int64_t> texel;  // y * texture width + x; empty on the torus
+  std::vector<std::int32_t> col;    // on the torus: x mod texture width, y mod texture height; else empty
+  std::vector<std::int32_t> row;
   std::vector<double> weight;
   std::vector<double> value;  // weighted_value / weight
   double weight_sum = 0.0;
-  std::size_t size() const { return texel.size(); }
+  std::size_t size() const { return weight.size(); }
 };
 
 PixelList list_pixels(std::span<const double> weight, std::span<const double> weighted_value, std::int32_t width,
-                      std::int32_t texture_width) {
+                      PlacementTextureLevel texture, bool wrap) {
   PixelList list;
   const auto nonzero = to_size(std::count_if(weight.begin(), weight.end(), [](double w) { return w > 0.0; }));
-  list.texel.reserve(nonzero);
+  list.texel.reserve(wrap ? 0 : nonzero);
+  list.col.reserve(wrap ? nonzero : 0);
+  list.row.reserve(wrap ? nonzero : 0);
   list.weight.reserve(nonzero);
   list.value.reserve(nonzero);
   for (std::size_t i = 0; i < weight.size(); ++i) {
     if (!(weight[i] > 0.0)) continue;
     const auto x = static_cast<std::int64_t>(i % to_size(width));
     const auto y = static_cast<std::int64_t>(i / to_size(width));
-    list.texel.push_back(y * texture_width + x);
+    if (wrap) {
+      list.col.push_back(static_cast<std::int32_t>(x % texture.width));
+      list.row.push_back(static_cast<std::int32_t>(y % texture.height));
+    } else {
+      list.texel.push_back(y * texture.width + x);
+    }
     list.weight.push_back(weight[i]);
     list.value.push_back(weighted_value[i] / weight[i]);
     list.weight_sum += weight[i];
@@ -168,6 +178,7 @@ struct Level {
   std::int32_t template_width = 0;
   std::int32_t template_height = 0;
   PixelList pixels;
+  bool wrap = false;  // on the torus: offsets over the whole texture, samples read modulo its size
   std::int32_t offsets_x = 0;
   std::int32_t offsets_y = 0;
   std::size_t offset_count() const { return to_size(offsets_x) * to_size(offsets_y); }
@@ -175,23 +186,37 @@ struct Level {
 };
 
 Level make_level(PlacementTextureLevel texture, std::span<const double> weight, std::span<const double> weighted_value,
-                 std::int32_t template_width, std::int32_t template_height) {
+                 std::int32_t template_width, std::int32_t template_height, bool wrap) {
   Level level;
   level.template_width = template_width;
   level.template_height = template_height;
-  level.pixels = list_pixels(weight, weighted_value, template_width, texture.width);
-  level.offsets_x = texture.width - template_width + 1;
-  level.offsets_y = texture.height - template_height + 1;
+  level.pixels = list_pixels(weight, weighted_value, template_width, texture, wrap);
+  level.wrap = wrap;
+  level.offsets_x = wrap ? texture.width : texture.width - template_width + 1;
+  level.offsets_y = wrap ? texture.height : texture.height - template_height + 1;
   level.texture = texture;
   return level;
 }
 
+// Whether the texture level below the finer one can be searched: off the torus the halved template must fit the
+// halved texture; on the torus the finer level must have even sides, or the halved texture would not repeat with
+// half the period and coarse offset c would not lie over fine offset 2c across the wrap.
+bool coarse_level_fits(const PlacementTexture& texture, std::size_t coarse, std::int32_t template_width,
+                       std::int32_t template_height, bool wrap) {
+  if (wrap) {
+    const PlacementTextureLevel fine = texture.level(coarse - 1);
+    return fine.width % 2 == 0 && fine.height % 2 == 0;
+  }
+  const PlacementTextureLevel halved = texture.level(coarse);
+  return template_width <= halved.width && template_height <= halved.height;
+}
+
 // Level 0 first. Coarser levels are added while the coarsest is too much work to search exhaustively and the
-// halved template still has min_coarse_side_px on its shorter side and fits the halved texture.
+// halved template still has min_coarse_side_px on its shorter side and fits the halved texture (coarse_level_fits).
 std::vector<Level> build_pyramid(const PlacementTexture& texture, const PlacementTemplate& t,
                                  const PlacementOptions& o) {
   std::vector<Level> levels;
-  levels.push_back(make_level(texture.level(0), t.weight, t.weighted_value, t.width, t.height));
+  levels.push_back(make_level(texture.level(0), t.weight, t.weighted_value, t.width, t.height, o.wrap));
   while (static_cast<std::int32_t>(levels.size()) < o.max_levels &&
          levels.back().exhaustive_work() > o.max_exhaustive_work) {
     const Level& fine = levels.back();
@@ -199,13 +224,13 @@ std::vector<Level> build_pyramid(const PlacementTexture& texture, const Placemen
     const std::int32_t coarse_height = (fine.template_height + 1) / 2;
     if (std::min(coarse_width, coarse_height) < o.min_coarse_side_px) break;
     if (levels.size() >= texture.level_count()) break;
+    if (!coarse_level_fits(texture, levels.size(), coarse_width, coarse_height, o.wrap)) break;
     const PlacementTextureLevel coarse_texture = texture.level(levels.size());
-    if (coarse_width > coarse_texture.width || coarse_height > coarse_texture.height) break;
     const bool is_first = levels.size() == 1;
     TemplateGrid grid = halve_template(is_first ? std::span<const double>(t.weight) : fine.grid.weight,
                                        is_first ? std::span<const double>(t.weighted_value) : fine.grid.weighted_value,
                                        fine.template_width, fine.template_height);
-    Level coarse = make_level(coarse_texture, grid.weight, grid.weighted_value, grid.width, grid.height);
+    Level coarse = make_level(coarse_texture, grid.weight, grid.weighted_value, grid.width, grid.height, o.wrap);
     coarse.grid = std::move(grid);  // moving the vectors keeps their buffers; nothing views them
     levels.push_back(std::move(coarse));
   }
@@ -231,25 +256,66 @@ void errors_of_run(const Level& level, std::size_t origin, double* out) {
   for (int j = 0; j < Lanes; ++j) out[j] = acc[j] / p.weight_sum;
 }
 
+// The same on the torus, for the offsets (x .. x + Lanes - 1, y), x + Lanes <= texture width: each template pixel
+// reads its row and columns modulo the texture size. The lanes of a pixel lie side by side in one texture row unless
+// they cross its right edge, which only the last Lanes - 1 columns do; those wrap lane by lane.
+template <int Lanes>
+void errors_of_torus_run(const Level& level, std::int32_t x, std::int32_t y, double* out) {
+  const std::int32_t width = level.texture.width;
+  const std::int32_t height = level.texture.height;
+  GRAIN_ASSERT(x >= 0 && x + Lanes <= width && y >= 0 && y < height);
+  double acc[Lanes] = {};
+  const PixelList& p = level.pixels;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    std::int32_t col = p.col[k] + x;
+    col -= col >= width ? width : 0;
+    std::int32_t row = p.row[k] + y;
+    row -= row >= height ? height : 0;
+    const float* r = level.texture.samples.data() + to_size(row) * to_size(width);
+    const double w = p.weight[k];
+    const double v = p.value[k];
+    if (col + Lanes <= width) {
+      const float* t = r + col;
+      for (int j = 0; j < Lanes; ++j) acc[j] += squared_difference(w, static_cast<double>(t[j]), v);
+    } else {
+      for (int j = 0; j < Lanes; ++j) {
+        const std::int32_t c = col + j < width ? col + j : col + j - width;
+        acc[j] += squared_difference(w, static_cast<double>(r[c]), v);
+      }
+    }
+  }
+  for (int j = 0; j < Lanes; ++j) out[j] = acc[j] / p.weight_sum;
+}
+
+// The errors of the offsets (x .. x + Lanes - 1, y) of a level, on the torus or not.
+template <int Lanes>
+void errors_of_lanes(const Level& level, std::int32_t x, std::int32_t y, double* out) {
+  if (level.wrap) {
+    errors_of_torus_run<Lanes>(level, x, y, out);
+  } else {
+    errors_of_run<Lanes>(level, to_size(y) * to_size(level.texture.width) + to_size(x), out);
+  }
+}
+
 // Errors of `count` consecutive offsets of one row starting at offset (x, y). A remainder of fewer than 8 is
 // summed as a run of 8 moved left to fit the row (a lone accumulator would wait on every addition); the extra
 // lanes' errors are dropped, the others are the same numbers either way.
 void errors_of_row_run(const Level& level, std::int32_t x, std::int32_t y, std::size_t count, double* out) {
   constexpr std::size_t kLanes = 8;
-  const std::size_t row = to_size(y) * to_size(level.texture.width);
+  const auto at = [x](std::size_t done) { return static_cast<std::int32_t>(to_size(x) + done); };
   std::size_t done = 0;
-  for (; done + kLanes <= count; done += kLanes) errors_of_run<kLanes>(level, row + to_size(x) + done, out + done);
+  for (; done + kLanes <= count; done += kLanes) errors_of_lanes<kLanes>(level, at(done), y, out + done);
   if (done == count) return;
   if (to_size(level.offsets_x) >= kLanes) {
     const std::size_t first = to_size(x) + done;
     const std::size_t start = std::min(first, to_size(level.offsets_x) - kLanes);
     double lanes[kLanes];
-    errors_of_run<kLanes>(level, row + start, lanes);
+    errors_of_lanes<kLanes>(level, static_cast<std::int32_t>(start), y, lanes);
     std::copy_n(lanes + (first - start), count - done, out + done);
     return;
   }
-  for (; done + 4 <= count; done += 4) errors_of_run<4>(level, row + to_size(x) + done, out + done);
-  for (; done < count; ++done) errors_of_run<1>(level, row + to_size(x) + done, out + done);
+  for (; done + 4 <= count; done += 4) errors_of_lanes<4>(level, at(done), y, out + done);
+  for (; done < count; ++done) errors_of_lanes<1>(level, at(done), y, out + done);
 }
 
 // Every offset of a level, raster order.
@@ -335,11 +401,12 @@ std::vector<std::size_t> keep_candidates(const Evaluated& e, const PlacementOpti
   return kept;
 }
 
-// The offsets of the finer level under the coarse candidates c: 2c - 1 .. 2c + 2 per axis, clamped; sorted, unique.
+// The offsets of the finer level under the coarse candidates c: 2c - 1 .. 2c + 2 per axis, clamped (wrapped on the
+// torus); sorted, unique.
 std::vector<std::size_t> children(std::span<const std::size_t> candidates, const Level& coarse, const Level& fine) {
   std::vector<std::size_t> out;
   detail::child_positions(candidates, {coarse.offsets_x, coarse.offsets_y}, {fine.offsets_x, fine.offsets_y},
-                          detail::ChildWindow{2, 1, 2}, out);
+                          detail::ChildWindow{2, 1, 2, fine.wrap}, out);
   detail::sort_unique(out);
   return out;
 }
@@ -389,7 +456,7 @@ Result<Placement> find_placement(const HeightMap& texture, const PlacementTempla
 Result<Placement> find_placement(const PlacementTexture& texture, const PlacementTemplate& tmpl,
                                  const PlacementOptions& options, quilting::QuiltRng& rng) {
   GRAIN_TRY(check_options(options));
-  GRAIN_TRY(check_template(texture.width(), texture.height(), tmpl));
+  GRAIN_TRY(check_template(texture.width(), texture.height(), tmpl, options.wrap));
   const std::vector<Level> levels = build_pyramid(texture, tmpl, options);
   const Evaluated e = search_levels(levels, options, rng);
   const auto choice = quilting::select_within_tolerance(e.error, options.tolerance, rng);
@@ -407,8 +474,13 @@ Result<Placement> find_placement(const PlacementTexture& texture, const Placemen
   return p;
 }
 
-double placement_error(const HeightMap& texture, const PlacementTemplate& tmpl, std::int32_t x, std::int32_t y) {
-  GRAIN_ASSERT(x >= 0 && y >= 0 && x <= texture.width() - tmpl.width && y <= texture.height() - tmpl.height);
+double placement_error(const HeightMap& texture, const PlacementTemplate& tmpl, std::int32_t x, std::int32_t y,
+                       bool wrap) {
+  if (wrap) {
+    GRAIN_ASSERT(x >= 0 && y >= 0 && x < texture.width() && y < texture.height());
+  } else {
+    GRAIN_ASSERT(x >= 0 && y >= 0 && x <= texture.width() - tmpl.width && y <= texture.height() - tmpl.height);
+  }
   GRAIN_ASSERT(tmpl.weight.size() == to_size(tmpl.width) * to_size(tmpl.height));
   GRAIN_ASSERT(tmpl.weighted_value.size() == tmpl.weight.size());
   double sum = 0.0;
@@ -418,7 +490,9 @@ double placement_error(const HeightMap& texture, const PlacementTemplate& tmpl, 
       const std::size_t i = to_size(ty) * to_size(tmpl.width) + to_size(tx);
       const double w = tmpl.weight[i];
       if (!(w > 0.0)) continue;
-      sum += squared_difference(w, static_cast<double>(texture.at(x + tx, y + ty)), tmpl.weighted_value[i] / w);
+      const std::int32_t col = wrap ? (x + tx) % texture.width() : x + tx;
+      const std::int32_t row = wrap ? (y + ty) % texture.height() : y + ty;
+      sum += squared_difference(w, static_cast<double>(texture.at(col, row)), tmpl.weighted_value[i] / w);
       weight_sum += w;
     }
   }

@@ -29,12 +29,36 @@ CoarseCandidates qualify_coarse(std::span<const double> errors, double tolerance
   return qualifying.size() <= max_count ? CoarseCandidates::Qualifying : CoarseCandidates::TooMany;
 }
 
+namespace {
+
+// The child windows of child_positions on a finer grid that wraps around (a repeat inside a window on a grid
+// smaller than the window is left for sort_unique).
+void child_positions_on_torus(std::span<const std::size_t> coarse, std::size_t from_width, PositionGrid to,
+                              const ChildWindow& window, std::vector<std::size_t>& out) {
+  const auto wrapped = [](std::int32_t i, std::int32_t n) { return static_cast<std::size_t>(((i % n) + n) % n); };
+  for (const std::size_t c : coarse) {
+    const auto cu = static_cast<std::int32_t>(c % from_width) * window.scale;
+    const auto cv = static_cast<std::int32_t>(c / from_width) * window.scale;
+    for (std::int32_t v = cv - window.before; v <= cv + window.after; ++v) {
+      for (std::int32_t u = cu - window.before; u <= cu + window.after; ++u) {
+        out.push_back(wrapped(v, to.height) * static_cast<std::size_t>(to.width) + wrapped(u, to.width));
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void child_positions(std::span<const std::size_t> coarse, PositionGrid from, PositionGrid to, const ChildWindow& window,
                      std::vector<std::size_t>& out) {
   out.clear();
   const auto span = static_cast<std::size_t>(window.before + window.after + 1);
   out.reserve(coarse.size() * span * span);
   const auto from_width = static_cast<std::size_t>(from.width);
+  if (window.wrap) {
+    child_positions_on_torus(coarse, from_width, to, window, out);
+    return;
+  }
   for (const std::size_t c : coarse) {
     const auto cu = static_cast<std::int32_t>(c % from_width) * window.scale;
     const auto cv = static_cast<std::int32_t>(c / from_width) * window.scale;

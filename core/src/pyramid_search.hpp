@@ -37,10 +37,13 @@ CoarseCandidates qualify_coarse(std::span<const double> errors, double tolerance
 
 /// The finer windows under coarse position c: per axis from scale * c - before to scale * c + after, clamped to the
 /// finer grid. Placement: 2, 1, 2 (4 x 4 children); 2D synthesis: 2^L, 2^(L-1), 2^(L-1) (within half a cell).
+/// With `wrap` the finer grid is a torus (placement on a tileable texture): positions past an edge wrap around
+/// instead of being clamped.
 struct ChildWindow {
   std::int32_t scale = 1;
   std::int32_t before = 0;
   std::int32_t after = 0;
+  bool wrap = false;
 };
 
 /// Window positions of one level's grid, v * width + u.

@@ -1,5 +1,6 @@
 // The placement search: exact recovery of cut-out templates, agreement with direct sums and with an exhaustive
-// search, the tolerance's spread, thread-count independence, edge sizes and refused inputs.
+// search, the tolerance's spread, thread-count independence, edge sizes and refused inputs; and the same on the torus
+// (a tileable texture): templates across the edges and larger than the texture, and the pyramid's even sides.
 #include "grain/core/placement.hpp"
 
 #include <gtest/gtest.h>
@@ -342,6 +343,132 @@ TEST(Placement, PreparedTextureGivesTheSameResultAndHoldsTheBoxPyramid) {
   const auto refused = PlacementTexture::create(odd);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find("(49, 6)"), std::string::npos) << refused.error().message;
+}
+
+void expect_refused(const HeightMap& texture, const PlacementTemplate& t, const PlacementOptions& o,
+                    const char* what);
+
+// ---- On the torus (a tileable texture: the procedural leather repeats with the image) ----
+
+// cut_out with the texture read modulo its size, so the template may straddle the edges or exceed the texture.
+PlacementTemplate cut_out_wrapped(const HeightMap& texture, std::int32_t x0, std::int32_t y0, std::int32_t width,
+                                  std::int32_t height, double density, double noise, std::uint64_t seed) {
+  QuiltRng rng(seed);
+  PlacementTemplate t{width, height, std::vector<double>(std::size_t(width) * std::size_t(height), 0.0),
+                      std::vector<double>(std::size_t(width) * std::size_t(height), 0.0)};
+  for (std::int32_t y = 0; y < height; ++y) {
+    for (std::int32_t x = 0; x < width; ++x) {
+      if (unit(rng) >= density) continue;
+      const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+      const float h = texture.at((x0 + x) % texture.width(), (y0 + y) % texture.height());
+      t.weight[i] = 0.5 + 1.5 * unit(rng);
+      t.weighted_value[i] = t.weight[i] * (h + noise * (2.0 * unit(rng) - 1.0));
+    }
+  }
+  return t;
+}
+
+PlacementOptions on_torus(double tolerance, std::int32_t max_levels = 16) {
+  PlacementOptions o;
+  o.tolerance = tolerance;
+  o.max_levels = max_levels;
+  o.max_exhaustive_work = std::uint64_t{1} << 18;  // coarse levels even for these small textures
+  o.wrap = true;
+  return o;
+}
+
+// brute_force_error with the texture read modulo its size.
+double brute_force_torus_error(const HeightMap& texture, const PlacementTemplate& t, std::int32_t ox, std::int32_t oy) {
+  long double sum = 0.0L;
+  long double weight = 0.0L;
+  for (std::int32_t x = 0; x < t.width; ++x) {
+    for (std::int32_t y = 0; y < t.height; ++y) {
+      const std::size_t i = std::size_t(y) * std::size_t(t.width) + std::size_t(x);
+      if (t.weight[i] == 0.0) continue;
+      const float h = texture.at((ox + x) % texture.width(), (oy + y) % texture.height());
+      const long double d = static_cast<long double>(h) - t.weighted_value[i] / t.weight[i];
+      sum += t.weight[i] * d * d;
+      weight += t.weight[i];
+    }
+  }
+  return static_cast<double>(sum / weight);
+}
+
+TEST(PlacementTorus, FindsACutOutThatStraddlesTheTexturesEdges) {
+  const HeightMap texture = leather(256, 21);
+  // At (230, 240) a 64 x 48 template runs over the right and the bottom edge: off the torus no offset holds it.
+  const PlacementTemplate t = cut_out_wrapped(texture, 230, 240, 64, 48, 0.25, 0.0, 31);
+  for (const std::int32_t max_levels : {1, 16}) {
+    const Placement p = place(texture, t, on_torus(0.0, max_levels), 1);
+    EXPECT_EQ(p.offset_x, 230) << max_levels;
+    EXPECT_EQ(p.offset_y, 240) << max_levels;
+    EXPECT_LT(p.error, 1e-12);
+    EXPECT_EQ(p.levels, max_levels == 1 ? 1 : 3);
+    if (max_levels == 1) EXPECT_EQ(p.evaluated_offsets, 256u * 256u);  // every offset of the torus
+  }
+}
+
+TEST(PlacementTorus, ATemplateLargerThanTheTextureAddsItsWrappedPixels) {
+  const HeightMap texture = leather(64, 22);
+  const PlacementTemplate t = cut_out_wrapped(texture, 20, 50, 150, 90, 0.2, 0.02, 32);
+  for (const std::int32_t max_levels : {1, 16}) {
+    const Placement p = place(texture, t, on_torus(0.0, max_levels), 2);
+    EXPECT_EQ(p.offset_x, 20) << max_levels;
+    EXPECT_EQ(p.offset_y, 50) << max_levels;
+    EXPECT_NEAR(p.error, brute_force_torus_error(texture, t, 20, 50), 1e-12);
+  }
+  expect_refused(texture, t, PlacementOptions{}, "larger than the texture off the torus");
+}
+
+TEST(PlacementTorus, ErrorAgreesBitForBitWithPlacementErrorAndBruteForce) {
+  const HeightMap texture = leather(96, 23);
+  const PlacementTemplate t = cut_out_wrapped(texture, 70, 5, 41, 37, 0.4, 0.1, 33);
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    for (const std::int32_t max_levels : {1, 16}) {
+      const Placement p = place(texture, t, on_torus(1e9, max_levels), seed);  // a spread of offsets
+      ASSERT_GE(p.offset_x, 0);
+      ASSERT_LT(p.offset_x, 96);
+      ASSERT_GE(p.offset_y, 0);
+      ASSERT_LT(p.offset_y, 96);
+      EXPECT_EQ(p.error, placement_error(texture, t, p.offset_x, p.offset_y, true)) << seed;
+      EXPECT_NEAR(p.error, brute_force_torus_error(texture, t, p.offset_x, p.offset_y), 1e-12) << seed;
+    }
+  }
+  // Off the torus the wrapping form agrees with the plain one wherever the template lies inside the texture.
+  EXPECT_EQ(placement_error(texture, t, 10, 20, true), placement_error(texture, t, 10, 20));
+}
+
+TEST(PlacementTorus, SameResultAtOneAndTwoThreads) {
+  const HeightMap texture = leather(128, 24);
+  const PlacementTemplate t = cut_out_wrapped(texture, 100, 90, 70, 60, 0.2, 0.1, 34);
+  for (const double tolerance : {0.0, 0.3, 1e9}) {
+    Placement one, two;
+    tbb::task_arena(1).execute([&] { one = place(texture, t, on_torus(tolerance), 5); });
+    tbb::task_arena(2).execute([&] { two = place(texture, t, on_torus(tolerance), 5); });
+    EXPECT_EQ(one.offset_x, two.offset_x);
+    EXPECT_EQ(one.offset_y, two.offset_y);
+    EXPECT_EQ(one.error, two.error);
+    EXPECT_EQ(one.candidate_count, two.candidate_count);
+    EXPECT_EQ(one.evaluated_offsets, two.evaluated_offsets);
+    EXPECT_GT(one.levels, 1);
+  }
+}
+
+TEST(PlacementTorus, CoarseLevelsOnlyWhileTheTextureSidesAreEven) {
+  // 100 -> 50 -> 25: a third halving of an odd side would not repeat with half the period.
+  const HeightMap texture = leather(100, 25);
+  const PlacementTemplate t = cut_out_wrapped(texture, 90, 3, 80, 80, 0.5, 0.0, 35);
+  PlacementOptions o = on_torus(0.0);
+  o.max_exhaustive_work = 1;
+  o.min_coarse_side_px = 1;
+  const Placement p = place(texture, t, o, 3);
+  EXPECT_EQ(p.levels, 3);
+  EXPECT_EQ(p.offset_x, 90);
+  EXPECT_EQ(p.offset_y, 3);
+  o.wrap = false;
+  QuiltRng rng(1);
+  EXPECT_GT(find_placement(texture, cut_out(texture, 0, 0, 80, 80, 0.5, 0.0, 35), o, rng).value().levels, 3)
+      << "off the torus odd sides do not stop the halving (the halved template must fit the halved texture)";
 }
 
 void expect_refused(const HeightMap& texture, const PlacementTemplate& t, const PlacementOptions& o,

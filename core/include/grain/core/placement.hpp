@@ -41,12 +41,18 @@ struct PlacementOptions {
   std::int32_t min_coarse_side_px = 8;  ///< >= 1
   /// At most this many pyramid levels (>= 1); 1 searches every offset at full resolution.
   std::int32_t max_levels = 16;
+  /// Search on the torus: the texture tiles, so every offset t in [0, W) x [0, H) is valid and template pixel p is
+  /// compared with texture pixel (p + t) mod (W, H). The template may then be larger than the texture (pixels that
+  /// wrap onto the same texture pixel each add their term). A coarser level is used only while the finer texture
+  /// level's width and height are both even, so that halving keeps the period exact (a texture whose sides are
+  /// multiples of 2^k can use k halvings).
+  bool wrap = false;
 };
 
 /// What find_placement chose.
 struct Placement {
-  std::int32_t offset_x = 0;  ///< in [0, texture width - template width]
-  std::int32_t offset_y = 0;  ///< in [0, texture height - template height]
+  std::int32_t offset_x = 0;  ///< in [0, texture width - template width]; on the torus in [0, texture width)
+  std::int32_t offset_y = 0;  ///< in [0, texture height - template height]; on the torus in [0, texture height)
   double error = 0.0;         ///< mean squared difference at the offset: sum w (H - v)^2 / sum w, = placement_error
   double best_error = 0.0;    ///< the smallest error found at full resolution
   std::size_t candidate_count = 0;    ///< full-resolution offsets within (1 + tolerance) * best_error
@@ -88,12 +94,14 @@ class PlacementTexture {
 };
 
 /// The texture offset for a template: error(t) = sum w (H(p + t) - v)^2 / sum w over the template pixels p with
-/// w > 0, v = weighted_value / weight, the whole template inside the texture.
+/// w > 0, v = weighted_value / weight, the whole template inside the texture (options.wrap: on the torus, H(p + t)
+/// read at (p + t) mod the texture size, every t in [0, W) x [0, H)).
 ///
 /// Coarse to fine: the texture is halved by 2x2 box averages (odd last rows and columns dropped), the template by
 /// summing weights and weighted values over 2x2 cells (its size rounded up), while the work at the coarsest level
 /// exceeds options.max_exhaustive_work (see PlacementOptions). The coarsest level evaluates every offset; each finer
-/// level evaluates the children (2c - 1 .. 2c + 2 per axis, clamped) of the coarser level's candidates. At full
+/// level evaluates the children (2c - 1 .. 2c + 2 per axis, clamped; wrapped on the torus) of the coarser level's
+/// candidates. At full
 /// resolution the choice is quilting::select_within_tolerance over the evaluated offsets in raster order (offset_y
 /// major), so ties are counted in raster order. The rng is used for the coarse samples (only when more than
 /// max_candidates qualify) and for that final choice.
@@ -103,7 +111,8 @@ class PlacementTexture {
 /// Memory: the texture's pyramid (< 1/3 of the texture as floats; built per call, see PlacementTexture), 8 bytes
 /// per offset of the coarsest level, and about 24 bytes per nonzero template pixel per level. Thread-safe for
 /// distinct rngs.
-/// Errors (InvalidArgument, naming the input): an empty texture or template, a template larger than the texture,
+/// Errors (InvalidArgument, naming the input): an empty texture or template, a template larger than the texture
+/// (unless options.wrap),
 /// weight / weighted_value sizes other than width * height, a negative or non-finite weight, a non-finite
 /// weighted_value or one without weight, no positive weight, a non-finite texture sample, or options out of range.
 Result<Placement> find_placement(const HeightMap& texture, const PlacementTemplate& tmpl,
@@ -115,7 +124,9 @@ Result<Placement> find_placement(const PlacementTexture& texture, const Placemen
 
 /// The error at one offset, summed directly over the template in raster order (the reference find_placement agrees
 /// with bit for bit). Preconditions (asserted): a valid template (as find_placement checks) and an offset that keeps
-/// the template inside the texture.
-double placement_error(const HeightMap& texture, const PlacementTemplate& tmpl, std::int32_t x, std::int32_t y);
+/// the template inside the texture; with `wrap` (find_placement's torus) any offset in [0, W) x [0, H) and any
+/// template size, texture pixels read modulo the texture size.
+double placement_error(const HeightMap& texture, const PlacementTemplate& tmpl, std::int32_t x, std::int32_t y,
+                       bool wrap = false);
 
 }  // namespace grain
