@@ -74,7 +74,8 @@ void register_apply(CLI::App& app, Action& action) {
   cmd->add_option("--work", args->work, "The work folder (planned: grain plan)")->required();
   cmd->add_option("--tiles", args->tiles, "Only these tiles, A-B (inclusive) or one id: for splitting a job");
   cmd->add_option("--texture", args->texture,
-                  "The plan's texture, if it moved (default: the path plan.json records; it must be the same image)");
+                  "The plan's tiled texture (default: the one the plan stored in the work folder, "
+                  "tiles/plan_texture.f32; another file must hold the same samples)");
   add_apply_options(cmd, args->apply);
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));

@@ -31,6 +31,7 @@ constexpr OptionFlag kOptionFlags[] = {
     // PlanOptions
     {"texture", "--texture"},
     {"pixel_size_mm", "--pixel-size"},
+    {"texture_tiles", "--texture-tiles"},
     {"loops", "--loops"},
     {"blend_loops", "--blend-loops"},
     {"band", "--band"},

@@ -147,9 +147,12 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
     o.value().label.on_phase_done = label_display.phase_done_callback();
     o.value().on_progress = display.callback();
     o.value().on_phase_done = display.phase_done_callback();
+    // The built-in leather is periodic with its image (every noise layer is): it tiles as it is.
+    o.value().texture_tiles = o.value().texture_tiles || record.default_texture;
     auto r = streaming::plan_quilting(o.value());
     label_display.close();
     GRAIN_TRY(r);
+    display.note(describe_tiled_texture(r.value().record));
     return r.value().already_done;
   });
 }

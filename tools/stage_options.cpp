@@ -1,7 +1,9 @@
 // Registration and parsing of the stage options `grain run` shares with the stage commands.
 #include "stage_options.hpp"
 
+#include <array>
 #include <charconv>
+#include <cstdio>
 
 namespace grain::tools {
 
@@ -43,9 +45,12 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
     pixel->needs(texture);
     texture->needs(pixel);
   }
+  cmd->add_flag("--texture-tiles", args.texture_tiles,
+                "The texture tiles as it is: plan on it directly (default: plan on a tileable texture quilted from "
+                "it, up to 2x its side and 4096 px as --memory allows; the plan reports its period in mm)");
   add_label_options(cmd, args.label,
-                    "Split regions whose projection does not fit in a square of this side (mm; default: 2/3 of the "
-                    "texture's shorter side)");
+                    "Split regions whose projection does not fit in a square of this side (mm; default: none, the "
+                    "tileable texture is sampled with wrap-around so regions of any size fit)");
   cmd->add_option("--loops", args.loops, "Loops of the overlap band (paper: 21)")->capture_default_str();
   cmd->add_option("--blend-loops", args.blend_loops, "Loops blended on each side of the seam (paper: 3)")
       ->capture_default_str();
@@ -84,7 +89,25 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
   options.tolerance = args.tolerance;
   options.seed = args.seed;
   options.crease_angle_deg = args.crease_angle_deg;
+  options.texture_tiles = args.texture_tiles;
   return options;
+}
+
+std::string describe_tiled_texture(const streaming::PlanRecord& plan) {
+  const streaming::PlanParameters& p = plan.parameters;
+  const std::array<double, 2> period = streaming::plan_texture_period_mm(p);
+  char text[256];
+  if (plan.tiled.quilted) {
+    std::snprintf(text, sizeof text,
+                  "tileable texture %d x %d px quilted from the %d x %d px sample in %.2f s, repeats every %.4g x "
+                  "%.4g mm",
+                  p.tiled_width, p.tiled_height, p.texture_width, p.texture_height, plan.tiled.seconds, period[0],
+                  period[1]);
+  } else {
+    std::snprintf(text, sizeof text, "texture %d x %d px as it is (it tiles), repeats every %.4g x %.4g mm",
+                  p.tiled_width, p.tiled_height, period[0], period[1]);
+  }
+  return text;
 }
 
 void add_apply_options(CLI::App* cmd, ApplyArgs& args) {

@@ -36,13 +36,17 @@ struct PlanArgs {
   std::string band = "rings", seam = "graphcut";
   double tolerance = 0.1, crease_angle_deg = 30;
   std::uint64_t seed = 1;
+  bool texture_tiles = false;
 };
-/// --texture and --pixel-size (required when `texture_required`), the label options, --loops, --blend-loops,
-/// --band, --seam, --tolerance, --seed, --crease-angle.
+/// --texture and --pixel-size (required when `texture_required`), --texture-tiles, the label options, --loops,
+/// --blend-loops, --band, --seam, --tolerance, --seed, --crease-angle.
 void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required);
 /// The stage options (work folder, memory and callbacks left to the caller). Errors: InvalidArgument naming the
 /// option.
 Result<streaming::PlanOptions> plan_options(const PlanArgs& args);
+
+/// One line on the plan's tiled texture: its size, how it was made and its repetition period in mm.
+std::string describe_tiled_texture(const streaming::PlanRecord& plan);
 
 struct ApplyArgs {
   double depth_mm = 0.1;

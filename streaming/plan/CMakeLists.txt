@@ -9,5 +9,6 @@ grain_add_streaming_library(plan
     src/plan_paper.cpp
     src/plan_write.cpp
     src/plan_record.cpp
+    src/plan_texture.cpp
   PUBLIC_LIBS grain::label
   PRIVATE_LIBS grain::normals grain::io TBB::tbb)

@@ -404,7 +404,9 @@ TEST(PlacementTorus, FindsACutOutThatStraddlesTheTexturesEdges) {
     EXPECT_EQ(p.offset_y, 240) << max_levels;
     EXPECT_LT(p.error, 1e-12);
     EXPECT_EQ(p.levels, max_levels == 1 ? 1 : 3);
-    if (max_levels == 1) EXPECT_EQ(p.evaluated_offsets, 256u * 256u);  // every offset of the torus
+    if (max_levels == 1) {
+      EXPECT_EQ(p.evaluated_offsets, 256u * 256u);  // every offset of the torus
+    }
   }
 }
 

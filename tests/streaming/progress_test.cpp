@@ -213,9 +213,9 @@ TEST(StageProgress, LabelAndPlanReportTheirPassesAndTheBandsInRegionsAndWriteThe
 
   const std::uint32_t tiles = tile_count(dir / "reported");
   const std::vector<Phase> label_phases = phases_of(label);
-  // The plan gives the label stage a maximum extent from the texture, so it measures the extents; no region of the
-  // octant exceeds it, so there is no "split" pass.
-  EXPECT_EQ(names(label_phases), (std::vector<std::string>{"ghosts", "shared", "label", "cones", "extent", "write"}));
+  // The plan gives the label stage no maximum extent (the texture tiles, regions of any size fit it), so there are
+  // no "extent" and "split" passes.
+  EXPECT_EQ(names(label_phases), (std::vector<std::string>{"ghosts", "shared", "label", "cones", "write"}));
   for (const Phase& p : label_phases) {
     EXPECT_TRUE(p.ended) << p.name;
     if (p.name != "cones") {

@@ -79,22 +79,24 @@ Status check_options(const ApplyOptions& o) {
   return validate(rule);
 }
 
-// The plan's texture, from options.texture or the recorded path; it must be the one the plan was made with.
+// The plan's tiled texture: the one the plan stored in the work folder (checked against its hash), or
+// options.texture, which must be that same texture (say, the user's own with texture_tiles).
 Result<HeightMap> load_plan_texture(const ApplyOptions& o, const PlanRecord& plan) {
-  const std::filesystem::path path =
-      o.texture.empty() ? std::filesystem::path(plan.parameters.texture_path) : o.texture;
-  auto loaded = io::read_height_map(path);
-  GRAIN_TRY(loaded);
-  HeightMap& texture = loaded.value().map;
-  if (plan_texture_hash(texture) != plan.parameters.texture_hash) {
-    return error_in(ErrorCode::Malformed, path.string(),
-                    "is not the texture the plan was made with (its size or samples differ); give that one with "
-                    "`texture` or plan again");
-  }
-  const std::uint64_t bytes = static_cast<std::uint64_t>(texture.pixel_count()) * sizeof(float);
+  const std::uint64_t bytes = std::uint64_t(plan.parameters.tiled_width) * std::uint64_t(plan.parameters.tiled_height) *
+                              sizeof(float);
+  const std::filesystem::path path = o.texture.empty() ? plan_texture_path(o.work_dir) : o.texture;
   if (bytes > o.memory_budget_bytes / 2) {
     return error_in(ErrorCode::TooLarge, path.string(),
                     "needs more than half of `memory_budget_bytes`; raise `memory_budget_bytes`");
+  }
+  if (o.texture.empty()) return read_plan_texture(o.work_dir, plan);
+  auto loaded = io::read_height_map(path);
+  GRAIN_TRY(loaded);
+  HeightMap& texture = loaded.value().map;
+  if (plan_texture_hash(texture) != plan.tiled.hash) {
+    return error_in(ErrorCode::Malformed, path.string(),
+                    "is not the texture the plan was made on (its size or samples differ); leave `texture` out to "
+                    "use the plan's own, or plan again");
   }
   return std::move(texture);
 }

@@ -57,7 +57,7 @@ double region_texture_height(const PlannedRegion& region, const HeightMap& textu
   const Vec3d p = vec_cast<double>(position);
   const double x = (dot(p, region.u) - region.origin_mm[0]) / pixel_size_mm + region.offset_px[0];
   const double y = (dot(p, region.v) - region.origin_mm[1]) / pixel_size_mm + region.offset_px[1];
-  return texture.sample_bilinear_px(x, y, Wrap::Clamp);
+  return texture.sample_bilinear_px(x, y, Wrap::Repeat);
 }
 
 double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32_t region,
@@ -160,8 +160,28 @@ Status plan_bands(Context& ctx, PlanTotals& totals) {
   return {};
 }
 
-Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, const HeightMap& texture, PlanRecord record,
+// Phase "texture": the tiled texture, made once per run (quilted from the sample unless it tiles) and stored for
+// apply, which must sample the very same one.
+Result<HeightMap> tiled_texture(const TileStore& store, const PlanOptions& o, HeightMap sample, PlanRecord& record) {
+  const TiledSize size{record.parameters.tiled_width, record.parameters.tiled_height};
+  const auto start = Clock::now();
+  auto tiled = make_tiled_texture(std::move(sample), o, size);
+  GRAIN_TRY(tiled);
+  GRAIN_ASSERT(tiled.value().width() == size.width && tiled.value().height() == size.height);
+  record.tiled.hash = plan_texture_hash(tiled.value());
+  record.tiled.quilted = !o.texture_tiles;
+  GRAIN_TRY(write_plan_texture(store.work_dir(), tiled.value(), o.pixel_size_mm, record.tiled.hash));
+  record.tiled.seconds = detail::seconds_since(start);
+  return tiled;
+}
+
+Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, HeightMap sample, PlanRecord record,
                              const RegionsRecord& labels, Clock::time_point start) {
+  Phases phases(o, record);
+  auto tiled = tiled_texture(store, o, std::move(sample), record);
+  GRAIN_TRY(tiled);
+  const HeightMap& texture = tiled.value();
+  phases.done("texture");
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 4, kScratchBytesPerTriangle));
   RegionOrder order = plan_region_order(labels.regions);
   record.regions = planned_regions(labels, order);
@@ -170,7 +190,6 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, const Heigh
   auto pyramid = PlacementTexture::create(texture);
   if (!pyramid.ok()) return error_in(pyramid.error().code, o.texture.string(), pyramid.error().message);
   Context ctx{store, o, texture, pyramid.value(), record.regions, std::move(order), std::move(rank_of_region), arena, {}, {}};
-  Phases phases(o, record);
   GRAIN_TRY(build_vertex_tables(ctx));
   phases.done("index");
   GRAIN_TRY(find_seed_tiles(ctx));
@@ -200,12 +219,15 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, const Heigh
   return PlanReport{.already_done = false, .record = std::move(record)};
 }
 
-PlanParameters plan_parameters(const PlanOptions& o, const HeightMap& texture) {
+PlanParameters plan_parameters(const PlanOptions& o, const HeightMap& texture, TiledSize tiled) {
   PlanParameters p;
   p.texture_path = std::filesystem::absolute(o.texture).lexically_normal().string();
   p.texture_hash = plan_texture_hash(texture);
   p.texture_width = texture.width();
   p.texture_height = texture.height();
+  p.texture_tiles = o.texture_tiles;
+  p.tiled_width = tiled.width;
+  p.tiled_height = tiled.height;
   p.pixel_size_mm = o.pixel_size_mm;
   p.loops = o.loops;
   p.blend_loops = o.blend_loops;
@@ -217,8 +239,8 @@ PlanParameters plan_parameters(const PlanOptions& o, const HeightMap& texture) {
   return p;
 }
 
-// A finished plan with the same parameters on the labels just checked: nothing to do. The texture's path may
-// differ (a moved file); its hash and size may not.
+// A finished plan with the same parameters on the labels just checked, and its tiled texture in place: nothing to
+// do. The texture's path may differ (a moved file); its hash and size may not, nor texture_tiles or the tiled size.
 std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParameters& parameters,
                                         const LabelParameters& label) {
   if (!store.manifest().is_stage_done(std::string(kPlanStage))) return std::nullopt;
@@ -227,6 +249,7 @@ std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParame
   PlanParameters stored = record.value().parameters;
   stored.texture_path = parameters.texture_path;
   if (!(stored == parameters) || !(record.value().label == label)) return std::nullopt;
+  if (!has_plan_texture(store.work_dir(), parameters)) return std::nullopt;
   return std::move(record).value();
 }
 
@@ -237,30 +260,21 @@ Result<PlanReport> plan_quilting(const PlanOptions& options) {
   GRAIN_TRY(check_options(options));
   auto loaded = io::read_height_map(options.texture);
   GRAIN_TRY(loaded);
-  const HeightMap& texture = loaded.value().map;
+  HeightMap& texture = loaded.value().map;
   if (texture.width() < 3 || texture.height() < 3) {
     return error_in(ErrorCode::InvalidArgument, options.texture.string(), "is smaller than 3 x 3 pixels");
   }
-  // The texture and its placement pyramid (a third more) stay resident: they must fit half the budget.
-  const std::uint64_t texture_bytes = static_cast<std::uint64_t>(texture.pixel_count()) * sizeof(float) * 4 / 3;
-  if (texture_bytes > options.memory_budget_bytes / 2) {
-    return error_in(ErrorCode::TooLarge, options.texture.string(),
-                    std::to_string(texture.width()) + " x " + std::to_string(texture.height()) +
-                        " pixels need " + std::to_string(texture_bytes >> 20) +
-                        " MiB with their pyramid, more than half of `memory_budget_bytes`; raise "
-                        "`memory_budget_bytes` or use a smaller texture");
-  }
+  // The tiled texture's size is known before it is made: the plan's parameters, and the budget check, need it.
+  auto tiled_size = choose_tiled_size(texture, options);
+  GRAIN_TRY(tiled_size);
   LabelOptions label = options.label;
   label.work_dir = options.work_dir;
   label.memory_budget_bytes = options.memory_budget_bytes;
-  if (!label.max_extent_mm) {
-    label.max_extent_mm = kRegionTextureShare * std::min(texture.width(), texture.height()) * options.pixel_size_mm;
-  }
   auto labels = label_regions(label);
   GRAIN_TRY(labels);
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 8);
   GRAIN_TRY(store);
-  const PlanParameters parameters = plan_parameters(options, texture);
+  const PlanParameters parameters = plan_parameters(options, texture, tiled_size.value());
   const RegionsRecord& regions = labels.value().record;
   if (labels.value().already_done) {
     if (auto done = finished_plan(store.value(), parameters, regions.parameters)) {
@@ -274,7 +288,7 @@ Result<PlanReport> plan_quilting(const PlanOptions& options) {
   record.parameters = parameters;
   record.label = regions.parameters;
   record.bins = bin_spec_name(regions.parameters.bins);
-  return run_stage(store.value(), options, texture, std::move(record), regions, start);
+  return run_stage(store.value(), options, std::move(texture), std::move(record), regions, start);
 }
 
 }  // namespace grain::streaming

@@ -91,7 +91,7 @@ struct Band {
 struct Context {
   TileStore& store;
   const PlanOptions& options;
-  const HeightMap& texture;
+  const HeightMap& texture;                    ///< the tiled texture (sampled with wrap-around)
   const PlacementTexture& placement_texture;  ///< the texture's pyramid, built once
   std::vector<PlannedRegion>& regions;  ///< by id
   RegionOrder order;
@@ -135,6 +135,24 @@ struct SeamSums {
   std::uint64_t before_count = 0, after_count = 0;
 };
 Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums& sums);
+
+/// The tiled texture's size: the sample's own with texture_tiles, else the largest square of side
+/// min(kMaxTiledSidePx, 2 × the sample's longer side), in steps of kTiledGranulePx down to the sample's longer side
+/// (rounded up to the step), whose resident bytes and quilting peak fit half the budget.
+/// Errors: TooLarge naming `memory_budget_bytes` (even the sample's size does not fit) or `texture_tiles` (a sample
+/// larger than 2D quilting takes).
+struct TiledSize {
+  std::int32_t width = 0, height = 0;
+};
+Result<TiledSize> choose_tiled_size(const HeightMap& sample, const PlanOptions& options);
+/// The tiled texture: the sample made tileable by quilt_image (cut mode, block min(64, shorter side / 2), overlap
+/// block / 6, the plan's seed), or the sample itself with texture_tiles. Deterministic at any thread count.
+Result<HeightMap> make_tiled_texture(HeightMap sample, const PlanOptions& options, TiledSize size);
+/// DIR/tiles/plan_texture.f32 (plan_texture_path()), atomically.
+Status write_plan_texture(const std::filesystem::path& work_dir, const HeightMap& texture, double pixel_size_mm,
+                          std::uint64_t hash);
+/// Whether the work folder holds a plan texture of the size `parameters` give (a finished plan can be kept).
+bool has_plan_texture(const std::filesystem::path& work_dir, const PlanParameters& parameters);
 
 /// Phase "write": the plan_region and height_override streams into every tile.
 Status write_plan_tiles(Context& ctx);

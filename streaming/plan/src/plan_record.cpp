@@ -1,5 +1,6 @@
 // DIR/tiles/plan.json: the plan's parameters, the label parameters it was made on, per region its frame, texture
 // offset, order and figures, and the totals; written atomically, read strictly (apply's input).
+#include <cmath>
 #include <string>
 
 #include "grain/streaming/records.hpp"
@@ -53,6 +54,7 @@ ordered_json parameters_json(const PlanParameters& p) {
   return {{"texture", p.texture_path},
           {"texture_hash", hex64(p.texture_hash)},
           {"texture_size", ordered_json::array({p.texture_width, p.texture_height})},
+          {"texture_tiles", p.texture_tiles},
           {"pixel_size_mm", p.pixel_size_mm},
           {"loops", p.loops},
           {"blend_loops", p.blend_loops},
@@ -61,6 +63,46 @@ ordered_json parameters_json(const PlanParameters& p) {
           {"tolerance", p.tolerance},
           {"seed", p.seed},
           {"crease_angle_deg", p.crease_angle_deg}};
+}
+
+// The tiled texture the plan samples (its size is a parameter of the plan, read back into PlanParameters).
+ordered_json tiled_json(const PlanRecord& r) {
+  const std::array<double, 2> period = plan_texture_period_mm(r.parameters);
+  return {{"file", plan_texture_path("").filename().string()},
+          {"size", ordered_json::array({r.parameters.tiled_width, r.parameters.tiled_height})},
+          {"period_mm", pair_json(period)},
+          {"hash", hex64(r.tiled.hash)},
+          {"quilted", r.tiled.quilted},
+          {"seconds", r.tiled.seconds}};
+}
+
+Status read_tiled(const Reader& in, const ordered_json& root, PlanRecord& r) {
+  auto tiled = in.member(root, "", "tiled_texture");
+  GRAIN_TRY(tiled);
+  const ordered_json& j = *tiled.value();
+  const std::string at = "tiled_texture";
+  auto size = in.numbers<2>(j, at, "size");
+  GRAIN_TRY(size);
+  for (const double side : size.value()) {
+    if (!(side >= 1 && side <= 65536) || side != std::floor(side)) return in.bad(at + ".size", "is out of range");
+  }
+  r.parameters.tiled_width = static_cast<std::int32_t>(size.value()[0]);
+  r.parameters.tiled_height = static_cast<std::int32_t>(size.value()[1]);
+  auto period = in.numbers<2>(j, at, "period_mm");
+  GRAIN_TRY(period);
+  auto hash = in.hash(j, at, "hash");
+  GRAIN_TRY(hash);
+  r.tiled.hash = hash.value();
+  auto quilted = in.boolean(j, at, "quilted");
+  GRAIN_TRY(quilted);
+  r.tiled.quilted = quilted.value();
+  auto seconds = in.number(j, at, "seconds");
+  GRAIN_TRY(seconds);
+  r.tiled.seconds = seconds.value();
+  auto file = in.text(j, at, "file");
+  GRAIN_TRY(file);
+  if (file.value() != plan_texture_path("").filename().string()) return in.bad(at + ".file", "is not plan_texture.f32");
+  return {};
 }
 
 ordered_json label_json(const LabelParameters& l) {
@@ -104,6 +146,9 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
   auto seed = in.u64(j, at, "seed");
   GRAIN_TRY(seed);
   p.seed = seed.value();
+  auto tiles = in.boolean(j, at, "texture_tiles");
+  GRAIN_TRY(tiles);
+  p.texture_tiles = tiles.value();
   auto band = in.text(j, at, "band");
   GRAIN_TRY(band);
   auto band_mode = parse_band_mode(band.value());
@@ -250,6 +295,7 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
   const ordered_json root = {{"version", kPlanVersion},
                              {"bins", r.bins},
                              {"parameters", parameters_json(r.parameters)},
+                             {"tiled_texture", tiled_json(r)},
                              {"label", label_json(r.label)},
                              {"regions_count", t.regions},
                              {"parts", t.parts},
@@ -277,6 +323,7 @@ Result<PlanRecord> read_plan(const std::filesystem::path& work_dir) {
   const Reader in(path);
   PlanRecord r;
   GRAIN_TRY(read_parameters(in, root, r.parameters));
+  GRAIN_TRY(read_tiled(in, root, r));
   GRAIN_TRY(read_label(in, root, r));
   auto regions_count = in.u64(root, "", "regions_count");
   GRAIN_TRY(regions_count);

@@ -2,6 +2,7 @@
 // (§4.3.4) and the blend (§4.3.5), written as height overrides of the band's vertices.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "grain/core/placement.hpp"
@@ -26,30 +27,6 @@ struct RegionPixels {
     return {(dot(q, region.u) - region.origin_mm[0]) * inv_pixel, (dot(q, region.v) - region.origin_mm[1]) * inv_pixel};
   }
 };
-
-// The box (pixels, relative to the region's origin) the region's template may span: its own projection and what
-// the texture leaves around it, split evenly between the sides. Errors: the region does not fit the texture.
-struct Window {
-  std::array<double, 2> lo, hi;
-};
-Result<Window> texture_window(const Context& ctx, const PlannedRegion& r) {
-  const double inv = 1.0 / ctx.options.pixel_size_mm;
-  const std::array<double, 2> extent{r.extent_mm[0] * inv, r.extent_mm[1] * inv};
-  const std::array<double, 2> size{static_cast<double>(ctx.texture.width()), static_cast<double>(ctx.texture.height())};
-  Window w{};
-  for (int a = 0; a < 2; ++a) {
-    const double spare = (size[a] - 2 - extent[a]) / 2;  // the template adds up to a pixel for flooring
-    if (spare < 0) {
-      return error_in(ErrorCode::InvalidArgument, ctx.options.texture.string(),
-                      "region " + std::to_string(r.id) + " spans " + std::to_string(extent[a] * ctx.options.pixel_size_mm) +
-                          " mm, more than the texture's " + std::to_string(size[a] * ctx.options.pixel_size_mm) +
-                          " mm; use a larger texture, a smaller `pixel_size_mm`, or a smaller `max_extent_mm`");
-    }
-    w.lo[a] = -spare;
-    w.hi[a] = extent[a] + spare;
-  }
-  return w;
-}
 
 double angle_of(Vec3d a, Vec3d b) {
   const double la = norm(a), lb = norm(b);
@@ -81,7 +58,7 @@ Classes classify(const Band& band, const PlannedRegion& region, double crease_ra
 }
 
 double texture_height_at(const HeightMap& texture, std::array<double, 2> px, std::array<double, 2> offset) {
-  return texture.sample_bilinear_px(px[0] + offset[0], px[1] + offset[1], Wrap::Clamp);
+  return texture.sample_bilinear_px(px[0] + offset[0], px[1] + offset[1], Wrap::Repeat);
 }
 
 // The current height of a textured band vertex: its override, else its home region's texture.
@@ -96,12 +73,16 @@ struct Template {
   std::array<double, 2> lo{0, 0};  // template pixel (0, 0) starts here (region pixels)
 };
 
-// The band's old heights rasterised on the texture grid (each vertex in the pixel holding it), over a box that
-// also holds the region's own projection.
+// The band's old heights rasterised on the texture grid (each used vertex in the pixel holding it) over the box of
+// the used vertices, folded onto the torus: a box wider or taller than the texture wraps, so pixels one period apart
+// fall on the same template pixel and add, and the template is never larger than the texture (nor its memory).
+// Precondition: some vertex is used.
 Template make_template(const Band& band, std::span<const std::uint8_t> used, std::span<const std::array<double, 2>> px,
-                       std::span<const double> h_old, std::array<double, 2> extent) {
+                       std::span<const double> h_old, const HeightMap& texture) {
   Template t;
-  std::array<double, 2> hi = extent;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  t.lo = {kInf, kInf};
+  std::array<double, 2> hi{-kInf, -kInf};
   for (std::size_t i = 0; i < band.id.size(); ++i) {
     if (!used[i]) continue;
     for (int a = 0; a < 2; ++a) {
@@ -110,15 +91,20 @@ Template make_template(const Band& band, std::span<const std::uint8_t> used, std
     }
   }
   for (int a = 0; a < 2; ++a) t.lo[a] = std::floor(t.lo[a]);
-  t.pixels.width = static_cast<std::int32_t>(std::floor(hi[0] - t.lo[0])) + 1;
-  t.pixels.height = static_cast<std::int32_t>(std::floor(hi[1] - t.lo[1])) + 1;
+  const std::array<std::int64_t, 2> period{texture.width(), texture.height()};
+  const auto side = [&](int a) {
+    return static_cast<std::int32_t>(std::min<std::int64_t>(static_cast<std::int64_t>(std::floor(hi[a] - t.lo[a])) + 1,
+                                                             period[static_cast<std::size_t>(a)]));
+  };
+  t.pixels.width = side(0);
+  t.pixels.height = side(1);
   const std::size_t size = static_cast<std::size_t>(t.pixels.width) * static_cast<std::size_t>(t.pixels.height);
   t.pixels.weight.assign(size, 0.0);
   t.pixels.weighted_value.assign(size, 0.0);
   for (std::size_t i = 0; i < band.id.size(); ++i) {
     if (!used[i]) continue;
-    const auto x = static_cast<std::size_t>(std::floor(px[i][0] - t.lo[0]));
-    const auto y = static_cast<std::size_t>(std::floor(px[i][1] - t.lo[1]));
+    const auto x = static_cast<std::size_t>(static_cast<std::int64_t>(std::floor(px[i][0] - t.lo[0])) % period[0]);
+    const auto y = static_cast<std::size_t>(static_cast<std::int64_t>(std::floor(px[i][1] - t.lo[1])) % period[1]);
     const std::size_t k = y * static_cast<std::size_t>(t.pixels.width) + x;
     t.pixels.weight[k] += 1.0;
     t.pixels.weighted_value[k] += h_old[i];
@@ -126,15 +112,19 @@ Template make_template(const Band& band, std::span<const std::uint8_t> used, std
   return t;
 }
 
-// An initial region (§4.2): a uniformly chosen offset that keeps its projection inside the texture.
+// The region's offset for a placement of its template: texture pixel = template pixel + placement (mod the size), and
+// template pixel = region pixel - lo, so offset = placement - lo, reduced into [0, size) (lo is a whole number).
+std::array<double, 2> region_offset(const Placement& placed, const Template& t, const HeightMap& texture) {
+  const auto reduce = [](std::int64_t v, std::int64_t n) { return static_cast<double>(((v % n) + n) % n); };
+  return {reduce(placed.offset_x - static_cast<std::int64_t>(t.lo[0]), texture.width()),
+          reduce(placed.offset_y - static_cast<std::int64_t>(t.lo[1]), texture.height())};
+}
+
+// An initial region (§4.2): a uniformly chosen offset on the torus (any offset holds any region).
 void place_initial(const Context& ctx, PlannedRegion& r, QuiltRng& rng) {
-  const double inv = 1.0 / ctx.options.pixel_size_mm;
-  const auto free = [&](std::int32_t size, double extent_mm) {
-    return static_cast<std::uint64_t>(size - (static_cast<std::int32_t>(std::floor(extent_mm * inv)) + 1));
-  };
-  const std::uint64_t free_x = free(ctx.texture.width(), r.extent_mm[0]);
-  const std::uint64_t free_y = free(ctx.texture.height(), r.extent_mm[1]);
-  r.offset_px = {static_cast<double>(rng.uniform_below(free_x + 1)), static_cast<double>(rng.uniform_below(free_y + 1))};
+  const auto width = static_cast<std::uint64_t>(ctx.texture.width());
+  const auto height = static_cast<std::uint64_t>(ctx.texture.height());
+  r.offset_px = {static_cast<double>(rng.uniform_below(width)), static_cast<double>(rng.uniform_below(height))};
 }
 
 struct SeamInput {
@@ -175,8 +165,6 @@ Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums&
   const std::uint32_t id = ctx.order.sequence[rank];
   PlannedRegion& region = ctx.regions[id];
   QuiltRng rng = QuiltRng::for_stream(o.seed, id);
-  auto window = texture_window(ctx, region);
-  GRAIN_TRY(window);
   if (region.initial) {
     place_initial(ctx, region, rng);
     return {};
@@ -196,26 +184,24 @@ Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums&
 
   std::vector<std::array<double, 2>> px(n);
   std::vector<double> h_old(n, 0.0), h_new(n, 0.0);
-  std::vector<std::uint8_t> used(n, 0);  // band vertices that take part: textured, facing the region, in the window
+  std::vector<std::uint8_t> used(n, 0);  // band vertices that take part: textured and facing the region
   for (std::size_t i = 0; i < n; ++i) {
     if (band.ring[i] < 0) continue;
     px[i] = pixels.at(band.position[i]);
     if (band.ring[i] == 0) continue;
     ++region.band_vertices;
-    const bool inside = px[i][0] >= window.value().lo[0] && px[i][0] <= window.value().hi[0] &&
-                        px[i][1] >= window.value().lo[1] && px[i][1] <= window.value().hi[1];
-    used[i] = inside && !classes.excluded[i];
+    used[i] = !classes.excluded[i];
     if (!used[i]) ++region.excluded_vertices;
     h_old[i] = old_height(ctx, band.id[i], band.position[i]);
   }
-  Template tmpl = make_template(band, used, px, h_old,
-                                {region.extent_mm[0] / o.pixel_size_mm, region.extent_mm[1] / o.pixel_size_mm});
   if (region.band_vertices == region.excluded_vertices) {
     place_initial(ctx, region, rng);  // nothing to match: plain projection
   } else {
-    auto placed = find_placement(ctx.placement_texture, tmpl.pixels, PlacementOptions{.tolerance = o.tolerance}, rng);
+    const Template tmpl = make_template(band, used, px, h_old, ctx.texture);
+    auto placed = find_placement(ctx.placement_texture, tmpl.pixels,
+                                 PlacementOptions{.tolerance = o.tolerance, .wrap = true}, rng);
     GRAIN_TRY(placed);
-    region.offset_px = {placed.value().offset_x - tmpl.lo[0], placed.value().offset_y - tmpl.lo[1]};
+    region.offset_px = region_offset(placed.value(), tmpl, ctx.texture);
     region.placement_rms = std::sqrt(placed.value().error);
     region.placement_candidates = placed.value().candidate_count;
   }

@@ -96,8 +96,8 @@ std::vector<VertexSample> samples(const std::filesystem::path& work) {
   EXPECT_TRUE(store.ok());
   auto plan = read_plan(work);
   EXPECT_TRUE(plan.ok());
-  auto texture = io::read_height_map(plan.value().parameters.texture_path);
-  EXPECT_TRUE(texture.ok());
+  auto texture = read_plan_texture(work, plan.value());
+  EXPECT_TRUE(texture.ok()) << texture.error().message;
   std::vector<VertexSample> out;
   for (TileId id = 0; id < store.value().tile_count(); ++id) {
     auto loaded = store.value().tile(id);
@@ -111,7 +111,7 @@ std::vector<VertexSample> samples(const std::filesystem::path& work) {
     std::vector<std::optional<float>> override_of(t.owned_count());
     for (const IndexedFloat& e : *overrides) override_of[e.index] = e.value;
     for (std::uint32_t v = 0; v < t.owned_count(); ++v) {
-      const double h = plan_height(plan.value(), texture.value().map, static_cast<std::uint32_t>((*regions)[v]),
+      const double h = plan_height(plan.value(), texture.value(), static_cast<std::uint32_t>((*regions)[v]),
                                    override_of[v], t.owned_positions[v]);
       out.push_back({t.owned_positions[v], d.owned_positions[v], (*normals)[v], h, (*offsets)[v]});
     }

@@ -1,6 +1,8 @@
 // The plan stage: the texturing order, each vertex's home region, overrides only inside bands, the tiles a band
 // pages in, seam quality by mode, placement against random placement, parts, closed and narrow regions, regions
-// larger than the texture, non-manifold edges, the same plan at any tile size and thread count, resuming.
+// larger than the texture (planned whole on the tileable texture, heights repeating with its period), a texture
+// that tiles as it is, the stored texture, non-manifold edges, the same plan at any tile size and thread count,
+// resuming.
 #include "grain/streaming/plan.hpp"
 
 #include <gtest/gtest.h>
@@ -314,16 +316,16 @@ TEST_F(PlanOctant, ThePapersLoopsAndSeamPlanAndBeatTheHardSeam) {
   EXPECT_EQ(plan(o).error().code, ErrorCode::InvalidArgument);  // the paper's seam needs the paper's loops
 }
 
-// Every vertex's height through the library call, by position.
-std::map<PositionBits, double> heights(const std::filesystem::path& work, const std::filesystem::path& texture) {
+// Every vertex's height through the library call (on the plan's stored tiled texture), by position.
+std::map<PositionBits, double> heights(const std::filesystem::path& work) {
   auto plan_record = read_plan(work);
   EXPECT_TRUE(plan_record.ok());
-  auto map = io::read_height_map(texture);
-  EXPECT_TRUE(map.ok());
+  auto map = read_plan_texture(work, plan_record.value());
+  EXPECT_TRUE(map.ok()) << map.error().message;
   const PlannedMesh m = read_planned(work);
   std::map<PositionBits, double> out;
   for (std::size_t v = 0; v < m.position.size(); ++v) {
-    out[bits(m.position[v])] = plan_height(plan_record.value(), map.value().map, static_cast<std::uint32_t>(m.home[v]),
+    out[bits(m.position[v])] = plan_height(plan_record.value(), map.value(), static_cast<std::uint32_t>(m.home[v]),
                                            m.override_height[v], m.position[v]);
   }
   return out;
@@ -341,10 +343,12 @@ TEST_F(PlanOctant, TheSamePlanAndHeightsAtAnyTileSizeAndThreadCount) {
     EXPECT_EQ(a.value().record.regions[i].order, b.value().record.regions[i].order);
     EXPECT_EQ(a.value().record.regions[i].overrides, b.value().record.regions[i].overrides);
   }
-  EXPECT_EQ(heights(small, texture_), heights(whole, texture_));
-  // And the same tile bytes at 1 and 2 threads on the same folder.
+  EXPECT_EQ(heights(small), heights(whole));
+  EXPECT_EQ(a.value().record.tiled.hash, b.value().record.tiled.hash);
+  // And the same tile bytes and the same tiled texture at 1 and 2 threads on the same folder.
   const auto again = work("tiles_again", kMinTileTriangles);
   ASSERT_TRUE(plan(plan_options(again, texture_), 2).ok());
+  EXPECT_EQ(test::read_bytes(plan_texture_path(small)), test::read_bytes(plan_texture_path(again)));
   for (TileId id = 0;; ++id) {
     const auto x = tile_file_path(small, id), y = tile_file_path(again, id);
     if (!std::filesystem::exists(x)) break;
@@ -365,13 +369,28 @@ TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
   auto third = plan(o);
   ASSERT_TRUE(third.ok());
   EXPECT_FALSE(third.value().already_done);
+  // The texture as it is instead of the quilted one: another plan; then kept again.
+  o.texture_tiles = true;
+  auto tiles = plan(o);
+  ASSERT_TRUE(tiles.ok());
+  EXPECT_FALSE(tiles.value().already_done);
+  EXPECT_FALSE(tiles.value().record.tiled.quilted);
+  EXPECT_TRUE(plan(o).value().already_done);
+  // Without its stored texture a finished plan cannot be applied: planned again.
+  std::filesystem::remove(plan_texture_path(w));
+  auto restored = plan(o);
+  ASSERT_TRUE(restored.ok());
+  EXPECT_FALSE(restored.value().already_done);
+  EXPECT_TRUE(std::filesystem::exists(plan_texture_path(w)));
+  o.texture_tiles = false;
+  EXPECT_FALSE(plan(o).value().already_done);
   PlanOptions bad = plan_options(w, texture_);
   bad.blend_loops = 5;  // 2 m + 1 > n = 9
   EXPECT_EQ(plan(bad).error().code, ErrorCode::InvalidArgument);
   bad = plan_options(w, texture_);
   bad.pixel_size_mm = 0;
   EXPECT_EQ(plan(bad).error().code, ErrorCode::InvalidArgument);
-  {  // 2900² floats and their pyramid (43 MiB) are more than half of a 64 MiB budget
+  {  // 2900² pixels with their pyramid and template (224 MiB) are more than half of a 64 MiB budget
     auto flat = HeightMap::create(2900, 2900, kPixelMm, 0.5f);
     ASSERT_TRUE(flat.ok());
     const auto big = dir_->path() / "flat2900.png";
@@ -395,6 +414,10 @@ TEST_F(PlanOctant, ThePlanIsReadStrictlyNamingTheFileAndKey) {
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed plans).
   const RecordEdit edits[] = {{"\"version\": 1", "\"version\": 9", "version"},
                               {"\"texture_hash\": \"", "\"texture_hash\": \"z", "texture_hash"},
+                              {"\"texture_tiles\": ", "\"texture_tiles\": 1, \"x\": ", "texture_tiles"},
+                              {"\"size\": [", "\"size\": [0.5, ", "tiled_texture.size"},
+                              {"\"hash\": \"", "\"hash\": \"Z", "tiled_texture.hash"},
+                              {"\"quilted\": ", "\"quilted\": 1, \"x\": ", "tiled_texture.quilted"},
                               {"\"offset_px\": [", "\"offset_px\": [\"x\", ", "offset_px"},
                               {"\"order\": ", "\"order\": -", "order"},
                               {"\"seam\": \"", "\"seam\": \"x", "seam"},
@@ -405,17 +428,82 @@ TEST_F(PlanOctant, ThePlanIsReadStrictlyNamingTheFileAndKey) {
   expect_each_edit_refused(plan_path(w), good, edits, "plan.json", [&] { return read_plan(w); });
 }
 
-TEST_F(PlanOctant, ARegionLargerThanTheTextureIsSplitToFit) {
+TEST_F(PlanOctant, ARegionLargerThanTheTextureIsPlannedWholeOnTheTorus) {
   const auto w = work("small_texture");
-  const std::filesystem::path texture = write_texture(*dir_, 64);  // 12.8 mm: the octant's regions do not fit
+  // A 32 px sample quilted into a 64 x 64 px tileable texture: 12.8 mm, smaller than the octant's regions.
+  const std::filesystem::path texture = write_texture(*dir_, 32);
   auto report = plan(plan_options(w, texture));
   ASSERT_TRUE(report.ok()) << report.error().message;
+  const PlanRecord& r = report.value().record;
+  EXPECT_TRUE(r.tiled.quilted);
+  EXPECT_EQ(r.parameters.tiled_width, 64);
+  EXPECT_EQ(r.parameters.tiled_height, 64);
+  EXPECT_EQ(plan_texture_period_mm(r.parameters), (std::array<double, 2>{64 * kPixelMm, 64 * kPixelMm}));
+  EXPECT_FALSE(r.label.max_extent_mm.has_value()) << "regions are no longer cut to the texture";
   auto labels = read_regions(w);
   ASSERT_TRUE(labels.ok());
-  EXPECT_GT(labels.value().totals.split_regions, 0u);
-  for (const PlannedRegion& r : report.value().record.regions) {
-    EXPECT_LE(std::max(r.extent_mm[0], r.extent_mm[1]), 64 * kPixelMm * kRegionTextureShare + 1e-9) << r.id;
+  EXPECT_EQ(labels.value().totals.split_regions, 0u);
+  std::size_t larger = 0;
+  for (const PlannedRegion& region : r.regions) {
+    EXPECT_GE(region.offset_px[0], 0);
+    EXPECT_LT(region.offset_px[0], 64);
+    EXPECT_GE(region.offset_px[1], 0);
+    EXPECT_LT(region.offset_px[1], 64);
+    if (std::max(region.extent_mm[0], region.extent_mm[1]) <= 64 * kPixelMm) continue;
+    ++larger;
+    if (!region.initial) {
+      EXPECT_TRUE(region.placement_rms.has_value()) << region.id;
+    }
   }
+  EXPECT_GE(larger, 2u);
+  EXPECT_GT(r.totals.overrides, 0u);
+}
+
+TEST_F(PlanOctant, ATextureThatDoesNotTileIsPlannedAsItIsWhenTheUserSaysItTiles) {
+  const auto w = work("texture_tiles");
+  // A ramp: its wrap lines are a step from 1 to 0, it does not tile. Odd sides: only full-resolution placement.
+  HeightMap ramp = HeightMap::create(201, 151, kPixelMm).value();
+  for (std::int32_t y = 0; y < ramp.height(); ++y) {
+    for (std::int32_t x = 0; x < ramp.width(); ++x) ramp.at(x, y) = static_cast<float>(x + y) / 350.0f;
+  }
+  const auto path = dir_->path() / "ramp.exr";
+  ASSERT_TRUE(io::write_height_map(path, ramp).ok());
+  PlanOptions o = plan_options(w, path);
+  o.texture_tiles = true;
+  auto report = plan(o);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  const PlanRecord& r = report.value().record;
+  EXPECT_FALSE(r.tiled.quilted);
+  EXPECT_TRUE(r.parameters.texture_tiles);
+  EXPECT_EQ(r.parameters.tiled_width, 201);
+  EXPECT_EQ(r.parameters.tiled_height, 151);
+  EXPECT_EQ(r.tiled.hash, r.parameters.texture_hash) << "the plan's texture is the sample itself";
+  auto stored = read_plan_texture(w, r);
+  ASSERT_TRUE(stored.ok()) << stored.error().message;
+  EXPECT_EQ(plan_texture_hash(stored.value()), plan_texture_hash(ramp));
+  EXPECT_GT(r.totals.overrides, 0u);
+  for (const PlannedRegion& region : r.regions) {
+    if (!region.initial && region.band_vertices > region.excluded_vertices) {
+      EXPECT_TRUE(region.placement_rms.has_value()) << region.id;
+    }
+  }
+}
+
+TEST_F(PlanOctant, AStoredTextureThatDiffersFromThePlanIsRefused) {
+  const auto w = work("stored_texture");
+  ASSERT_TRUE(plan(plan_options(w, texture_)).ok());
+  auto record = read_plan(w);
+  ASSERT_TRUE(record.ok());
+  ASSERT_TRUE(read_plan_texture(w, record.value()).ok());
+  std::string bytes = test::read_bytes(plan_texture_path(w));
+  bytes[bytes.size() - 2] = static_cast<char>(bytes[bytes.size() - 2] ^ 0x40);  // one sample changed
+  test::write_bytes(plan_texture_path(w), bytes);
+  auto changed = read_plan_texture(w, record.value());
+  ASSERT_FALSE(changed.ok());
+  EXPECT_EQ(changed.error().code, ErrorCode::Malformed);
+  EXPECT_NE(changed.error().message.find("plan_texture.f32"), std::string::npos) << changed.error().message;
+  test::write_bytes(plan_texture_path(w), bytes.substr(0, bytes.size() - 4));  // one sample short
+  EXPECT_EQ(read_plan_texture(w, record.value()).error().code, ErrorCode::Malformed);
 }
 
 // ---- Plates whose binning normals the test sets ----
@@ -464,6 +552,33 @@ TEST(PlanPlate, AnIslandGetsAClosedSeamAndAStripNarrowerThanTheBandIsPlanned) {
     if (m.override_height[v] && dx * dx + dy * dy < 2.5f * 2.5f) quadrants.insert((dx > 0) + 2 * (dy > 0));
   }
   EXPECT_EQ(quadrants.size(), 4u);
+}
+
+TEST(PlanPlate, APlateLargerThanTheTextureIsOneRegionWhoseHeightsRepeatWithThePeriod) {
+  ScratchDir dir;
+  // A 32 mm plate, one region; a 32 px sample gives a 64 px = 12.8 mm tileable texture, 32 steps of the grid.
+  const auto input = dir.path() / "plate.stl";
+  const auto w = dir.path() / "plate";
+  write_stl(input, flat_grid(80, 80, 0.4f));
+  ingest_and_normals(input, w);
+  PlanOptions o = plan_options(w, write_texture(dir, 32));
+  auto report = plan(o);
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  const PlanRecord& r = report.value().record;
+  ASSERT_EQ(r.regions.size(), 1u);
+  EXPECT_GT(r.regions[0].extent_mm[0], 2 * plan_texture_period_mm(r.parameters)[0]);
+  const std::map<PositionBits, double> h = heights(w);
+  const PlannedMesh m = read_planned(w);
+  std::size_t compared = 0;
+  for (std::size_t v = 0; v < m.position.size(); ++v) {
+    const Vec3f p = m.position[v];
+    const Vec3f q{0.4f * static_cast<float>(std::lround(p.x / 0.4f) + 32), p.y, p.z};  // one period along x
+    const auto other = m.index.find(bits(q));
+    if (other == m.index.end() || m.override_height[v] || m.override_height[other->second]) continue;
+    EXPECT_NEAR(h.at(bits(p)), h.at(bits(q)), 1e-5) << p.x << ", " << p.y;
+    ++compared;
+  }
+  EXPECT_GT(compared, 3000u);
 }
 
 TEST(PlanPlate, SeveralPartsEachStartWithAnInitialRegionAndNonManifoldEdgesAreCounted) {

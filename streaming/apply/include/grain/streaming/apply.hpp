@@ -35,7 +35,8 @@ Result<TileRange> parse_tile_range(std::string_view text);
 
 struct ApplyOptions {
   std::filesystem::path work_dir;  ///< a folder whose plan stage has finished
-  /// The plan's texture; empty: the path plan.json records. Its size and samples must be the plan's.
+  /// The plan's tiled texture; empty: the one the plan stored (DIR/tiles/plan_texture.f32, read_plan_texture()).
+  /// Its size and samples must be the plan's tiled texture's.
   std::filesystem::path texture;
   /// depth, base, invert and draft rule; `eject` is ignored: the plan's label stage decides it.
   DisplacementRule rule;

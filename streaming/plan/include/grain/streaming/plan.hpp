@@ -47,17 +47,28 @@ std::string_view seam_mode_name(SeamMode mode);
 Result<BandMode> parse_band_mode(std::string_view name);
 Result<SeamMode> parse_seam_mode(std::string_view name);
 
-/// The share of the texture's shorter side a region may span (the label stage splits larger ones): the rest is
-/// room for the band around it and for the placement search.
-inline constexpr double kRegionTextureShare = 2.0 / 3.0;
+/// The tileable texture the plan samples with wrap-around (so regions of any size fit): by default the user's sample
+/// made tileable by 2D image quilting (quilt_image, `grain synth --tileable`), a square of side
+/// min(kMaxTiledSidePx, 2 × the sample's longer side) rounded down to a multiple of kTiledGranulePx, or the largest
+/// such square (down to the sample's own side) that fits the plan's share of the budget (see plan_quilting).
+/// kTiledGranulePx = 2^6 keeps six halvings of the placement pyramid exact on the torus (PlacementOptions::wrap).
+inline constexpr std::int32_t kMaxTiledSidePx = 4096;
+inline constexpr std::int32_t kTiledGranulePx = 64;
+/// Resident bytes per pixel of the tiled texture in the plan (and 3 times this is what they cost in integers):
+/// the texture (4), its placement pyramid (4/3), the densest placement template (two doubles a pixel, 16) and its
+/// coarse levels (16/3): 80/3 B a pixel.
+inline constexpr std::uint64_t kTiledBytesPerPixelTimes3 = 80;
 
 struct PlanOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
   std::filesystem::path texture;   ///< any height map io::read_height_map reads
   double pixel_size_mm = 0;        ///< > 0: the texture's pixel pitch on the part
-  /// The label stage the plan runs on (run, or kept when done with the same parameters); its max_extent_mm is set
-  /// from the texture (kRegionTextureShare of its shorter side) unless given.
+  /// The label stage the plan runs on (run, or kept when done with the same parameters). Regions need not fit the
+  /// texture (it is sampled with wrap-around), so max_extent_mm stays as given (default: none).
   LabelOptions label;
+  /// The texture tiles as it is (the user says so): plan on it directly instead of on a tileable texture quilted
+  /// from it. Its wrap lines show as seams where it does not tile; the plan still works.
+  bool texture_tiles = false;
   std::int32_t loops = 21;        ///< n: loops of the overlap band (paper: 21)
   std::int32_t blend_loops = 3;   ///< m: loops blended each side of the seam, and loops kept out of the seam
   BandMode band = BandMode::Rings;
@@ -80,8 +91,11 @@ struct PlanOptions {
 /// What decides the plan besides the labels; a finished plan with the same ones and the same labels is kept.
 struct PlanParameters {
   std::string texture_path;
-  std::uint64_t texture_hash = 0;  ///< of the decoded values and size (plan_texture_hash())
+  std::uint64_t texture_hash = 0;  ///< of the user's sample: its decoded values and size (plan_texture_hash())
   std::int32_t texture_width = 0, texture_height = 0;
+  bool texture_tiles = false;
+  /// The tiled texture's size (the sample's own with texture_tiles; else from the size rule, see kMaxTiledSidePx).
+  std::int32_t tiled_width = 0, tiled_height = 0;
   double pixel_size_mm = 0;
   std::int32_t loops = 21, blend_loops = 3;
   BandMode band = BandMode::Rings;
@@ -111,7 +125,7 @@ struct PlannedRegion {
       elongation_mean_percent;
   // Band, placement and seam figures (nullopt for initial regions and regions without a band).
   std::uint64_t band_vertices = 0;     ///< band nodes in the textured set
-  std::uint64_t excluded_vertices = 0; ///< of those, left out for their normal (creases) or outside the texture
+  std::uint64_t excluded_vertices = 0; ///< of those, left out for their normal (further than the crease angle)
   std::uint64_t placement_candidates = 0;
   std::optional<double> placement_rms;    ///< RMS over the band of new − old at the chosen offset
   std::optional<double> seam_rms_before;  ///< RMS over the band of new − old height (the textures' disagreement)
@@ -133,8 +147,16 @@ struct PlanTotals {
   double seconds = 0;
 };
 
+/// The tiled texture the plan was made on, stored as DIR/tiles/plan_texture.f32 (plan_texture_path()).
+struct TiledTexture {
+  std::uint64_t hash = 0;  ///< plan_texture_hash() of it
+  bool quilted = false;    ///< made tileable by quilting (false: the sample as it is, texture_tiles)
+  double seconds = 0;      ///< making it (quilting) and storing it
+};
+
 struct PlanRecord {
   PlanParameters parameters;
+  TiledTexture tiled;
   LabelParameters label;
   std::string bins;  ///< the label stage's bin spec, as text
   PlanTotals totals;
@@ -153,7 +175,20 @@ Result<PlanRecord> read_plan(const std::filesystem::path& work_dir);
 /// A 64-bit hash of a height map's size and sample bits: the plan's record of which texture it was made with.
 std::uint64_t plan_texture_hash(const HeightMap& texture);
 
-/// The height of a point of region `region` without an override: its projected texture (clamped at the border).
+/// DIR/tiles/plan_texture.f32: the tiled texture the plan samples, which apply reads (so apply and merge never
+/// quilt again, and do not need the user's file). Format: the 8 bytes "GRAINTEX", uint32 version 1, uint32 width,
+/// uint32 height, uint32 0, float64 pixel size (mm), uint64 plan_texture_hash, then width × height little-endian
+/// float32 samples, row 0 (top) first. Written atomically.
+std::filesystem::path plan_texture_path(const std::filesystem::path& work_dir);
+/// Reads the plan's tiled texture, checking its length before allocating, and its header and hash against `plan`.
+/// Memory: 4 B a pixel. Errors: Io, Malformed (naming the file: another size, pixel size or hash than the plan's).
+Result<HeightMap> read_plan_texture(const std::filesystem::path& work_dir, const PlanRecord& plan);
+
+/// The repetition period of the tiled texture in mm along the regions' u and v: its size × the pixel size.
+std::array<double, 2> plan_texture_period_mm(const PlanParameters& parameters);
+
+/// The height of a point of region `region` without an override: its projected texture, wrapped around (the
+/// texture tiles, so a region of any size reads it; `texture` is the tiled texture, read_plan_texture()).
 double region_texture_height(const PlannedRegion& region, const HeightMap& texture, double pixel_size_mm,
                              Vec3f position);
 /// The height of a vertex: its override when it has one, else its region's projected texture. `region` is the
@@ -171,12 +206,17 @@ struct RegionOrder {
 };
 RegionOrder plan_region_order(const std::vector<RegionRecord>& regions);
 
-/// Plans the texturing of options.work_dir (running or reusing the label stage first) and writes the streams and
-/// DIR/tiles/plan.json, then marks the stage done. Deterministic: the same plan and overrides, byte for byte, at any
-/// thread count. Memory: the tiles a band touches (as tile views under a quarter of the budget), 8 B per vertex of
-/// the part (each vertex's region and override), and the band being planned.
-/// Errors: InvalidArgument (options; a region larger than the texture), those of the label stage, the store and
-/// the texture reader (naming the file), Cancelled.
+/// Plans the texturing of options.work_dir (running or reusing the label stage first) and writes the streams,
+/// DIR/tiles/plan_texture.f32 (the tiled texture, quilted once per run from the sample unless texture_tiles) and
+/// DIR/tiles/plan.json, then marks the stage done. Every region is placed on the torus of the tiled texture
+/// (PlacementOptions::wrap), whatever its size. Deterministic: the same plan, texture and overrides, byte for byte,
+/// at any thread count and tile size. Memory: the sample, then the tiled texture with its pyramid and the largest
+/// template (kTiledBytesPerPixelTimes3 / 3 B a pixel; with the quilting's own 9 B an output pixel and 54 B a sample
+/// pixel, within half the budget), the tiles a band touches (as tile views under a quarter of the budget), 8 B per
+/// vertex of the part (each vertex's region and override), and the band being planned.
+/// Errors: InvalidArgument (options), TooLarge (even a tiled texture of the sample's size does not fit half of
+/// `memory_budget_bytes`; a sample larger than quilting takes without texture_tiles), those of the label stage,
+/// the store, the texture reader and the quilting (naming the file), Cancelled.
 Result<PlanReport> plan_quilting(const PlanOptions& options);
 
 }  // namespace grain::streaming
