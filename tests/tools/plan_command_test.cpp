@@ -36,9 +36,20 @@ TEST(PlanCommand, PlansOnceAndWritesThePlan) {
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_NE(first.output.find("planned"), std::string::npos) << first.output;
   EXPECT_NE(first.output.find("plan: bands"), std::string::npos) << "one progress line per phase";
+  // The 256 px sample made tileable at twice its side: 512 px of 0.2 mm.
+  EXPECT_NE(first.output.find("tileable texture 512 x 512 px quilted from the 256 x 256 px sample"), std::string::npos)
+      << first.output;
+  EXPECT_NE(first.output.find("repeats every 102.4 x 102.4 mm"), std::string::npos) << first.output;
   const auto second = run_grain(base);
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_NE(second.output.find("already planned"), std::string::npos) << second.output;
+  // The user's texture as it is: another plan (then kept), on the sample's own 256 px.
+  const auto tiles = run_grain(base + " --texture-tiles");
+  ASSERT_EQ(tiles.exit_code, 0) << tiles.output;
+  EXPECT_NE(tiles.output.find("texture 256 x 256 px as it is (it tiles), repeats every 51.2 x 51.2 mm"),
+            std::string::npos)
+      << tiles.output;
+  EXPECT_NE(run_grain(base + " --texture-tiles").output.find("already planned"), std::string::npos);
 
   const auto inspect = run_grain("inspect " + quoted(work));
   ASSERT_EQ(inspect.exit_code, 0) << inspect.output;
@@ -54,6 +65,10 @@ TEST(PlanCommand, PlansOnceAndWritesThePlan) {
   const nlohmann::json j = nlohmann::json::parse(file, nullptr, false);
   ASSERT_FALSE(j.is_discarded());
   EXPECT_EQ(j.at("bins"), "latlong:4x8");
+  EXPECT_FALSE(j.at("parameters").at("texture_tiles").get<bool>());
+  EXPECT_EQ(j.at("tiled_texture").at("size"), nlohmann::json::array({512, 512}));
+  EXPECT_EQ(j.at("tiled_texture").at("period_mm"), nlohmann::json::array({102.4, 102.4}));
+  EXPECT_TRUE(std::filesystem::exists(work / "tiles" / "plan_texture.f32"));
   for (const char* key : {"seam_rms_before", "seam_rms_after", "peak_rss_bytes", "tiles_paged", "regions"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }

@@ -35,13 +35,17 @@ void make_box(const ScratchDir& dir) {
 
 constexpr const char* kSmall =
     " --edge 2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 64M --tile-triangles 1024";
+// The built-in leather (2048 px) with its placement pyramid and the largest template on it needs 107 MiB, within
+// half the budget.
+constexpr const char* kSmallBuiltIn =
+    " --edge 2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 256M --tile-triangles 1024";
 
 TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
   ScratchDir dir;
   make_box(dir);
   const auto out_path = dir / "grained.stl";
   const auto result =
-      run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmall + " --check --report " +
+      run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(out_path) + kSmallBuiltIn + " --check --report " +
                 quoted(dir / "report.json") + " --preview " + quoted(dir / "preview.png") + " --preview-width 400");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_NE(result.output.find("grained"), std::string::npos) << result.output;
@@ -70,6 +74,11 @@ TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
   EXPECT_EQ(report.at("check").at("boundary_edges"), 0);
   EXPECT_GT(report.at("plan").at("regions").size(), 4u);
   EXPECT_EQ(report.at("texture").at("pixel_size_mm"), 0.05);
+  // The built-in leather is periodic: planned as it is, repeating every 2048 px x 0.05 mm.
+  EXPECT_TRUE(report.at("plan").at("parameters").at("texture_tiles").get<bool>());
+  EXPECT_FALSE(report.at("plan").at("tiled_texture").at("quilted").get<bool>());
+  EXPECT_EQ(report.at("plan").at("tiled_texture").at("period_mm"), nlohmann::json::array({102.4, 102.4}));
+  EXPECT_NE(result.output.find("repeats every 102.4 x 102.4 mm"), std::string::npos) << result.output;
   EXPECT_EQ(report.at("edge_mm"), 2.0);
 }
 
