@@ -22,7 +22,8 @@ const grain::HeightMap& texture() {
 double unit(grain::quilting::QuiltRng& rng) { return static_cast<double>(rng.next() >> 11) * 0x1.0p-53; }
 
 // A side x side template: a quarter of the pixels of the ring 0.32 side < r < 0.48 side around its centre (about
-// 10 % of the square), heights of the texture at (x0, y0) plus uniform noise of +-0.05.
+// 10 % of the square), heights of the texture at (x0, y0) plus uniform noise of +-0.05 (the texture read modulo its
+// size: the leather tiles).
 grain::PlacementTemplate ring_template(std::int32_t side, std::int32_t x0, std::int32_t y0) {
   grain::quilting::QuiltRng rng(side);
   const auto n = static_cast<std::size_t>(side) * static_cast<std::size_t>(side);
@@ -34,7 +35,8 @@ grain::PlacementTemplate ring_template(std::int32_t side, std::int32_t x0, std::
       if (r < 0.32 * side || r > 0.48 * side || unit(rng) >= 0.25) continue;
       const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(side) + static_cast<std::size_t>(x);
       t.weight[i] = 0.5 + unit(rng);
-      t.weighted_value[i] = t.weight[i] * (texture().at(x0 + x, y0 + y) + 0.1 * (unit(rng) - 0.5));
+      const float h = texture().at((x0 + x) % texture().width(), (y0 + y) % texture().height());  // tiles
+      t.weighted_value[i] = t.weight[i] * (h + 0.1 * (unit(rng) - 0.5));
     }
   }
   return t;
@@ -96,6 +98,48 @@ BENCHMARK(BM_Placement_Find)
     ->Args({600, 1, 100, 1})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+// On the torus (PlacementOptions::wrap, the planner's search on its tileable texture): every offset of the texture,
+// the template cut out across its corner (at 900, 850), up to larger than the texture. Args: template side,
+// tolerance in thousandths (-1 = 1e9, random placement).
+void BM_Placement_FindOnTorus(benchmark::State& state) {
+  const auto side = static_cast<std::int32_t>(state.range(0));
+  const std::int32_t x0 = 900, y0 = 850;
+  const grain::PlacementTemplate t = ring_template(side, x0, y0);
+  grain::PlacementOptions options;
+  options.tolerance = state.range(1) < 0 ? 1e9 : static_cast<double>(state.range(1)) / 1000.0;
+  options.wrap = true;
+  grain::Placement p;
+  std::uint64_t seed = 0;
+  for (auto _ : state) {
+    grain::quilting::QuiltRng rng = grain::quilting::QuiltRng::for_stream(1, seed++);
+    auto r = grain::find_placement(prepared_texture(), t, options, rng);
+    if (!r.ok()) {
+      state.SkipWithError(r.error().message.c_str());
+      return;
+    }
+    p = r.value();
+    benchmark::DoNotOptimize(p);
+  }
+  std::size_t nonzero = 0;
+  for (const double w : t.weight) nonzero += w > 0.0 ? 1 : 0;
+  state.counters["nonzero_px"] = static_cast<double>(nonzero);
+  state.counters["levels"] = p.levels;
+  state.counters["evaluated"] = static_cast<double>(p.evaluated_offsets);
+  state.counters["error"] = p.error;
+  state.counters["found_cut"] = p.offset_x == x0 && p.offset_y == y0 ? 1 : 0;  // last iteration
+  state.SetItemsProcessed(state.iterations() * 1024 * 1024);
+}
+BENCHMARK(BM_Placement_FindOnTorus)
+    ->ArgNames({"side", "tol_milli"})
+    ->Args({16, 100})
+    ->Args({64, 100})
+    ->Args({300, 100})
+    ->Args({600, 100})
+    ->Args({1500, 100})
+    ->Args({300, -1})
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 }  // namespace
