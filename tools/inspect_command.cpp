@@ -11,6 +11,7 @@
 
 #include "command.hpp"
 #include "mesh_check.hpp"
+#include "stage_options.hpp"
 #include "grain/core/mesh_analysis.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/mesh_reader.hpp"
@@ -246,6 +247,7 @@ int inspect_work_folder(const InspectArgs& args) {
                 u(p.totals.regions), std::string(streaming::band_mode_name(p.parameters.band)).c_str(),
                 std::string(streaming::seam_mode_name(p.parameters.seam)).c_str(), u(p.totals.overrides),
                 p.totals.seam_rms_before.value_or(0.0), p.totals.seam_rms_after.value_or(0.0));
+    std::printf("  plan texture         %s\n", describe_tiled_texture(p).c_str());
   }
   print_applied(args.path, m);
   return kExitOk;

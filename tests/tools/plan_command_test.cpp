@@ -55,6 +55,8 @@ TEST(PlanCommand, PlansOnceAndWritesThePlan) {
   ASSERT_EQ(inspect.exit_code, 0) << inspect.output;
   EXPECT_NE(inspect.output.find("plan                 7 regions, band rings, seam graphcut"), std::string::npos)
       << inspect.output;
+  EXPECT_NE(inspect.output.find("plan texture         texture 256 x 256 px as it is"), std::string::npos)
+      << inspect.output;
   // New labels make the plan meaningless: relabelling removes it.
   const auto relabel = run_grain("label --work " + quoted(work) + " --bins latlong:12x12 --memory 64M");
   ASSERT_EQ(relabel.exit_code, 0) << relabel.output;

@@ -581,6 +581,41 @@ TEST(PlanPlate, APlateLargerThanTheTextureIsOneRegionWhoseHeightsRepeatWithThePe
   EXPECT_GT(compared, 3000u);
 }
 
+TEST(PlanPlate, TheTiledTextureIsTheLargestSquareTheBudgetAllowsAndBigSamplesNeedTextureTiles) {
+  ScratchDir dir;
+  const auto input = dir.path() / "plate.stl";
+  const auto w = dir.path() / "plate";
+  write_stl(input, flat_grid(8, 8, 0.5f));
+  ingest_and_normals(input, w);
+  // A 600 px sample wants 2 x 600 = 1152 px (in steps of 64); at 64 MiB, 1152² px x 80/3 B = 35 MiB is more than
+  // half the budget, 1088² (32 MiB) fits. 128 MiB takes the whole 1152.
+  PlanOptions o = plan_options(w, write_texture(dir, 600));
+  auto tight = plan(o);
+  ASSERT_TRUE(tight.ok()) << tight.error().message;
+  EXPECT_EQ(tight.value().record.parameters.tiled_width, 1088);
+  EXPECT_EQ(tight.value().record.parameters.tiled_height, 1088);
+  o.memory_budget_bytes = std::uint64_t{128} << 20;
+  auto roomy = plan(o);
+  ASSERT_TRUE(roomy.ok()) << roomy.error().message;
+  EXPECT_FALSE(roomy.value().already_done) << "another tiled size is another plan";
+  EXPECT_EQ(roomy.value().record.parameters.tiled_width, 1152);
+  // More than 2D quilting takes (2048² px): refused unless the texture tiles as it is.
+  auto flat = HeightMap::create(2100, 2000, kPixelMm, 0.5f);
+  ASSERT_TRUE(flat.ok());
+  const auto big = dir.path() / "flat2100.png";
+  ASSERT_TRUE(io::write_height_map(big, flat.value()).ok());
+  o = plan_options(w, big);
+  o.memory_budget_bytes = std::uint64_t{256} << 20;
+  auto refused = plan(o);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().code, ErrorCode::TooLarge);
+  EXPECT_NE(refused.error().message.find("`texture_tiles`"), std::string::npos) << refused.error().message;
+  o.texture_tiles = true;
+  auto as_it_is = plan(o);
+  ASSERT_TRUE(as_it_is.ok()) << as_it_is.error().message;
+  EXPECT_EQ(as_it_is.value().record.parameters.tiled_width, 2100);
+}
+
 TEST(PlanPlate, SeveralPartsEachStartWithAnInitialRegionAndNonManifoldEdgesAreCounted) {
   ScratchDir dir;
   std::vector<Triangle> triangles = flat_grid(30, 30, 0.1f);
