@@ -10,7 +10,8 @@ namespace grain::streaming {
 
 namespace {
 
-constexpr std::uint32_t kPlanVersion = 1;
+// 2: the tiled texture (tiled_texture, texture_tiles), sampled with wrap-around; a version-1 plan sampled clamped.
+constexpr std::uint32_t kPlanVersion = 2;
 using detail::hex64;
 using detail::optional_json;
 using detail::ordered_json;
