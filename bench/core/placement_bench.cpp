@@ -83,6 +83,8 @@ void BM_Placement_Find(benchmark::State& state) {
 }
 BENCHMARK(BM_Placement_Find)
     ->ArgNames({"side", "levels", "tol_milli", "prepared"})
+    ->Args({16, 16, 100, 1})
+    ->Args({64, 16, 100, 1})
     ->Args({300, 16, 100, 1})
     ->Args({300, 16, 100, 0})
     ->Args({600, 16, 100, 1})

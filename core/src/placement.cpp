@@ -318,13 +318,43 @@ void errors_of_row_run(const Level& level, std::int32_t x, std::int32_t y, std::
   for (; done < count; ++done) errors_of_lanes<1>(level, at(done), y, out + done);
 }
 
+// A whole row y of offsets on the torus, pixel by pixel: each template pixel reads one texture row, in two
+// contiguous pieces either side of the wrap, and adds its term to every offset's sum. Each sum still takes the
+// pixels in raster order from 0.0, so every error is the one placement_error computes; but the row and wrap are
+// worked out once per pixel and row rather than once per run of 8 offsets, and the inner loops are plain streams.
+void errors_of_torus_row(const Level& level, std::int32_t y, double* out) {
+  const std::size_t width = to_size(level.texture.width);
+  const std::int32_t height = level.texture.height;
+  std::fill_n(out, width, 0.0);
+  const PixelList& p = level.pixels;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    std::int32_t row = p.row[k] + y;
+    row -= row >= height ? height : 0;
+    const float* r = level.texture.samples.data() + to_size(row) * width;
+    const std::size_t col = to_size(p.col[k]);
+    const double w = p.weight[k];
+    const double v = p.value[k];
+    const std::size_t before_wrap = width - col;  // offsets x < this read column col + x
+    const float* right = r + col;
+    for (std::size_t x = 0; x < before_wrap; ++x) out[x] += squared_difference(w, static_cast<double>(right[x]), v);
+    double* wrapped = out + before_wrap;  // offset before_wrap + c reads column c
+    for (std::size_t c = 0; c < col; ++c) wrapped[c] += squared_difference(w, static_cast<double>(r[c]), v);
+  }
+  for (std::size_t x = 0; x < width; ++x) out[x] /= p.weight_sum;
+}
+
 // Every offset of a level, raster order.
 std::vector<double> errors_of_all(const Level& level) {
   std::vector<double> errors(level.offset_count());
   using Rows = tbb::blocked_range<std::int32_t>;
   tbb::parallel_for(Rows(0, level.offsets_y), [&](const Rows& rows) {
     for (std::int32_t y = rows.begin(); y < rows.end(); ++y) {
-      errors_of_row_run(level, 0, y, to_size(level.offsets_x), errors.data() + to_size(y) * to_size(level.offsets_x));
+      double* row = errors.data() + to_size(y) * to_size(level.offsets_x);
+      if (level.wrap) {
+        errors_of_torus_row(level, y, row);
+      } else {
+        errors_of_row_run(level, 0, y, to_size(level.offsets_x), row);
+      }
     }
   });
   return errors;
