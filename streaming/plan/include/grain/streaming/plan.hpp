@@ -117,7 +117,8 @@ struct PlannedRegion {
   std::array<double, 2> origin_mm{0, 0};  ///< projection box low corner (regions.json)
   std::array<double, 2> extent_mm{0, 0};  ///< projection box size
   /// Texture pixel coordinates of a point p: ((p·u − origin_u) / pixel + offset_x, (p·v − origin_v) / pixel +
-  /// offset_y), sampled bilinearly (pixel centres at i + 0.5, see HeightMap).
+  /// offset_y), sampled bilinearly (pixel centres at i + 0.5, see HeightMap) with wrap-around on the tiled texture;
+  /// offsets are whole pixels in [0, tiled width) × [0, tiled height).
   std::array<double, 2> offset_px{0, 0};
   std::uint32_t order = 0;  ///< 0-based position in the texturing order
   bool initial = false;     ///< textured by plain projection (first of its part, §4.2)
