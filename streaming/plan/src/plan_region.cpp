@@ -2,7 +2,6 @@
 // (§4.3.4) and the blend (§4.3.5), written as height overrides of the band's vertices.
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <string>
 
 #include "grain/core/placement.hpp"
@@ -73,16 +72,17 @@ struct Template {
   std::array<double, 2> lo{0, 0};  // template pixel (0, 0) starts here (region pixels)
 };
 
-// The band's old heights rasterised on the texture grid (each used vertex in the pixel holding it) over the box of
-// the used vertices, folded onto the torus: a box wider or taller than the texture wraps, so pixels one period apart
-// fall on the same template pixel and add, and the template is never larger than the texture (nor its memory).
-// Precondition: some vertex is used.
+// The band's old heights rasterised on the texture grid (each used vertex in the pixel holding it) over a box that
+// holds the used vertices and the region's own projection [0, extent], folded onto the torus: a box wider or taller
+// than the texture wraps, so pixels one period apart fall on the same template pixel and add, and the template is
+// never larger than the texture (nor its memory). The region's projection is in the box, though the torus does not
+// need it, because the pyramid's depth is bounded by the template's shorter side (min_coarse_side_px): the band of
+// a region that touches the textured set on one side only is a thin strip, which would be searched at full
+// resolution over every offset (counter_mm.stl at 1 mm: 354 s of plan against 216 s).
 Template make_template(const Band& band, std::span<const std::uint8_t> used, std::span<const std::array<double, 2>> px,
-                       std::span<const double> h_old, const HeightMap& texture) {
+                       std::span<const double> h_old, std::array<double, 2> extent, const HeightMap& texture) {
   Template t;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  t.lo = {kInf, kInf};
-  std::array<double, 2> hi{-kInf, -kInf};
+  std::array<double, 2> hi = extent;
   for (std::size_t i = 0; i < band.id.size(); ++i) {
     if (!used[i]) continue;
     for (int a = 0; a < 2; ++a) {
@@ -197,7 +197,9 @@ Status plan_region(Context& ctx, ViewCache& views, std::uint32_t rank, SeamSums&
   if (region.band_vertices == region.excluded_vertices) {
     place_initial(ctx, region, rng);  // nothing to match: plain projection
   } else {
-    const Template tmpl = make_template(band, used, px, h_old, ctx.texture);
+    const Template tmpl = make_template(band, used, px, h_old,
+                                        {region.extent_mm[0] / o.pixel_size_mm, region.extent_mm[1] / o.pixel_size_mm},
+                                        ctx.texture);
     auto placed = find_placement(ctx.placement_texture, tmpl.pixels,
                                  PlacementOptions{.tolerance = o.tolerance, .wrap = true}, rng);
     GRAIN_TRY(placed);
