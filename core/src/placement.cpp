@@ -325,7 +325,7 @@ void errors_of_row_run(const Level& level, std::int32_t x, std::int32_t y, std::
 void errors_of_torus_row(const Level& level, std::int32_t y, double* out) {
   const std::size_t width = to_size(level.texture.width);
   const std::int32_t height = level.texture.height;
-  std::fill_n(out, width, 0.0);
+  std::fill_n(out, width, 0.0);  // (each sum starts at 0.0, as placement_error's)
   const PixelList& p = level.pixels;
   for (std::size_t k = 0; k < p.size(); ++k) {
     std::int32_t row = p.row[k] + y;
