@@ -77,8 +77,8 @@ struct Template {
 // than the texture wraps, so pixels one period apart fall on the same template pixel and add, and the template is
 // never larger than the texture (nor its memory). The region's projection is in the box, though the torus does not
 // need it, because the pyramid's depth is bounded by the template's shorter side (min_coarse_side_px): the band of
-// a region that touches the textured set on one side only is a thin strip, which would be searched at full
-// resolution over every offset (counter_mm.stl at 1 mm: 354 s of plan against 216 s).
+// a region that touches the textured set on one side only is a thin strip, which could get no coarse level and be
+// searched at full resolution over every offset.
 Template make_template(const Band& band, std::span<const std::uint8_t> used, std::span<const std::array<double, 2>> px,
                        std::span<const double> h_old, std::array<double, 2> extent, const HeightMap& texture) {
   Template t;
