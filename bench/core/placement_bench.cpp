@@ -55,6 +55,7 @@ void BM_Placement_Find(benchmark::State& state) {
   const grain::PlacementTemplate t = ring_template(side, x0, y0);
   grain::PlacementOptions options;
   options.max_levels = static_cast<std::int32_t>(state.range(1));
+  if (options.max_levels == 1) options.max_coarse_work = ~std::uint64_t{0};  // the exhaustive baseline
   options.tolerance = state.range(2) < 0 ? 1e9 : static_cast<double>(state.range(2)) / 1000.0;
   grain::Placement p;
   std::uint64_t seed = 0;

@@ -38,6 +38,7 @@ Status check_options(const PlacementOptions& o) {
   }
   if (o.min_coarse_side_px < 1) return invalid("min_coarse_side_px must be >= 1");
   if (o.max_levels < 1) return invalid("max_levels must be >= 1");
+  if (o.max_coarse_work < 1) return invalid("max_coarse_work must be >= 1");
   return {};
 }
 
@@ -441,10 +442,73 @@ std::vector<std::size_t> children(std::span<const std::size_t> candidates, const
   return out;
 }
 
-// Coarsest level exhaustively, then the children of each level's candidates down to full resolution.
-Evaluated search_levels(const std::vector<Level>& levels, const PlacementOptions& o, quilting::QuiltRng& rng) {
+// --- the strided coarsest level ---------------------------------------------------------------------------------
+
+// The smallest power-of-two lattice step whose offsets cost at most max_coarse_work (1: search every offset).
+std::int32_t coarse_stride(const Level& level, const PlacementOptions& o) {
+  const auto work = [&](std::int32_t step) {
+    const auto cells = [step](std::int32_t n) { return to_size((n + step - 1) / step); };
+    return cells(level.offsets_x) * cells(level.offsets_y) * level.pixels.size();
+  };
+  std::int32_t step = 1;
+  while (work(step) > o.max_coarse_work && step < std::min(level.offsets_x, level.offsets_y)) step *= 2;
+  return step;
+}
+
+// Every offset whose coordinates are multiples of `step`, ascending.
+std::vector<std::size_t> lattice_offsets(const Level& level, std::int32_t step) {
+  std::vector<std::size_t> out;
+  for (std::int32_t y = 0; y < level.offsets_y; y += step) {
+    for (std::int32_t x = 0; x < level.offsets_x; x += step) out.push_back(to_size(y) * to_size(level.offsets_x) + to_size(x));
+  }
+  return out;
+}
+
+// The offsets c + (dx, dy) * step, dx and dy in {-1, 0, 1}, around every candidate c: clamped to the valid offsets
+// (wrapped on the torus); sorted, unique.
+std::vector<std::size_t> offsets_around(std::span<const std::size_t> candidates, const Level& level, std::int32_t step) {
+  std::vector<std::size_t> out;
+  out.reserve(candidates.size() * 9);
+  const auto ox = to_size(level.offsets_x);
+  const auto place = [&](std::int32_t i, std::int32_t n) {
+    return level.wrap ? ((i % n) + n) % n : std::clamp(i, 0, n - 1);
+  };
+  for (const std::size_t c : candidates) {
+    const auto cx = static_cast<std::int32_t>(c % ox), cy = static_cast<std::int32_t>(c / ox);
+    for (std::int32_t dy = -1; dy <= 1; ++dy) {
+      for (std::int32_t dx = -1; dx <= 1; ++dx) {
+        const std::int32_t x = place(cx + dx * step, level.offsets_x), y = place(cy + dy * step, level.offsets_y);
+        out.push_back(to_size(y) * ox + to_size(x));
+      }
+    }
+  }
+  detail::sort_unique(out);
+  return out;
+}
+
+// The coarsest level: every offset, or, when that is more than max_coarse_work (a small template over a large
+// texture, where the pyramid cannot go coarser), a lattice of offsets refined by halving its step around the kept
+// candidates down to single offsets.
+Evaluated search_coarsest(const Level& level, const PlacementOptions& o, quilting::QuiltRng& rng) {
   Evaluated e;
-  e.error = errors_of_all(levels.back());
+  const std::int32_t stride = coarse_stride(level, o);
+  if (stride == 1) {
+    e.error = errors_of_all(level);
+    return e;
+  }
+  e.index = lattice_offsets(level, stride);
+  e.error = errors_of_list(level, e.index);
+  for (std::int32_t step = stride / 2; step >= 1; step /= 2) {
+    const std::vector<std::size_t> kept = keep_candidates(e, o, rng);
+    e.index = offsets_around(kept, level, step);
+    e.error = errors_of_list(level, e.index);
+  }
+  return e;
+}
+
+// The coarsest level (search_coarsest), then the children of each level's candidates down to full resolution.
+Evaluated search_levels(const std::vector<Level>& levels, const PlacementOptions& o, quilting::QuiltRng& rng) {
+  Evaluated e = search_coarsest(levels.back(), o, rng);
   for (std::size_t l = levels.size() - 1; l > 0; --l) {
     const std::vector<std::size_t> kept = keep_candidates(e, o, rng);
     e.index = children(kept, levels[l], levels[l - 1]);

@@ -73,6 +73,7 @@ PlacementOptions exhaustive(double tolerance) {
   PlacementOptions o;
   o.tolerance = tolerance;
   o.max_levels = 1;
+  o.max_coarse_work = ~std::uint64_t{0};
   return o;
 }
 
@@ -115,6 +116,32 @@ TEST(Placement, FindsACutOutTemplateExactlyCoarseToFine) {
     EXPECT_LT(p.evaluated_offsets, std::size_t(417) * 417 / 10);
     EXPECT_LT(p.error, 1e-20);
   }
+}
+
+// A template too small for coarse levels over a large texture: a lattice of offsets, refined by halving its step.
+// It evaluates a small share of the offsets and still lands among the best of them.
+TEST(Placement, ASmallTemplateSearchesALatticeAndFindsAnOffsetAmongTheBest) {
+  const HeightMap texture = leather(512, 7);
+  const PlacementTemplate t = cut_out(texture, 301, 77, 16, 16, 1.0, 0.02, 13);
+  PlacementOptions o{.tolerance = 0.0};
+  o.max_coarse_work = std::uint64_t{1} << 14;
+  const Placement p = place(texture, t, o, 3);
+  EXPECT_EQ(p.levels, 1);  // under max_exhaustive_work: no coarse level, the lattice is on the texture itself
+  EXPECT_LT(p.evaluated_offsets, 2000u);
+  std::vector<double> all;
+  for (std::int32_t y = 0; y + t.height <= texture.height(); ++y) {
+    for (std::int32_t x = 0; x + t.width <= texture.width(); ++x) all.push_back(placement_error(texture, t, x, y));
+  }
+  std::sort(all.begin(), all.end());
+  EXPECT_LE(p.error, all[all.size() / 200]) << "within the best 0.5 % of " << all.size() << " offsets";
+  EXPECT_NEAR(p.error, placement_error(texture, t, p.offset_x, p.offset_y), 0.0);
+  // Every offset of the coarse level, by contrast, when the work allows it.
+  o.max_coarse_work = ~std::uint64_t{0};
+  EXPECT_GT(place(texture, t, o, 3).evaluated_offsets, 0u);
+  PlacementOptions bad;
+  bad.max_coarse_work = 0;
+  quilting::QuiltRng rng = quilting::QuiltRng::for_stream(1, 1);
+  EXPECT_EQ(find_placement(texture, t, bad, rng).error().code, ErrorCode::InvalidArgument);
 }
 
 TEST(Placement, RefinesTheFourByFourChildrenOfEachCandidate) {
@@ -373,6 +400,7 @@ PlacementOptions on_torus(double tolerance, std::int32_t max_levels = 16) {
   o.tolerance = tolerance;
   o.max_levels = max_levels;
   o.max_exhaustive_work = std::uint64_t{1} << 18;  // coarse levels even for these small textures
+  if (max_levels == 1) o.max_coarse_work = ~std::uint64_t{0};  // every offset
   o.wrap = true;
   return o;
 }

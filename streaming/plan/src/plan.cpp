@@ -164,6 +164,12 @@ struct Pending {
   Band band;
 };
 
+// Whether planning reads or writes band vertex i: rings >= 1 (the region's own vertices, ring 0, are its homes; the
+// corners of ring -1 are only walked), or every vertex with the paper's loops, which may give those corners a loop.
+bool touches(const Context& ctx, const Band& band, std::size_t i) {
+  return band.ring[i] >= 1 || (ctx.options.band == BandMode::Paper && band.ring[i] < 0);
+}
+
 // Members of the next wave: indices into the window, in rank order; never empty for a non-empty window.
 std::vector<std::size_t> select_wave(const Context& ctx, const std::vector<Pending>& window) {
   std::unordered_set<std::uint64_t> claimed;     // band vertices of the earlier regions of the window
@@ -174,12 +180,15 @@ std::vector<std::size_t> select_wave(const Context& ctx, const std::vector<Pendi
     const Pending& p = window[i];
     bool blocked = homes_read.count(p.rank) != 0;
     for (std::size_t k = 0; k < p.band.id.size() && !blocked; ++k) {
+      if (!touches(ctx, p.band, k)) continue;
       const GlobalVertexId g = p.band.id[k];
       const std::uint32_t home = ctx.vertices.rank_of(g);
       blocked = claimed.count(g.value) != 0 || (home != p.rank && earlier.count(home) != 0);
     }
     if (!blocked) wave.push_back(i);
-    for (const GlobalVertexId g : p.band.id) {
+    for (std::size_t k = 0; k < p.band.id.size(); ++k) {
+      if (!touches(ctx, p.band, k)) continue;
+      const GlobalVertexId g = p.band.id[k];
       const std::uint32_t home = ctx.vertices.rank_of(g);
       if (home == p.rank) continue;
       claimed.insert(g.value);

@@ -39,6 +39,11 @@ struct PlacementOptions {
   /// pixels) exceeds this, and the coarser template keeps at least min_coarse_side_px on its shorter side.
   std::uint64_t max_exhaustive_work = std::uint64_t{1} << 26;
   std::int32_t min_coarse_side_px = 8;  ///< >= 1
+  /// When the coarsest level's exhaustive work still exceeds this (a small template over a large texture: the
+  /// pyramid cannot go coarser without losing the template), its offsets are first searched on a lattice of step
+  /// 2^k, the smallest that fits this work, and refined by halving the step around the kept candidates (3 x 3
+  /// offsets each) down to single offsets. >= 1; 2^64 - 1 searches every offset of the coarsest level.
+  std::uint64_t max_coarse_work = std::uint64_t{1} << 19;
   /// At most this many pyramid levels (>= 1); 1 searches every offset at full resolution.
   std::int32_t max_levels = 16;
   /// Search on the torus: the texture tiles, so every offset t in [0, W) x [0, H) is valid and template pixel p is
