@@ -22,6 +22,10 @@ Status check(const HeightMap& texture, const JumpQuantileOptions& o) {
   if (!(o.max_distance_px >= o.step_px && o.max_distance_px / o.step_px <= 4096)) {
     return error_in(ErrorCode::InvalidArgument, "jump table", "its largest distance must be at least one step and at most 4096 steps");
   }
+  if (o.directions < 1 || o.directions > 360 || o.samples_per_direction_bucket < 1000) {
+    return error_in(ErrorCode::InvalidArgument, "jump table",
+                    "needs 1 to 360 directions and at least 1000 samples a direction bucket");
+  }
   if (o.samples_per_bucket < 1000) {
     return error_in(ErrorCode::InvalidArgument, "jump table", "needs at least 1000 samples a bucket");
   }
@@ -35,19 +39,25 @@ Status check(const HeightMap& texture, const JumpQuantileOptions& o) {
   return {};
 }
 
-// The quantile of the jumps at distance d: pairs drawn from the bucket's own stream.
-double bucket_quantile(const HeightMap& texture, const JumpQuantileOptions& o, std::size_t bucket, double d,
-                       std::vector<float>& jumps) {
-  quilting::QuiltRng rng = quilting::QuiltRng::for_stream(o.seed, bucket);
+// Angles of a bucket's pairs: every direction, or those of one direction bucket.
+struct Angles {
+  double first = 0;
+  double width = 2 * std::numbers::pi;
+};
+
+// The quantile of the jumps at distance d: `count` pairs drawn from stream `stream`.
+double bucket_quantile(const HeightMap& texture, const JumpQuantileOptions& o, std::uint64_t stream, double d,
+                       Angles angles, std::uint32_t count, std::vector<float>& jumps) {
+  quilting::QuiltRng rng = quilting::QuiltRng::for_stream(o.seed, stream);
   // x kept d + 0.5 px inside, so both samples are interpolated between real pixel centres, none clamped.
   const double margin = d + 0.5;
   const double span_x = static_cast<double>(texture.width()) - 2 * margin;
   const double span_y = static_cast<double>(texture.height()) - 2 * margin;
-  jumps.resize(o.samples_per_bucket);
+  jumps.resize(count);
   for (float& jump : jumps) {
     const double x = margin + span_x * unit_uniform(rng);
     const double y = margin + span_y * unit_uniform(rng);
-    const double angle = 2 * std::numbers::pi * unit_uniform(rng);
+    const double angle = angles.first + angles.width * unit_uniform(rng);
     const float a = texture.sample_bilinear_px(x, y, Wrap::Clamp);
     const float b = texture.sample_bilinear_px(x + d * std::cos(angle), y + d * std::sin(angle), Wrap::Clamp);
     jump = std::abs(a - b);
@@ -60,13 +70,29 @@ double bucket_quantile(const HeightMap& texture, const JumpQuantileOptions& o, s
 
 }  // namespace
 
-double JumpQuantileTable::at(double distance_px) const {
+namespace {
+
+double interpolate(const std::vector<double>& values, double step_px, double distance_px) {
   if (values.empty()) return 0;
   const double position = std::max(0.0, distance_px) / step_px;
   const auto below = static_cast<std::size_t>(std::floor(position));
   if (below + 1 >= values.size()) return values.back();
   const double t = position - static_cast<double>(below);
   return values[below] + t * (values[below + 1] - values[below]);
+}
+
+}  // namespace
+
+double JumpQuantileTable::at(double distance_px) const { return interpolate(values, step_px, distance_px); }
+
+double JumpQuantileTable::at(double dx, double dy) const {
+  if (by_direction.empty()) return at(std::hypot(dx, dy));
+  double angle = std::atan2(dy, dx);  // (-π, π]; a jump does not care which end comes first
+  if (angle < 0) angle += std::numbers::pi;
+  if (angle >= std::numbers::pi) angle -= std::numbers::pi;  // atan2 gives π for (-x, 0): the bucket of (x, 0)
+  const auto k = std::min(by_direction.size() - 1,
+                          static_cast<std::size_t>(angle / std::numbers::pi * static_cast<double>(by_direction.size())));
+  return interpolate(by_direction[k], step_px, std::hypot(dx, dy));
 }
 
 Result<JumpQuantileTable> jump_quantile_table(const HeightMap& texture, const JumpQuantileOptions& options) {
@@ -78,7 +104,17 @@ Result<JumpQuantileTable> jump_quantile_table(const HeightMap& texture, const Ju
   table.values.assign(buckets, 0.0);
   std::vector<float> jumps;
   for (std::size_t i = 1; i < buckets; ++i) {
-    table.values[i] = bucket_quantile(texture, options, i, options.step_px * static_cast<double>(i), jumps);
+    table.values[i] = bucket_quantile(texture, options, i, options.step_px * static_cast<double>(i), Angles{},
+                                      options.samples_per_bucket, jumps);
+  }
+  const double width = std::numbers::pi / options.directions;
+  table.by_direction.assign(options.directions, std::vector<double>(buckets, 0.0));
+  for (std::uint32_t k = 0; k < options.directions; ++k) {
+    for (std::size_t i = 1; i < buckets; ++i) {
+      const std::uint64_t stream = (std::uint64_t{k + 1} << 32) | i;  // apart from the all-direction streams
+      table.by_direction[k][i] = bucket_quantile(texture, options, stream, options.step_px * static_cast<double>(i),
+                                                 Angles{width * k, width}, options.samples_per_direction_bucket, jumps);
+    }
   }
   return table;
 }

@@ -32,6 +32,23 @@ TEST(JumpQuantileTable, OnARampTheQuantileIsTheSlopeTimesTheDistance) {
   EXPECT_DOUBLE_EQ(t.max_distance_px(), 8.0);
 }
 
+// The directional table on the same ramp: along x the jump is the slope times the distance, across it (within the
+// 15° bucket around y) at most sin 15° of that; a displacement's sign does not matter.
+TEST(JumpQuantileTable, ByDirectionAlongARampItsSlopeAndAcrossItLittle) {
+  const HeightMap map = ramp(64, 0.01f);
+  auto table = jump_quantile_table(map);
+  ASSERT_TRUE(table.ok()) << table.error().message;
+  const JumpQuantileTable& t = table.value();
+  ASSERT_EQ(t.by_direction.size(), 12u);
+  for (const double d : {1.0, 2.5, 6.0}) {
+    EXPECT_NEAR(t.at(d, 0.0), 0.01 * d, 2e-4 * d + 1e-6) << d;
+    EXPECT_NEAR(t.at(-d, 0.0), t.at(d, 0.0), 0.0) << "the same bucket either way";
+    EXPECT_LE(t.at(0.0, d), 0.01 * d * 0.2589 + 1e-6) << d;
+    EXPECT_GT(t.at(0.0, d), 0.0);
+    EXPECT_LT(t.at(0.0, d), t.at(d, 0.0));
+  }
+}
+
 TEST(JumpQuantileTable, IsTheSameTwiceAndInterpolatesBetweenBucketsAndClampsBeyond) {
   auto map = HeightMap::create(48, 40, 0.1);
   ASSERT_TRUE(map.ok());

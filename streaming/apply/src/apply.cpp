@@ -238,10 +238,13 @@ ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>&
   return f;
 }
 
-// |p − q| in pixels, the same bits in either direction.
-double edge_length_px(Vec3f p, Vec3f q, double pixel_size_mm) {
-  const double dx = double{p.x} - double{q.x}, dy = double{p.y} - double{q.y}, dz = double{p.z} - double{q.z};
-  return std::sqrt(dx * dx + dy * dy + dz * dz) / pixel_size_mm;
+// The edge p → q in the texture, pixels: projected on the (u, v) plane of `region` (the lower of its ends' regions,
+// so either tile counting it finds the same), which is where its two heights are sampled a distance apart.
+std::array<double, 2> texture_displacement_px(const PlanRecord& plan, std::int32_t region, Vec3f p, Vec3f q) {
+  const PlannedRegion& r = plan.regions[static_cast<std::size_t>(region)];
+  const Vec3d d = vec_cast<double>(q) - vec_cast<double>(p);
+  const double inv = 1.0 / plan.parameters.pixel_size_mm;
+  return {dot(d, r.u) * inv, dot(d, r.v) * inv};
 }
 
 // The seam_excess counts of the edges this tile counts (SeamExcess in apply.hpp).
@@ -256,8 +259,9 @@ SeamEdgeCounts count_seam_edges(const Context& ctx, const Tile& tile, const std:
       ++c.excluded_crease_edges;
       continue;
     }
-    const double distance_px = edge_length_px(tile.position(e.lo), tile.position(e.hi), ctx.plan.parameters.pixel_size_mm);
-    const bool exceeds = std::abs(p.height - q.height) > ctx.quantiles.at(distance_px);
+    const auto [dx, dy] = texture_displacement_px(ctx.plan, std::min(p.region, q.region), tile.position(e.lo),
+                                                  tile.position(e.hi));
+    const bool exceeds = std::abs(p.height - q.height) > ctx.quantiles.at(dx, dy);
     const bool border = p.region != q.region || p.has_override || q.has_override;
     ++c.all_edges;
     c.all_exceeding += exceeds ? 1 : 0;

@@ -15,6 +15,10 @@ struct JumpQuantileOptions {
   double step_px = 0.25;     ///< > 0: distance between buckets, pixels
   double max_distance_px = 8.0;  ///< >= step_px: the last bucket's distance (longer distances use it)
   std::uint32_t samples_per_bucket = 32768;  ///< >= 1000 (at 99.5 % that leaves 5 samples above the quantile)
+  /// Direction buckets over [0, 180°) for the directional table (>= 1): a grain with a direction (wrinkles, a
+  /// brushed finish) jumps more across it than along it, and a mesh's edges need not point every way alike.
+  std::uint32_t directions = 12;
+  std::uint32_t samples_per_direction_bucket = 8192;  ///< >= 1000
   std::uint64_t seed = 1;    ///< quilting::QuiltRng::for_stream(seed, bucket): the table is a pure function of its inputs
 };
 
@@ -22,12 +26,17 @@ struct JumpQuantileOptions {
 /// |t(x) − t(y)| over `samples_per_bucket` pairs: x uniform in the texture (pixel coordinates, kept d + 0.5 px away
 /// from its edges so no sample is clamped), y = x + d (cos a, sin a) with a uniform, t bilinear (HeightMap's
 /// convention). Bucket 0 is 0 (a point does not jump from itself). Heights in texture units.
+/// The directional table: the same per direction bucket k (angles (k + u) × 180° / directions, u uniform), so an
+/// edge is measured against the texture's jumps in its own direction.
 struct JumpQuantileTable {
   double quantile = 0.995;
   double step_px = 0.25;
   std::vector<double> values;  ///< values[i] at distance i × step_px; non-decreasing is typical, not enforced
+  std::vector<std::vector<double>> by_direction;  ///< by_direction[k][i]: direction bucket k, distance i × step_px
   /// Q at `distance_px` >= 0: linear between the two buckets around it, the last bucket's value beyond the table.
   double at(double distance_px) const;
+  /// Q of the pixel displacement (dx, dy): its direction's bucket, linear in its length as at().
+  double at(double dx, double dy) const;
   double max_distance_px() const { return step_px * static_cast<double>(values.empty() ? 0 : values.size() - 1); }
 };
 

@@ -86,8 +86,10 @@ struct ApplyFigures {
 
 /// How visible the seams are. For a mesh edge (p, q): its height jump |h(p) − h(q)| (plan_height(), texture units,
 /// before depth, base, invert and the draft limit) against Q(d), the texture's own 99.5 % jump quantile at the same
-/// distance d = |p − q| / pixel size (jump_quantile_table(), linear between buckets of 0.25 px up to 8 px, the last
-/// bucket beyond); the edge exceeds when its jump > Q(d). seam_excess of a set of edges = (share of them that
+/// displacement d in pixels: the edge projected on the (u, v) plane of the lower of its ends' regions, its length
+/// and its direction (jump_quantile_table()'s directional table: 12 direction buckets, linear between distance
+/// buckets of 0.25 px up to 8 px, the last bucket beyond; a grain with a direction jumps more across it than along
+/// it); the edge exceeds when its jump > Q(d). seam_excess of a set of edges = (share of them that
 /// exceed) / 0.005, so a quilt without visible seams scores about 1. Sets: `border` = edges whose ends take their
 /// heights from different plan regions or where an end has a height override (the seam and its blend band);
 /// `all` = every edge. Both leave out edges with an end within 0.3 mm (shortest path over mesh edges) of a crease
