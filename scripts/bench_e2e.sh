@@ -22,8 +22,8 @@ cases=(
   "fandisk|data:meshes/fandisk.obj|--edge 0.1"
   "bwb|data:meshes/bwb_ascii.stl|--edge 0.1"
   "box|demo:box:0.1|--edge 0.1"
-  "panel|demo:panel:0.05|--edge 0.05 --memory 1G"
-  "huge|demo:panel:0.025|--edge 0.025 --memory 2G"
+  "panel|demo:panel:0.05|--memory 1G"
+  "huge|demo:panel:0.025|--memory 2G"
 )
 
 wanted() {

@@ -331,6 +331,10 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, HeightMap s
     t.initial_regions += r.initial;
     t.band_fallbacks += r.band_fallback;
     t.seam_fallbacks += r.seam_fallback;
+    if (r.no_band) {
+      ++t.regions_without_band;
+      t.area_without_band_mm2 += r.area_mm2;
+    }
   }
   for (const std::vector<float>& heights : ctx.vertices.override_height) {
     t.overrides += static_cast<std::uint64_t>(std::count_if(heights.begin(), heights.end(),

@@ -52,6 +52,7 @@ ordered_json region_json(const PlannedRegion& r) {
           {"seam_edges", r.seam_edges},
           {"overrides", r.overrides},
           {"band_fallback", r.band_fallback},
+          {"no_band", r.no_band},
           {"seam_fallback", r.seam_fallback},
           {"tiles_touched", r.tiles_touched}};
 }
@@ -221,6 +222,7 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
   }
   const std::pair<const char*, bool*> flags[] = {{"initial", &r.initial},
                                                  {"band_fallback", &r.band_fallback},
+                                                 {"no_band", &r.no_band},
                                                  {"seam_fallback", &r.seam_fallback}};
   for (const auto& [key, out] : flags) {
     auto v = in.boolean(j, at, key);
@@ -254,7 +256,8 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
 Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
   const std::pair<const char*, std::uint64_t*> counts[] = {
       {"parts", &t.parts},           {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
-      {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks}, {"tiles_paged", &t.tiles_paged},
+      {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks},
+      {"regions_without_band", &t.regions_without_band}, {"tiles_paged", &t.tiles_paged},
       {"waves", &t.waves}, {"peak_rss_bytes", &t.peak_rss_bytes}};
   for (const auto& [key, out] : counts) {
     auto v = in.u64(root, "", key);
@@ -268,6 +271,9 @@ Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
     GRAIN_TRY(v);
     *out = v.value();
   }
+  auto area = in.number(root, "", "area_without_band_mm2");
+  GRAIN_TRY(area);
+  t.area_without_band_mm2 = area.value();
   auto seconds = in.number(root, "", "seconds");
   GRAIN_TRY(seconds);
   t.seconds = seconds.value();
@@ -293,6 +299,8 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"initial_regions", t.initial_regions},
                              {"overrides", t.overrides},
                              {"band_fallbacks", t.band_fallbacks},
+                             {"regions_without_band", t.regions_without_band},
+                             {"area_without_band_mm2", t.area_without_band_mm2},
                              {"seam_fallbacks", t.seam_fallbacks},
                              {"seam_rms_before", optional_json(t.seam_rms_before)},
                              {"seam_rms_after", optional_json(t.seam_rms_after)},

@@ -193,6 +193,7 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
     h_old[i] = old_height(ctx, band.id[i], band.position[i]);
   }
   if (region.band_vertices == region.excluded_vertices) {
+    region.no_band = true;
     place_initial(ctx, region, rng);  // nothing to match: plain projection
   } else {
     const Template tmpl = make_template(band, used, px, h_old,

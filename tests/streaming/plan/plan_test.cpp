@@ -397,6 +397,33 @@ TEST(PlanWaves, TheSameBytesOneAtATimeAndInWavesAtAnyThreadCount) {
   }
 }
 
+// A cube's charts are its faces; every vertex a band could take from a neighbouring face is more than the crease
+// angle off the face's normal, so no band can be built: said per region and in the totals, count and area.
+TEST(PlanCube, RegionsWithoutABandAreCountedWithTheirArea) {
+  ScratchDir dir;
+  write_stl(dir / "cube.stl", test::box_triangles({0, 0, 0}, {10, 10, 10}));
+  IngestOptions io = small_options(dir / "cube.stl", dir / "w");
+  io.edge_length_mm = 0.5;
+  ASSERT_TRUE(ingest_mesh(io).ok());
+  NormalsOptions n;
+  n.work_dir = dir / "w";
+  ASSERT_TRUE(compute_normals(n).ok());
+  PlanOptions o = plan_options(dir / "w", write_texture(dir));
+  o.label.regions = RegionMode::Charts;
+  auto r = plan(o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const PlanRecord& p = r.value().record;
+  ASSERT_EQ(p.regions.size(), 6u);
+  EXPECT_EQ(p.totals.initial_regions, 1u);
+  EXPECT_EQ(p.totals.regions_without_band, 5u);
+  EXPECT_NEAR(p.totals.area_without_band_mm2, 500.0, 1e-6);
+  for (const PlannedRegion& g : p.regions) EXPECT_EQ(g.no_band, !g.initial) << "region " << g.id;
+  auto again = read_plan(dir / "w");
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again.value().totals.regions_without_band, 5u);
+  EXPECT_EQ(again.value().totals.area_without_band_mm2, p.totals.area_without_band_mm2);
+}
+
 TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
   const auto w = work("resume");
   PlanOptions o = plan_options(w, texture_);

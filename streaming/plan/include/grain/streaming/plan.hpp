@@ -140,6 +140,9 @@ struct PlannedRegion {
   std::uint64_t overrides = 0;  ///< band vertices this region gave a height override (later ones may change it)
   bool band_fallback = false;   ///< band Paper broke down here; rings were used
   bool seam_fallback = false;   ///< seam Paper found no circuit here; the graph cut was used
+  /// Not an initial region, yet no band could be built: every band vertex was left out (its normal too far from
+  /// the region's) or none was found; placed at random like an initial region, its border is a hard seam.
+  bool no_band = false;
   std::uint32_t tiles_touched = 0;  ///< distinct tiles this region's band read
 };
 
@@ -147,6 +150,8 @@ struct PlanTotals {
   std::uint64_t regions = 0, parts = 0, initial_regions = 0;
   std::uint64_t overrides = 0;  ///< vertices with a height override (a vertex in several bands counts once)
   std::uint64_t band_fallbacks = 0, seam_fallbacks = 0;
+  std::uint64_t regions_without_band = 0;  ///< PlannedRegion::no_band
+  double area_without_band_mm2 = 0;
   std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
   std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
   std::uint64_t waves = 0;  ///< waves of regions planned side by side (bands phase; regions / waves = parallelism)
