@@ -42,7 +42,7 @@ void add_label_options(CLI::App* cmd, LabelArgs& args, const std::string& max_ex
                   "Bins mode: projection normal per region, paper, mean or minimax (charts always use minimax)")
       ->capture_default_str();
   cmd->add_option("--min-region-area", args.min_region_area_mm2,
-                  "Regions under this area (mm²) merge into their longest-boundary neighbour; 0: off")
+                  "Bins mode: regions under this area (mm²) merge into their longest-boundary neighbour; 0: off")
       ->capture_default_str();
   cmd->add_option("--max-extent", args.max_extent_mm, max_extent_help);
 }

@@ -87,7 +87,8 @@ struct LabelOptions {
   Vec3d eject{0, 0, 1};            ///< ejection direction; any non-zero finite vector, normalised
   /// Bins mode only: charts always project along the axis of their smallest cone (minimax), which their bound needs.
   ProjectionRule projection = kDefaultProjection;
-  /// Regions under this area (mm², >= 0; 0: no merging) merge into the neighbour with the longest shared boundary.
+  /// Bins mode: regions under this area (mm², >= 0; 0: no merging) merge into the neighbour with the longest shared
+  /// boundary.
   double min_region_area_mm2 = kDefaultMinRegionAreaMm2;
   /// When set (mm, > 0): regions whose projection does not fit in a square of this side are split on a grid in
   /// their projection plane so every resulting region fits.
@@ -144,7 +145,8 @@ struct RegionRecord {
   /// or when no triangle has a normal.
   std::optional<double> elongation_max_percent;
   std::optional<double> elongation_mean_percent;
-  /// Half angle of the smallest cone holding its binning normals (minimax and charts); nullopt otherwise.
+  /// Half angle of the smallest cone holding its binning normals (minimax and charts); nullopt otherwise (and when
+  /// the cone search gave up, see smallest_enclosing_cone()).
   std::optional<double> cone_angle_deg;
   double border_length_mm = 0;         ///< Σ shared_length_mm: its border with other regions
   double crease_border_length_mm = 0;  ///< the part of it that runs along creases
@@ -190,10 +192,11 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 /// Labels every triangle of options.work_dir with its region and writes the region table.
 ///
 /// Rules (docs/design.md §7, "Regions"):
-///  - Binning normal of a triangle: the normalised sum of its corners' smoothed normals (a ghost's from its owner
-///    tile), summed in double from the corner with the smallest position key; when that sum is shorter than 1e-6,
-///    its geometric normal; a degenerate triangle without either is "unbinned" (bin -1), joins its neighbour with
-///    the longest shared boundary whatever min_region_area_mm2 says, or stays a region of bin -1 when alone.
+///  - Binning normal of a triangle (bins): the normalised sum of its corners' smoothed normals (a ghost's from its
+///    owner tile), summed in double from the corner with the smallest position key; when that sum is shorter than
+///    1e-6, its geometric normal. Charts: its geometric normal, the smoothed sum for a degenerate triangle. A
+///    degenerate triangle without either is "unbinned" (bin -1), joins its neighbour with the longest shared
+///    boundary whatever min_region_area_mm2 says, or stays a region of bin -1 when alone.
 ///  - Adjacency: two triangles are adjacent when they share an edge (the same two vertices) that exactly two
 ///    triangles use. An edge of three or more triangles (non-manifold) is counted and connects nothing, for regions
 ///    and for parts alike.
@@ -201,8 +204,8 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 ///    and lengths in fixed point so the result does not depend on summation order).
 ///  - Regions (charts): atoms are the connected components of same-bin triangles of chart_atom_bins() that do not
 ///    cross a crease; core merge_charts() grows charts from them (largest smooth shared border first) while each
-///    chart's binning normals fit in the cone of half angle chart_half_angle_rad(); then charts under the minimum
-///    area merge like regions (their elongation may then pass the bound; counted in the table).
+///    chart's faces' geometric normals fit in the cone of half angle chart_half_angle_rad(). No chart is merged
+///    past the bound, whatever its area (min_region_area_mm2 is for bins).
 ///  - Then, for both, with max_extent_mm, split on
 ///    a grid of cells of side max_extent_mm - 4/3 × the region's longest edge in its plane (each triangle by its
 ///    centroid, so every piece's projection fits), pieces re-split into connected components, and pieces under
