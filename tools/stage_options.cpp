@@ -67,7 +67,7 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
   cmd->add_option("--seed", args.seed, "Seed of the random choices")->capture_default_str();
   cmd->add_option("--crease-angle", args.crease_angle_deg,
                   "Band vertices whose normal is further than this from the region's are left out; vertices where "
-                  "faces meet at more than this are creases, where seams are cheap (degrees)")
+                  "faces meet at more than this are creases, where seams are cheap and chart borders go first (degrees)")
       ->capture_default_str();
 }
 
