@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "grain/core/assert.hpp"
+#include "grain/core/union_find.hpp"
 
 namespace grain {
 
@@ -41,8 +42,7 @@ class ChartMerger {
  public:
   ChartMerger(std::span<const std::int64_t> area, std::span<const std::vector<Vec3d>> directions,
               std::span<const ChartBorder> borders, const ChartMergeOptions& options)
-      : options_(options), area_(area.begin(), area.end()), charts_(directions.size()), alive_(directions.size(), 1), merged_into_(directions.size()) {
-    for (std::uint32_t i = 0; i < merged_into_.size(); ++i) merged_into_[i] = i;
+      : options_(options), area_(area.begin(), area.end()), charts_(directions.size()), members_(directions.size()) {
     for (std::size_t i = 0; i < directions.size(); ++i) {
       charts_[i].directions = directions[i];
       if (!directions[i].empty()) charts_[i].cone = smallest_enclosing_cone(directions[i]);
@@ -68,7 +68,7 @@ class ChartMerger {
     while (!queue_.empty()) {
       const Candidate c = queue_.top();
       queue_.pop();
-      if (!alive_[c.a] || !alive_[c.b] || charts_[c.a].version != c.version_a || charts_[c.b].version != c.version_b) {
+      if (!alive(c.a) || !alive(c.b) || charts_[c.a].version != c.version_a || charts_[c.b].version != c.version_b) {
         continue;
       }
       if (try_merge(c.a, c.b)) {
@@ -78,7 +78,7 @@ class ChartMerger {
       }
     }
     result.chart_of_atom.resize(charts_.size());
-    for (std::uint32_t i = 0; i < charts_.size(); ++i) result.chart_of_atom[i] = find(i);
+    for (std::uint32_t i = 0; i < charts_.size(); ++i) result.chart_of_atom[i] = members_.find(i);
     return result;
   }
 
@@ -95,10 +95,8 @@ class ChartMerger {
     queue_.push({std::max(area_[a], area_[b]), weight(s), a, b, charts_[a].version, charts_[b].version});
   }
 
-  std::uint32_t find(std::uint32_t i) {
-    while (merged_into_[i] != i) i = merged_into_[i];
-    return i;
-  }
+  // A chart is its lowest atom, the root UnionFind keeps (keep < gone in every merge).
+  bool alive(std::uint32_t i) { return members_.find(i) == i; }
 
   // The union's directions and cone when it fits the bound.
   struct Union {
@@ -144,8 +142,7 @@ class ChartMerger {
       theirs[keep] = s;
     }
     g = Chart{};
-    alive_[gone] = 0;
-    merged_into_[gone] = keep;
+    members_.unite(keep, gone);
     for (const auto& [other, border] : k.neighbours) push(keep, other, border);
     return true;
   }
@@ -153,8 +150,7 @@ class ChartMerger {
   ChartMergeOptions options_;
   std::vector<std::int64_t> area_;
   std::vector<Chart> charts_;
-  std::vector<std::uint8_t> alive_;
-  std::vector<std::uint32_t> merged_into_;  ///< itself while alive
+  UnionFind members_;  ///< atoms by chart
   std::priority_queue<Candidate> queue_;
 };
 

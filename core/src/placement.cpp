@@ -464,24 +464,12 @@ std::vector<std::size_t> lattice_offsets(const Level& level, std::int32_t step) 
   return out;
 }
 
-// The offsets c + (dx, dy) * step, dx and dy in {-1, 0, 1}, around every candidate c: clamped to the valid offsets
-// (wrapped on the torus); sorted, unique.
+// The offsets c + (dx, dy) * step, dx and dy in {-1, 0, 1}, around every candidate c: the valid ones (all, wrapped,
+// on the torus); sorted, unique.
 std::vector<std::size_t> offsets_around(std::span<const std::size_t> candidates, const Level& level, std::int32_t step) {
   std::vector<std::size_t> out;
-  out.reserve(candidates.size() * 9);
-  const auto ox = to_size(level.offsets_x);
-  const auto place = [&](std::int32_t i, std::int32_t n) {
-    return level.wrap ? ((i % n) + n) % n : std::clamp(i, 0, n - 1);
-  };
-  for (const std::size_t c : candidates) {
-    const auto cx = static_cast<std::int32_t>(c % ox), cy = static_cast<std::int32_t>(c / ox);
-    for (std::int32_t dy = -1; dy <= 1; ++dy) {
-      for (std::int32_t dx = -1; dx <= 1; ++dx) {
-        const std::int32_t x = place(cx + dx * step, level.offsets_x), y = place(cy + dy * step, level.offsets_y);
-        out.push_back(to_size(y) * ox + to_size(x));
-      }
-    }
-  }
+  const detail::PositionGrid grid{level.offsets_x, level.offsets_y};
+  detail::child_positions(candidates, grid, grid, detail::ChildWindow{1, 1, 1, level.wrap, step}, out);
   detail::sort_unique(out);
   return out;
 }

@@ -2,6 +2,7 @@
 #include "pyramid_search.hpp"
 
 #include <algorithm>
+#include <optional>
 
 #include "grain/core/assert.hpp"
 
@@ -29,42 +30,27 @@ CoarseCandidates qualify_coarse(std::span<const double> errors, double tolerance
   return qualifying.size() <= max_count ? CoarseCandidates::Qualifying : CoarseCandidates::TooMany;
 }
 
-namespace {
-
-// The child windows of child_positions on a finer grid that wraps around (a repeat inside a window on a grid
-// smaller than the window is left for sort_unique).
-void child_positions_on_torus(std::span<const std::size_t> coarse, std::size_t from_width, PositionGrid to,
-                              const ChildWindow& window, std::vector<std::size_t>& out) {
-  const auto wrapped = [](std::int32_t i, std::int32_t n) { return static_cast<std::size_t>(((i % n) + n) % n); };
-  for (const std::size_t c : coarse) {
-    const auto cu = static_cast<std::int32_t>(c % from_width) * window.scale;
-    const auto cv = static_cast<std::int32_t>(c / from_width) * window.scale;
-    for (std::int32_t v = cv - window.before; v <= cv + window.after; ++v) {
-      for (std::int32_t u = cu - window.before; u <= cu + window.after; ++u) {
-        out.push_back(wrapped(v, to.height) * static_cast<std::size_t>(to.width) + wrapped(u, to.width));
-      }
-    }
-  }
-}
-
-}  // namespace
-
 void child_positions(std::span<const std::size_t> coarse, PositionGrid from, PositionGrid to, const ChildWindow& window,
                      std::vector<std::size_t>& out) {
   out.clear();
   const auto span = static_cast<std::size_t>(window.before + window.after + 1);
   out.reserve(coarse.size() * span * span);
   const auto from_width = static_cast<std::size_t>(from.width);
-  if (window.wrap) {
-    child_positions_on_torus(coarse, from_width, to, window, out);
-    return;
-  }
+  // A position past an edge wraps on a torus, else is left out.
+  const auto place = [&window](std::int32_t i, std::int32_t n) -> std::optional<std::size_t> {
+    if (window.wrap) return static_cast<std::size_t>(((i % n) + n) % n);
+    if (i < 0 || i >= n) return std::nullopt;
+    return static_cast<std::size_t>(i);
+  };
   for (const std::size_t c : coarse) {
     const auto cu = static_cast<std::int32_t>(c % from_width) * window.scale;
     const auto cv = static_cast<std::int32_t>(c / from_width) * window.scale;
-    for (std::int32_t v = std::max(0, cv - window.before); v <= std::min(to.height - 1, cv + window.after); ++v) {
-      for (std::int32_t u = std::max(0, cu - window.before); u <= std::min(to.width - 1, cu + window.after); ++u) {
-        out.push_back(static_cast<std::size_t>(v) * static_cast<std::size_t>(to.width) + static_cast<std::size_t>(u));
+    for (std::int32_t dv = -window.before; dv <= window.after; ++dv) {
+      const auto v = place(cv + dv * window.step, to.height);
+      if (!v) continue;
+      for (std::int32_t du = -window.before; du <= window.after; ++du) {
+        const auto u = place(cu + du * window.step, to.width);
+        if (u) out.push_back(*v * static_cast<std::size_t>(to.width) + *u);
       }
     }
   }

@@ -35,8 +35,9 @@ enum class CoarseCandidates {
 CoarseCandidates qualify_coarse(std::span<const double> errors, double tolerance, std::size_t min_count,
                                 std::size_t max_count, std::vector<std::size_t>& qualifying);
 
-/// The finer windows under coarse position c: per axis from scale * c - before to scale * c + after, clamped to the
-/// finer grid. Placement: 2, 1, 2 (4 x 4 children); 2D synthesis: 2^L, 2^(L-1), 2^(L-1) (within half a cell).
+/// The finer windows under coarse position c: per axis scale * c + k * step for k from -before to after, those off
+/// the finer grid left out. Placement: 2, 1, 2 (4 x 4 children); 2D synthesis: 2^L, 2^(L-1), 2^(L-1) (within half a cell);
+/// placement's lattice refinement: the same grid, 1, 1, 1 and the lattice's step (3 x 3 around each candidate).
 /// With `wrap` the finer grid is a torus (placement on a tileable texture): positions past an edge wrap around
 /// instead of being clamped.
 struct ChildWindow {
@@ -44,6 +45,7 @@ struct ChildWindow {
   std::int32_t before = 0;
   std::int32_t after = 0;
   bool wrap = false;
+  std::int32_t step = 1;
 };
 
 /// Window positions of one level's grid, v * width + u.

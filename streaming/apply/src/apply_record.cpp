@@ -36,16 +36,9 @@ Result<SeamEdgeCounts> read_seam(const Reader& in, const ordered_json& figures) 
   auto member = in.member(figures, "figures", "seam");
   GRAIN_TRY(member);
   SeamEdgeCounts c;
-  const std::pair<const char*, std::uint64_t*> counts[] = {{"border_edges", &c.border_edges},
-                                                            {"border_exceeding", &c.border_exceeding},
-                                                            {"all_edges", &c.all_edges},
-                                                            {"all_exceeding", &c.all_exceeding},
-                                                            {"excluded_crease_edges", &c.excluded_crease_edges}};
-  for (const auto& [key, out] : counts) {
-    auto v = in.u64(*member.value(), "figures.seam", key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+  GRAIN_TRY(in.fields<std::uint64_t>(*member.value(), "figures.seam", {
+      {"border_edges", &c.border_edges}, {"border_exceeding", &c.border_exceeding}, {"all_edges", &c.all_edges},
+      {"all_exceeding", &c.all_exceeding}, {"excluded_crease_edges", &c.excluded_crease_edges}}));
   return c;
 }
 
@@ -97,21 +90,11 @@ Result<ApplyFigures> read_figures(const Reader& in, const ordered_json& root) {
   const std::string at = "figures";
   ApplyFigures f;
   f.tiles = 1;
-  const std::pair<const char*, std::uint64_t*> counts[] = {
-      {"vertices", &f.vertices}, {"triangles", &f.triangles}, {"reduced_vertices", &f.reduced_vertices}};
-  for (const auto& [key, out] : counts) {
-    auto v = in.u64(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, double*> numbers[] = {
+  GRAIN_TRY(in.fields<std::uint64_t>(j, at, {
+      {"vertices", &f.vertices}, {"triangles", &f.triangles}, {"reduced_vertices", &f.reduced_vertices}}));
+  GRAIN_TRY(in.fields<double>(j, at, {
       {"offset_min_mm", &f.offset_min_mm}, {"offset_max_mm", &f.offset_max_mm}, {"offset_sum_mm", &f.offset_sum_mm},
-      {"area_mm2", &f.area_mm2}, {"reduced_area_mm2", &f.reduced_area_mm2}};
-  for (const auto& [key, out] : numbers) {
-    auto v = in.number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+      {"area_mm2", &f.area_mm2}, {"reduced_area_mm2", &f.reduced_area_mm2}}));
   auto seam = read_seam(in, j);
   GRAIN_TRY(seam);
   f.seam = seam.value();

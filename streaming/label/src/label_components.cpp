@@ -226,7 +226,7 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
     if (comp[a]->bin == comp[b]->bin && !(ctx.charts() && p.crease)) {
       by_bin.unite(a, b);
     } else {
-      comp_boundaries.push_back({a, b, p.length, p.crease ? p.length : 0});
+      comp_boundaries.push_back({a, b, p.length, p.crease_length()});
     }
   }
   for (std::size_t t = 0; t < tiles.size(); ++t) {

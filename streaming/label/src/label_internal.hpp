@@ -156,6 +156,7 @@ struct BorderTable {
     std::uint64_t s0 = 0, s1 = 0;
     std::int64_t length = 0;
     bool crease = false;
+    std::int64_t crease_length() const { return crease ? length : 0; }
   };
   std::vector<Pair> pairs;
   std::uint64_t boundary_edges = 0, non_manifold_edges = 0;

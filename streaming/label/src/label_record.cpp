@@ -55,26 +55,16 @@ Status read_totals(const Reader& in, const ordered_json& root, RegionsRecord& r)
   auto totals = in.member(root, "", "totals");
   GRAIN_TRY(totals);
   LabelTotals& t = r.totals;
-  const std::pair<const char*, std::uint64_t*> fields[] = {
-      {"triangles", &t.triangles},       {"regions", &t.regions},
-      {"parts", &t.parts},               {"bin_components", &t.bin_components},
-      {"merged_regions", &t.merged_regions}, {"split_regions", &t.split_regions},
-      {"boundary_edges", &t.boundary_edges}, {"non_manifold_edges", &t.non_manifold_edges},
-      {"degenerate_triangles", &t.degenerate_triangles}, {"unbinned_triangles", &t.unbinned_triangles},
-      {"chart_merges_refused", &t.chart_merges_refused}, {"peak_rss_bytes", &t.peak_rss_bytes}};
-  for (const auto& [key, out] : fields) {
-    auto value = in.u64(*totals.value(), "totals", key);
-    GRAIN_TRY(value);
-    *out = value.value();
-  }
-  const std::pair<const char*, double*> numbers[] = {{"border_length_mm", &t.border_length_mm},
-                                                     {"crease_border_length_mm", &t.crease_border_length_mm},
-                                                     {"seconds", &t.seconds}};
-  for (const auto& [key, out] : numbers) {
-    auto value = in.number(*totals.value(), "totals", key);
-    GRAIN_TRY(value);
-    *out = value.value();
-  }
+  GRAIN_TRY(in.fields<std::uint64_t>(*totals.value(), "totals", {
+      {"triangles", &t.triangles}, {"regions", &t.regions}, {"parts", &t.parts},
+      {"bin_components", &t.bin_components}, {"merged_regions", &t.merged_regions},
+      {"split_regions", &t.split_regions}, {"boundary_edges", &t.boundary_edges},
+      {"non_manifold_edges", &t.non_manifold_edges}, {"degenerate_triangles", &t.degenerate_triangles},
+      {"unbinned_triangles", &t.unbinned_triangles}, {"chart_merges_refused", &t.chart_merges_refused},
+      {"peak_rss_bytes", &t.peak_rss_bytes}}));
+  GRAIN_TRY(in.fields<double>(*totals.value(), "totals", {
+      {"border_length_mm", &t.border_length_mm}, {"crease_border_length_mm", &t.crease_border_length_mm},
+      {"seconds", &t.seconds}}));
   auto phases = detail::read_phase_seconds(in, root);
   GRAIN_TRY(phases);
   r.phase_seconds = std::move(phases).value();
@@ -119,24 +109,13 @@ Result<RegionRecord> read_region(const Reader& in, const ordered_json& j, const 
     }
     *out = {e[0].get<double>(), e[1].get<double>()};
   }
-  const std::pair<const char*, std::optional<double>*> optionals[] = {
+  GRAIN_TRY(in.fields<std::optional<double>>(j, at, {
       {"elongation_bound_percent", &r.elongation_bound_percent},
       {"elongation_bound2_percent", &r.elongation_bound2_percent},
-      {"elongation_max_percent", &r.elongation_max_percent},
-      {"elongation_mean_percent", &r.elongation_mean_percent},
-      {"cone_angle_deg", &r.cone_angle_deg}};
-  for (const auto& [key, out] : optionals) {
-    auto v = in.optional_number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, double*> lengths[] = {{"border_length_mm", &r.border_length_mm},
-                                                     {"crease_border_length_mm", &r.crease_border_length_mm}};
-  for (const auto& [key, out] : lengths) {
-    auto v = in.number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+      {"elongation_max_percent", &r.elongation_max_percent}, {"elongation_mean_percent", &r.elongation_mean_percent},
+      {"cone_angle_deg", &r.cone_angle_deg}}));
+  GRAIN_TRY(in.fields<double>(j, at, {
+      {"border_length_mm", &r.border_length_mm}, {"crease_border_length_mm", &r.crease_border_length_mm}}));
   auto neighbours = in.member(j, at, "neighbours");
   GRAIN_TRY(neighbours);
   if (!neighbours.value()->is_array()) return in.bad(at + ".neighbours", "must be an array");
@@ -173,14 +152,9 @@ Result<LabelParameters> read_label_parameters(const Reader& in, const ordered_js
   auto regions = parse_region_mode(mode.value());
   if (!regions.ok()) return in.bad(Reader::name(at, "regions_mode"), "is not a region mode (charts or bins)");
   p.regions = regions.value();
-  const std::pair<const char*, double*> numbers[] = {{"max_elongation_percent", &p.max_elongation_percent},
-                                                     {"crease_angle_deg", &p.crease_angle_deg},
-                                                     {"min_region_area_mm2", &p.min_region_area_mm2}};
-  for (const auto& [key, out] : numbers) {
-    auto v = in.number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+  GRAIN_TRY(in.fields<double>(j, at, {
+      {"max_elongation_percent", &p.max_elongation_percent}, {"crease_angle_deg", &p.crease_angle_deg},
+      {"min_region_area_mm2", &p.min_region_area_mm2}}));
   auto bins = in.text(j, at, "bins");
   GRAIN_TRY(bins);
   auto spec = parse_bin_spec(bins.value());

@@ -124,7 +124,7 @@ Result<std::vector<RegionRecord>> write_regions(Context& ctx, const FinalRegions
   const BorderTable& border = ctx.border;
   for (const BorderTable::Pair& p : border.pairs) {
     const std::uint32_t a = border.side_label[p.s0], b = border.side_label[p.s1];
-    if (a != b) add_boundary(a, b, p.length, p.crease ? p.length : 0);
+    if (a != b) add_boundary(a, b, p.length, p.crease_length());
   }
   const double chart_angle = chart_half_angle_rad(ctx.options.max_elongation_percent);
   std::vector<RegionRecord> out(count);

@@ -47,16 +47,10 @@ Result<NormalsRecord> read_normals_record(const std::filesystem::path& work_dir)
   r.smoothing_passes = static_cast<std::uint32_t>(passes.value());
   auto counts = in.member(root, "", "counts");
   GRAIN_TRY(counts);
-  const std::pair<const char*, std::uint64_t*> fields[] = {{"triangles", &r.counts.triangles},
-                                                           {"vertices", &r.counts.vertices},
-                                                           {"degenerate_triangles", &r.counts.degenerate_triangles},
-                                                           {"isolated_vertices", &r.counts.isolated_vertices},
-                                                           {"cancelled_vertices", &r.counts.cancelled_vertices}};
-  for (const auto& [key, out] : fields) {
-    auto value = in.u64(*counts.value(), "counts", key);
-    GRAIN_TRY(value);
-    *out = value.value();
-  }
+  GRAIN_TRY(in.fields<std::uint64_t>(*counts.value(), "counts", {
+      {"triangles", &r.counts.triangles}, {"vertices", &r.counts.vertices},
+      {"degenerate_triangles", &r.counts.degenerate_triangles}, {"isolated_vertices", &r.counts.isolated_vertices},
+      {"cancelled_vertices", &r.counts.cancelled_vertices}}));
   auto rss = in.u64(root, "", "peak_rss_bytes");
   GRAIN_TRY(rss);
   r.peak_rss_bytes = rss.value();

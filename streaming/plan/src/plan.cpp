@@ -1,13 +1,11 @@
 // plan_quilting: options, the label stage underneath, resuming, the phases in order (index, seeds, bands, write),
 // the plan record and the manifest's stage; and the height function every later stage uses.
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <functional>
 #include <system_error>
 #include <unordered_set>
 
@@ -179,32 +177,20 @@ std::vector<std::size_t> select_wave(const Context& ctx, const std::vector<Pendi
   for (std::size_t i = 0; i < window.size(); ++i) {
     const Pending& p = window[i];
     bool blocked = homes_read.count(p.rank) != 0;
-    for (std::size_t k = 0; k < p.band.id.size() && !blocked; ++k) {
-      if (!touches(ctx, p.band, k)) continue;
-      const GlobalVertexId g = p.band.id[k];
-      const std::uint32_t home = ctx.vertices.rank_of(g);
-      blocked = claimed.count(g.value) != 0 || (home != p.rank && earlier.count(home) != 0);
-    }
-    if (!blocked) wave.push_back(i);
     for (std::size_t k = 0; k < p.band.id.size(); ++k) {
       if (!touches(ctx, p.band, k)) continue;
       const GlobalVertexId g = p.band.id[k];
       const std::uint32_t home = ctx.vertices.rank_of(g);
       if (home == p.rank) continue;
+      // Band ids are distinct, so the region's own claims never block it.
+      blocked = blocked || claimed.count(g.value) != 0 || earlier.count(home) != 0;
       claimed.insert(g.value);
       homes_read.insert(home);
     }
+    if (!blocked) wave.push_back(i);
     earlier.insert(p.rank);
   }
   return wave;
-}
-
-// Runs body(i) for i in [begin, end) on TBB; the first error by index wins.
-Status parallel_each(std::size_t begin, std::size_t end, const std::function<Status(std::size_t)>& body) {
-  std::vector<Status> status(end - begin);
-  tbb::parallel_for(begin, end, [&](std::size_t i) { status[i - begin] = body(i); });
-  for (Status& s : status) GRAIN_TRY(s);
-  return {};
 }
 
 std::uint64_t band_bytes(const std::vector<Pending>& window) {
@@ -215,16 +201,18 @@ std::uint64_t band_bytes(const std::vector<Pending>& window) {
 
 // Adds the next regions to the window, a batch of one per thread at a time, while it has room and its bands fit
 // the share of the budget.
-Status fill_window(Context& ctx, ViewCache& views, std::vector<Pending>& window, std::uint32_t& next) {
+Status fill_window(Context& ctx, tbb::task_arena& arena, ViewCache& views, std::vector<Pending>& window,
+                   std::uint32_t& next) {
   const std::uint32_t total = static_cast<std::uint32_t>(ctx.order.sequence.size());
   const std::uint64_t limit = ctx.options.memory_budget_bytes / 8;
-  const auto batch = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const auto batch = static_cast<std::size_t>(std::max(1, arena.max_concurrency()));
   const std::size_t room = ctx.options.wave_window;
   while (next < total && window.size() < room && (window.empty() || band_bytes(window) < limit)) {
     const std::size_t first = window.size();
     while (next < total && window.size() < std::min(room, first + batch)) window.push_back({next++, {}});
-    const Status gathered = parallel_each(first, window.size(), [&](std::size_t i) -> Status {
-      Pending& p = window[i];
+    const auto added = static_cast<std::uint32_t>(window.size() - first);
+    const Status gathered = detail::for_each_index(arena, added, [&](std::uint32_t k) -> Status {
+      Pending& p = window[first + k];
       if (ctx.regions[ctx.order.sequence[p.rank]].initial) return {};  // placed without a band
       auto band = gather_band(ctx, views, p.rank);
       GRAIN_TRY(band);
@@ -238,6 +226,7 @@ Status fill_window(Context& ctx, ViewCache& views, std::vector<Pending>& window,
 
 Status plan_bands(Context& ctx, PlanTotals& totals) {
   ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 4);
+  tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by fill_window
   const std::size_t count = ctx.order.sequence.size();
   std::vector<SeamSums> region_sums(count);  // by rank, summed in rank order at the end
   detail::PhaseProgress progress(ctx.options.on_progress, "bands", count, "regions");
@@ -247,10 +236,10 @@ Status plan_bands(Context& ctx, PlanTotals& totals) {
     if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
       return Error{ErrorCode::Cancelled, "plan stage cancelled"};
     }
-    GRAIN_TRY(fill_window(ctx, views, window, next));
+    GRAIN_TRY(fill_window(ctx, arena, views, window, next));
     const std::vector<std::size_t> wave = select_wave(ctx, window);
     std::vector<RegionOutcome> outcomes(wave.size());
-    const Status planned = parallel_each(0, wave.size(), [&](std::size_t k) {
+    const Status planned = detail::for_each_index(arena, static_cast<std::uint32_t>(wave.size()), [&](std::uint32_t k) {
       return plan_region(ctx, window[wave[k]].rank, window[wave[k]].band, outcomes[k]);
     });
     GRAIN_TRY(planned);

@@ -133,13 +133,8 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
   GRAIN_TRY(size);
   p.texture_width = static_cast<std::int32_t>(size.value()[0]);
   p.texture_height = static_cast<std::int32_t>(size.value()[1]);
-  const std::pair<const char*, double*> numbers[] = {
-      {"pixel_size_mm", &p.pixel_size_mm}, {"tolerance", &p.tolerance}, {"crease_angle_deg", &p.crease_angle_deg}};
-  for (const auto& [key, out] : numbers) {
-    auto v = in.number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+  GRAIN_TRY(in.fields<double>(j, at, {
+      {"pixel_size_mm", &p.pixel_size_mm}, {"tolerance", &p.tolerance}, {"crease_angle_deg", &p.crease_angle_deg}}));
   const std::pair<const char*, std::int32_t*> loops[] = {{"loops", &p.loops}, {"blend_loops", &p.blend_loops}};
   for (const auto& [key, out] : loops) {
     auto v = in.u64(j, at, key);
@@ -184,17 +179,9 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
   auto bin = in.i64(j, at, "bin");
   GRAIN_TRY(bin);
   r.bin = static_cast<std::int32_t>(bin.value());
-  const std::pair<const char*, std::uint64_t*> counts[] = {{"triangles", &r.triangles},
-                                                           {"band_vertices", &r.band_vertices},
-                                                           {"excluded_vertices", &r.excluded_vertices},
-                                                           {"placement_candidates", &r.placement_candidates},
-                                                           {"seam_edges", &r.seam_edges},
-                                                           {"overrides", &r.overrides}};
-  for (const auto& [key, out] : counts) {
-    auto v = in.u64(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+  GRAIN_TRY(in.fields<std::uint64_t>(j, at, {
+      {"triangles", &r.triangles}, {"band_vertices", &r.band_vertices}, {"excluded_vertices", &r.excluded_vertices},
+      {"placement_candidates", &r.placement_candidates}, {"seam_edges", &r.seam_edges}, {"overrides", &r.overrides}}));
   const std::pair<const char*, std::uint32_t*> small[] = {
       {"part", &r.part}, {"order", &r.order}, {"tiles_touched", &r.tiles_touched}};
   for (const auto& [key, out] : small) {
@@ -220,63 +207,29 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
     GRAIN_TRY(v);
     *out = v.value();
   }
-  const std::pair<const char*, bool*> flags[] = {{"initial", &r.initial},
-                                                 {"band_fallback", &r.band_fallback},
-                                                 {"no_band", &r.no_band},
-                                                 {"seam_fallback", &r.seam_fallback}};
-  for (const auto& [key, out] : flags) {
-    auto v = in.boolean(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, std::optional<double>*> optionals[] = {
+  GRAIN_TRY(in.fields<bool>(j, at, {
+      {"initial", &r.initial}, {"band_fallback", &r.band_fallback}, {"no_band", &r.no_band},
+      {"seam_fallback", &r.seam_fallback}}));
+  GRAIN_TRY(in.fields<std::optional<double>>(j, at, {
       {"elongation_bound_percent", &r.elongation_bound_percent},
       {"elongation_bound2_percent", &r.elongation_bound2_percent},
-      {"elongation_max_percent", &r.elongation_max_percent},
-      {"elongation_mean_percent", &r.elongation_mean_percent},
-      {"cone_angle_deg", &r.cone_angle_deg},
-      {"placement_rms", &r.placement_rms},
-      {"seam_rms_before", &r.seam_rms_before},
-      {"seam_rms_after", &r.seam_rms_after}};
-  for (const auto& [key, out] : optionals) {
-    auto v = in.optional_number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, double*> lengths[] = {{"border_length_mm", &r.border_length_mm},
-                                                     {"crease_border_length_mm", &r.crease_border_length_mm}};
-  for (const auto& [key, out] : lengths) {
-    auto v = in.number(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+      {"elongation_max_percent", &r.elongation_max_percent}, {"elongation_mean_percent", &r.elongation_mean_percent},
+      {"cone_angle_deg", &r.cone_angle_deg}, {"placement_rms", &r.placement_rms},
+      {"seam_rms_before", &r.seam_rms_before}, {"seam_rms_after", &r.seam_rms_after}}));
+  GRAIN_TRY(in.fields<double>(j, at, {
+      {"border_length_mm", &r.border_length_mm}, {"crease_border_length_mm", &r.crease_border_length_mm}}));
   return r;
 }
 
 Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
-  const std::pair<const char*, std::uint64_t*> counts[] = {
-      {"parts", &t.parts},           {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
+  GRAIN_TRY(in.fields<std::uint64_t>(root, "", {
+      {"parts", &t.parts}, {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
       {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks},
-      {"regions_without_band", &t.regions_without_band}, {"tiles_paged", &t.tiles_paged},
-      {"waves", &t.waves}, {"peak_rss_bytes", &t.peak_rss_bytes}};
-  for (const auto& [key, out] : counts) {
-    auto v = in.u64(root, "", key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, std::optional<double>*> optionals[] = {{"seam_rms_before", &t.seam_rms_before},
-                                                                      {"seam_rms_after", &t.seam_rms_after}};
-  for (const auto& [key, out] : optionals) {
-    auto v = in.optional_number(root, "", key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  auto area = in.number(root, "", "area_without_band_mm2");
-  GRAIN_TRY(area);
-  t.area_without_band_mm2 = area.value();
-  auto seconds = in.number(root, "", "seconds");
-  GRAIN_TRY(seconds);
-  t.seconds = seconds.value();
+      {"regions_without_band", &t.regions_without_band}, {"tiles_paged", &t.tiles_paged}, {"waves", &t.waves},
+      {"peak_rss_bytes", &t.peak_rss_bytes}}));
+  GRAIN_TRY(in.fields<std::optional<double>>(root, "", {
+      {"seam_rms_before", &t.seam_rms_before}, {"seam_rms_after", &t.seam_rms_after}}));
+  GRAIN_TRY(in.fields<double>(root, "", {{"area_without_band_mm2", &t.area_without_band_mm2}, {"seconds", &t.seconds}}));
   return {};
 }
 

@@ -71,31 +71,39 @@ void PhaseProgress::finish() {
   callback_(StageProgress{phase_, total_, total_, unit_});
 }
 
-Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::function<Status(TileId)>& body,
-                     const ProgressCallback& on_progress, std::string_view phase) {
-  PhaseProgress progress(on_progress, phase, tiles, "tiles");
+Status for_each_index(tbb::task_arena& arena, std::uint32_t count, const std::function<Status(std::uint32_t)>& body) {
   std::mutex mutex;
-  std::optional<std::pair<TileId, Error>> first_error;
+  std::optional<std::pair<std::uint32_t, Error>> first_error;
   std::atomic<bool> failed{false};
   arena.execute([&] {
     tbb::parallel_for(
-        tbb::blocked_range<std::uint32_t>(0, tiles, 1),
+        tbb::blocked_range<std::uint32_t>(0, count, 1),
         [&](const tbb::blocked_range<std::uint32_t>& range) {
-          for (TileId id = range.begin(); id != range.end(); ++id) {
+          for (std::uint32_t i = range.begin(); i != range.end(); ++i) {
             if (failed.load(std::memory_order_relaxed)) return;
-            Status status = body(id);
+            Status status = body(i);
             if (!status.ok()) {
               const std::lock_guard lock(mutex);
-              if (!first_error || id < first_error->first) first_error.emplace(id, status.error());
+              if (!first_error || i < first_error->first) first_error.emplace(i, status.error());
               failed = true;
-            } else {
-              progress.advance();
             }
           }
         },
         tbb::simple_partitioner());
   });
   if (first_error) return first_error->second;
+  return {};
+}
+
+Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::function<Status(TileId)>& body,
+                     const ProgressCallback& on_progress, std::string_view phase) {
+  PhaseProgress progress(on_progress, phase, tiles, "tiles");
+  const Status all = for_each_index(arena, tiles, [&](std::uint32_t id) -> Status {
+    GRAIN_TRY(body(id));
+    progress.advance();
+    return {};
+  });
+  GRAIN_TRY(all);
   progress.finish();
   return {};
 }

@@ -5,9 +5,11 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -97,6 +99,31 @@ class JsonReader {
       return bad(name(parent, key), "must be 16 lowercase hex digits");
     }
     return static_cast<std::uint64_t>(std::stoull(t.value(), nullptr, 16));
+  }
+  /// Reads every (key, target) of `fields` from the object j into its target: T = double (a number),
+  /// std::uint64_t (an unsigned integer), std::optional<double> (a number or null) or bool.
+  template <class T>
+  Status fields(const ordered_json& j, const std::string& parent,
+                std::initializer_list<std::pair<const char*, T*>> fields) const {
+    for (const auto& [key, target] : fields) {
+      auto value = field<T>(j, parent, key);
+      GRAIN_TRY(value);
+      *target = value.value();
+    }
+    return {};
+  }
+  template <class T>
+  Result<T> field(const ordered_json& j, const std::string& parent, const char* key) const {
+    if constexpr (std::is_same_v<T, double>) {
+      return number(j, parent, key);
+    } else if constexpr (std::is_same_v<T, std::uint64_t>) {
+      return u64(j, parent, key);
+    } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+      return optional_number(j, parent, key);
+    } else {
+      static_assert(std::is_same_v<T, bool>, "fields() reads double, std::uint64_t, std::optional<double> or bool");
+      return boolean(j, parent, key);
+    }
   }
   template <std::size_t N>
   Result<std::array<double, N>> numbers(const ordered_json& j, const std::string& parent, const char* key) const {

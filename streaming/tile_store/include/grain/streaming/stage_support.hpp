@@ -76,10 +76,12 @@ class PhaseProgress {
   bool finished_ = false;       // guarded by mutex_
 };
 
-/// Runs body(id) for every tile id in [0, tiles) inside `arena` (which bounds how many run at once). Stops starting
-/// tiles after the first failure and returns the error of the lowest failing tile id, so the message does not depend
-/// on scheduling. With a callback, reports phase `phase` in "tiles" (one advance per finished tile; the end only
-/// when every tile succeeded).
+/// Runs body(i) for every i in [0, count) inside `arena` (which bounds how many run at once). Stops starting after
+/// the first failure and returns the error of the lowest failing i, so the message does not depend on scheduling.
+Status for_each_index(tbb::task_arena& arena, std::uint32_t count, const std::function<Status(std::uint32_t)>& body);
+
+/// for_each_index() over the tile ids [0, tiles). With a callback, reports phase `phase` in "tiles" (one advance
+/// per finished tile; the end only when every tile succeeded).
 Status for_each_tile(tbb::task_arena& arena, std::uint32_t tiles, const std::function<Status(TileId)>& body,
                      const ProgressCallback& on_progress = {}, std::string_view phase = {});
 
