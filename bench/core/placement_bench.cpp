@@ -47,22 +47,16 @@ const grain::PlacementTexture& prepared_texture() {
   return prepared;
 }
 
-// Args: template side, max pyramid levels (1 = exhaustive), tolerance in thousandths (-1 = 1e9, random placement),
-// prepared (1: a PlacementTexture built once, as the planner does; 0: the HeightMap form, checked and halved per call).
-void BM_Placement_Find(benchmark::State& state) {
-  const auto side = static_cast<std::int32_t>(state.range(0));
-  const std::int32_t x0 = 301, y0 = 187;
-  const grain::PlacementTemplate t = ring_template(side, x0, y0);
-  grain::PlacementOptions options;
-  options.max_levels = static_cast<std::int32_t>(state.range(1));
-  if (options.max_levels == 1) options.max_coarse_work = ~std::uint64_t{0};  // the exhaustive baseline
-  options.tolerance = state.range(2) < 0 ? 1e9 : static_cast<double>(state.range(2)) / 1000.0;
+// Runs `search` once per iteration (a fresh seed each) and reports the last placement against the cut-out at
+// (x0, y0) of template t: the counters both searches below give.
+template <class Search>
+void run_searches(benchmark::State& state, const grain::PlacementTemplate& t, std::int32_t x0, std::int32_t y0,
+                  Search&& search) {
   grain::Placement p;
   std::uint64_t seed = 0;
   for (auto _ : state) {
     grain::quilting::QuiltRng rng = grain::quilting::QuiltRng::for_stream(1, seed++);
-    auto r = state.range(3) != 0 ? grain::find_placement(prepared_texture(), t, options, rng)
-                                 : grain::find_placement(texture(), t, options, rng);
+    auto r = search(rng);
     if (!r.ok()) {
       state.SkipWithError(r.error().message.c_str());
       return;
@@ -79,6 +73,22 @@ void BM_Placement_Find(benchmark::State& state) {
   state.counters["error"] = p.error;
   state.counters["best_error"] = p.best_error;
   state.counters["found_cut"] = p.offset_x == x0 && p.offset_y == y0 ? 1 : 0;  // last iteration
+}
+
+// Args: template side, max pyramid levels (1 = exhaustive), tolerance in thousandths (-1 = 1e9, random placement),
+// prepared (1: a PlacementTexture built once, as the planner does; 0: the HeightMap form, checked and halved per call).
+void BM_Placement_Find(benchmark::State& state) {
+  const auto side = static_cast<std::int32_t>(state.range(0));
+  const std::int32_t x0 = 301, y0 = 187;
+  const grain::PlacementTemplate t = ring_template(side, x0, y0);
+  grain::PlacementOptions options;
+  options.max_levels = static_cast<std::int32_t>(state.range(1));
+  if (options.max_levels == 1) options.max_coarse_work = ~std::uint64_t{0};  // the exhaustive baseline
+  options.tolerance = state.range(2) < 0 ? 1e9 : static_cast<double>(state.range(2)) / 1000.0;
+  run_searches(state, t, x0, y0, [&](grain::quilting::QuiltRng& rng) {
+    return state.range(3) != 0 ? grain::find_placement(prepared_texture(), t, options, rng)
+                               : grain::find_placement(texture(), t, options, rng);
+  });
   const std::int64_t offsets = (1025 - side) * (1025 - side);
   state.SetItemsProcessed(state.iterations() * offsets);  // offsets covered by one search
 }
@@ -113,25 +123,8 @@ void BM_Placement_FindOnTorus(benchmark::State& state) {
   grain::PlacementOptions options;
   options.tolerance = state.range(1) < 0 ? 1e9 : static_cast<double>(state.range(1)) / 1000.0;
   options.wrap = true;
-  grain::Placement p;
-  std::uint64_t seed = 0;
-  for (auto _ : state) {
-    grain::quilting::QuiltRng rng = grain::quilting::QuiltRng::for_stream(1, seed++);
-    auto r = grain::find_placement(prepared_texture(), t, options, rng);
-    if (!r.ok()) {
-      state.SkipWithError(r.error().message.c_str());
-      return;
-    }
-    p = r.value();
-    benchmark::DoNotOptimize(p);
-  }
-  std::size_t nonzero = 0;
-  for (const double w : t.weight) nonzero += w > 0.0 ? 1 : 0;
-  state.counters["nonzero_px"] = static_cast<double>(nonzero);
-  state.counters["levels"] = p.levels;
-  state.counters["evaluated"] = static_cast<double>(p.evaluated_offsets);
-  state.counters["error"] = p.error;
-  state.counters["found_cut"] = p.offset_x == x0 && p.offset_y == y0 ? 1 : 0;  // last iteration
+  run_searches(state, t, x0, y0,
+               [&](grain::quilting::QuiltRng& rng) { return grain::find_placement(prepared_texture(), t, options, rng); });
   state.SetItemsProcessed(state.iterations() * 1024 * 1024);
 }
 BENCHMARK(BM_Placement_FindOnTorus)

@@ -45,7 +45,8 @@ HeightMap smooth_texture(std::int32_t size, double phase) {
 double unit(QuiltRng& rng) { return static_cast<double>(rng.next() >> 11) * 0x1.0p-53; }
 
 // A template of the texture at (x0, y0): a random `density` of the pixels carry a random weight in [0.5, 2] and
-// the texture's height there plus uniform noise of +-noise.
+// the texture's height there plus uniform noise of +-noise. The texture is read modulo its size, so on the torus a
+// template may straddle its edges or exceed it.
 PlacementTemplate cut_out(const HeightMap& texture, std::int32_t x0, std::int32_t y0, std::int32_t width,
                           std::int32_t height, double density, double noise, std::uint64_t seed) {
   QuiltRng rng(seed);
@@ -56,7 +57,8 @@ PlacementTemplate cut_out(const HeightMap& texture, std::int32_t x0, std::int32_
       if (unit(rng) >= density) continue;
       const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
       t.weight[i] = 0.5 + 1.5 * unit(rng);
-      t.weighted_value[i] = t.weight[i] * (texture.at(x0 + x, y0 + y) + noise * (2.0 * unit(rng) - 1.0));
+      const float h = texture.at((x0 + x) % texture.width(), (y0 + y) % texture.height());
+      t.weighted_value[i] = t.weight[i] * (h + noise * (2.0 * unit(rng) - 1.0));
     }
   }
   return t;
@@ -77,7 +79,8 @@ PlacementOptions exhaustive(double tolerance) {
   return o;
 }
 
-// An independent sum (pixels column by column, in long double) of the documented error.
+// An independent sum (pixels column by column, in long double) of the documented error, the texture read modulo its
+// size (the torus; the identity for an offset that keeps the template inside).
 double brute_force_error(const HeightMap& texture, const PlacementTemplate& t, std::int32_t ox, std::int32_t oy) {
   long double sum = 0.0L;
   long double weight = 0.0L;
@@ -85,7 +88,8 @@ double brute_force_error(const HeightMap& texture, const PlacementTemplate& t, s
     for (std::int32_t y = 0; y < t.height; ++y) {
       const std::size_t i = std::size_t(y) * std::size_t(t.width) + std::size_t(x);
       if (t.weight[i] == 0.0) continue;
-      const long double d = static_cast<long double>(texture.at(ox + x, oy + y)) - t.weighted_value[i] / t.weight[i];
+      const float h = texture.at((ox + x) % texture.width(), (oy + y) % texture.height());
+      const long double d = static_cast<long double>(h) - t.weighted_value[i] / t.weight[i];
       sum += t.weight[i] * d * d;
       weight += t.weight[i];
     }
@@ -377,24 +381,6 @@ void expect_refused(const HeightMap& texture, const PlacementTemplate& t, const 
 
 // ---- On the torus (a tileable texture: the procedural leather repeats with the image) ----
 
-// cut_out with the texture read modulo its size, so the template may straddle the edges or exceed the texture.
-PlacementTemplate cut_out_wrapped(const HeightMap& texture, std::int32_t x0, std::int32_t y0, std::int32_t width,
-                                  std::int32_t height, double density, double noise, std::uint64_t seed) {
-  QuiltRng rng(seed);
-  PlacementTemplate t{width, height, std::vector<double>(std::size_t(width) * std::size_t(height), 0.0),
-                      std::vector<double>(std::size_t(width) * std::size_t(height), 0.0)};
-  for (std::int32_t y = 0; y < height; ++y) {
-    for (std::int32_t x = 0; x < width; ++x) {
-      if (unit(rng) >= density) continue;
-      const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-      const float h = texture.at((x0 + x) % texture.width(), (y0 + y) % texture.height());
-      t.weight[i] = 0.5 + 1.5 * unit(rng);
-      t.weighted_value[i] = t.weight[i] * (h + noise * (2.0 * unit(rng) - 1.0));
-    }
-  }
-  return t;
-}
-
 PlacementOptions on_torus(double tolerance, std::int32_t max_levels = 16) {
   PlacementOptions o;
   o.tolerance = tolerance;
@@ -405,27 +391,10 @@ PlacementOptions on_torus(double tolerance, std::int32_t max_levels = 16) {
   return o;
 }
 
-// brute_force_error with the texture read modulo its size.
-double brute_force_torus_error(const HeightMap& texture, const PlacementTemplate& t, std::int32_t ox, std::int32_t oy) {
-  long double sum = 0.0L;
-  long double weight = 0.0L;
-  for (std::int32_t x = 0; x < t.width; ++x) {
-    for (std::int32_t y = 0; y < t.height; ++y) {
-      const std::size_t i = std::size_t(y) * std::size_t(t.width) + std::size_t(x);
-      if (t.weight[i] == 0.0) continue;
-      const float h = texture.at((ox + x) % texture.width(), (oy + y) % texture.height());
-      const long double d = static_cast<long double>(h) - t.weighted_value[i] / t.weight[i];
-      sum += t.weight[i] * d * d;
-      weight += t.weight[i];
-    }
-  }
-  return static_cast<double>(sum / weight);
-}
-
 TEST(PlacementTorus, FindsACutOutThatStraddlesTheTexturesEdges) {
   const HeightMap texture = leather(256, 21);
   // At (230, 240) a 64 x 48 template runs over the right and the bottom edge: off the torus no offset holds it.
-  const PlacementTemplate t = cut_out_wrapped(texture, 230, 240, 64, 48, 0.25, 0.0, 31);
+  const PlacementTemplate t = cut_out(texture, 230, 240, 64, 48, 0.25, 0.0, 31);
   for (const std::int32_t max_levels : {1, 16}) {
     const Placement p = place(texture, t, on_torus(0.0, max_levels), 1);
     EXPECT_EQ(p.offset_x, 230) << max_levels;
@@ -440,19 +409,19 @@ TEST(PlacementTorus, FindsACutOutThatStraddlesTheTexturesEdges) {
 
 TEST(PlacementTorus, ATemplateLargerThanTheTextureAddsItsWrappedPixels) {
   const HeightMap texture = leather(64, 22);
-  const PlacementTemplate t = cut_out_wrapped(texture, 20, 50, 150, 90, 0.2, 0.02, 32);
+  const PlacementTemplate t = cut_out(texture, 20, 50, 150, 90, 0.2, 0.02, 32);
   for (const std::int32_t max_levels : {1, 16}) {
     const Placement p = place(texture, t, on_torus(0.0, max_levels), 2);
     EXPECT_EQ(p.offset_x, 20) << max_levels;
     EXPECT_EQ(p.offset_y, 50) << max_levels;
-    EXPECT_NEAR(p.error, brute_force_torus_error(texture, t, 20, 50), 1e-12);
+    EXPECT_NEAR(p.error, brute_force_error(texture, t, 20, 50), 1e-12);
   }
   expect_refused(texture, t, PlacementOptions{}, "larger than the texture off the torus");
 }
 
 TEST(PlacementTorus, ErrorAgreesBitForBitWithPlacementErrorAndBruteForce) {
   const HeightMap texture = leather(96, 23);
-  const PlacementTemplate t = cut_out_wrapped(texture, 70, 5, 41, 37, 0.4, 0.1, 33);
+  const PlacementTemplate t = cut_out(texture, 70, 5, 41, 37, 0.4, 0.1, 33);
   for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
     for (const std::int32_t max_levels : {1, 16}) {
       const Placement p = place(texture, t, on_torus(1e9, max_levels), seed);  // a spread of offsets
@@ -461,7 +430,7 @@ TEST(PlacementTorus, ErrorAgreesBitForBitWithPlacementErrorAndBruteForce) {
       ASSERT_GE(p.offset_y, 0);
       ASSERT_LT(p.offset_y, 96);
       EXPECT_EQ(p.error, placement_error(texture, t, p.offset_x, p.offset_y, true)) << seed;
-      EXPECT_NEAR(p.error, brute_force_torus_error(texture, t, p.offset_x, p.offset_y), 1e-12) << seed;
+      EXPECT_NEAR(p.error, brute_force_error(texture, t, p.offset_x, p.offset_y), 1e-12) << seed;
     }
   }
   // Off the torus the wrapping form agrees with the plain one wherever the template lies inside the texture.
@@ -470,7 +439,7 @@ TEST(PlacementTorus, ErrorAgreesBitForBitWithPlacementErrorAndBruteForce) {
 
 TEST(PlacementTorus, SameResultAtOneAndTwoThreads) {
   const HeightMap texture = leather(128, 24);
-  const PlacementTemplate t = cut_out_wrapped(texture, 100, 90, 70, 60, 0.2, 0.1, 34);
+  const PlacementTemplate t = cut_out(texture, 100, 90, 70, 60, 0.2, 0.1, 34);
   for (const double tolerance : {0.0, 0.3, 1e9}) {
     Placement one, two;
     tbb::task_arena(1).execute([&] { one = place(texture, t, on_torus(tolerance), 5); });
@@ -487,7 +456,7 @@ TEST(PlacementTorus, SameResultAtOneAndTwoThreads) {
 TEST(PlacementTorus, CoarseLevelsOnlyWhileTheTextureSidesAreEven) {
   // 100 -> 50 -> 25: a third halving of an odd side would not repeat with half the period.
   const HeightMap texture = leather(100, 25);
-  const PlacementTemplate t = cut_out_wrapped(texture, 90, 3, 80, 80, 0.5, 0.0, 35);
+  const PlacementTemplate t = cut_out(texture, 90, 3, 80, 80, 0.5, 0.0, 35);
   PlacementOptions o = on_torus(0.0);
   o.max_exhaustive_work = 1;
   o.min_coarse_side_px = 1;
