@@ -39,6 +39,7 @@ void print_summary(const PlanCommandArgs& args, const streaming::PlanRecord& r) 
               std::string(streaming::band_mode_name(r.parameters.band)).c_str(),
               std::string(streaming::seam_mode_name(r.parameters.seam)).c_str(), u(t.overrides));
   std::printf("  %s\n", describe_tiled_texture(r).c_str());
+  std::printf("  %s\n", describe_band(r).c_str());
   if (t.band_fallbacks > 0 || t.seam_fallbacks > 0) {
     std::printf("  fallbacks: %llu regions used rings where the paper's loops broke down, %llu the cut where the "
                 "tracing found no circuit\n",

@@ -155,6 +155,7 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
     label_display.close();
     GRAIN_TRY(r);
     display.note(describe_tiled_texture(r.value().record));
+    display.note(describe_band(r.value().record));
     return r.value().already_done;
   });
 }

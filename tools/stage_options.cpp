@@ -51,9 +51,11 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
   add_label_options(cmd, args.label,
                     "Split regions whose projection does not fit in a square of this side (mm; default: none, the "
                     "tileable texture is sampled with wrap-around so regions of any size fit)");
-  cmd->add_option("--loops", args.loops, "Loops of the overlap band (paper: 21)")->capture_default_str();
-  cmd->add_option("--blend-loops", args.blend_loops, "Loops blended on each side of the seam (paper: 3)")
-      ->capture_default_str();
+  cmd->add_option("--loops", args.loops,
+                  "Loops of the overlap band (paper: 21; default: those that span 42 texture pixels at the mesh's "
+                  "typical edge, the paper's 21 at the default edge of two pixels)");
+  cmd->add_option("--blend-loops", args.blend_loops,
+                  "Loops blended on each side of the seam (paper: 3; default: those that span 6 texture pixels)");
   cmd->add_option(
          "--band", args.band,
          "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")
@@ -108,6 +110,15 @@ std::string describe_tiled_texture(const streaming::PlanRecord& plan) {
     std::snprintf(text, sizeof text, "texture %d x %d px as it is (it tiles), repeats every %.4g x %.4g mm",
                   p.tiled_width, p.tiled_height, period[0], period[1]);
   }
+  return text;
+}
+
+std::string describe_band(const streaming::PlanRecord& plan) {
+  const streaming::PlanParameters& p = plan.parameters;
+  const double edge = plan.totals.typical_edge_mm;
+  char text[256];
+  std::snprintf(text, sizeof text, "overlap band %d loops, blend %d (about %.3g and %.3g mm at the %.3g mm typical edge)",
+                p.loops, p.blend_loops, p.loops * edge, p.blend_loops * edge, edge);
   return text;
 }
 

@@ -32,7 +32,7 @@ struct PlanArgs {
   std::string texture;
   double pixel_size_mm = 0;
   LabelArgs label;
-  std::int32_t loops = 21, blend_loops = 3;
+  std::int32_t loops = 0, blend_loops = -1;  // automatic (PlanOptions)
   std::string band = "rings", seam = "graphcut";
   double tolerance = 0.1, crease_angle_deg = 30;
   std::uint64_t seed = 1;
@@ -47,6 +47,8 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args);
 
 /// One line on the plan's tiled texture: its size, how it was made and its repetition period in mm.
 std::string describe_tiled_texture(const streaming::PlanRecord& plan);
+/// "overlap band N loops, blend M (about W and B mm at the E mm typical edge)".
+std::string describe_band(const streaming::PlanRecord& plan);
 
 struct ApplyArgs {
   double depth_mm = 0.1;

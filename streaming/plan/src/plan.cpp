@@ -7,7 +7,8 @@
 #include <cmath>
 #include <cstring>
 #include <system_error>
-#include <unordered_set>
+#include <map>
+#include <unordered_map>
 
 #include "grain/io/height_map_io.hpp"
 #include "plan_internal.hpp"
@@ -68,6 +69,31 @@ double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32
   return region_texture_height(plan.regions[region], texture, plan.parameters.pixel_size_mm, position);
 }
 
+constexpr std::int32_t kMaxLoops = 200;  // of the band, given or automatic
+
+double plan_typical_edge_mm(const RegionsRecord& labels) {
+  double area = 0;
+  std::uint64_t triangles = 0;
+  for (const RegionRecord& r : labels.regions) {
+    area += r.area_mm2;
+    triangles += r.triangles;
+  }
+  if (triangles == 0 || !(area > 0)) return 0;
+  return std::sqrt(4 * area / (std::sqrt(3.0) * static_cast<double>(triangles)));  // area = √3/4 × edge²
+}
+
+PlanOptions with_band_loops(PlanOptions options, const RegionsRecord& labels) {
+  const double edge = plan_typical_edge_mm(labels);
+  const auto spanning = [&](double width_px, std::int32_t paper, std::int32_t least) {
+    if (!(edge > 0)) return paper;
+    const double loops = std::round(width_px * options.pixel_size_mm / edge);
+    return static_cast<std::int32_t>(std::clamp(loops, static_cast<double>(least), static_cast<double>(kMaxLoops)));
+  };
+  if (options.loops == 0) options.loops = spanning(kAutoBandWidthPx, 21, 3);
+  if (options.blend_loops < 0) options.blend_loops = std::min(spanning(kAutoBlendWidthPx, 3, 1), (options.loops - 1) / 2);
+  return options;
+}
+
 namespace {
 
 using namespace plan_detail;
@@ -76,17 +102,24 @@ using Clock = std::chrono::steady_clock;
 // Per triangle in flight in the index and write phases: a decoded copy, the rewritten streams.
 constexpr std::uint64_t kScratchBytesPerTriangle = 120;
 
+// Both counts known (given, or automatic ones counted): the seam needs a loop between the two blends.
+Status check_blend_loops(const PlanOptions& o) {
+  if (o.loops == 0 || o.blend_loops < 0 || 2 * o.blend_loops + 1 <= o.loops) return {};
+  return error_in(ErrorCode::InvalidArgument, "`blend_loops`",
+                  "must leave a loop for the seam: 2 × blend loops + 1 <= loops (" + std::to_string(o.loops) + ")");
+}
+
 Status check_options(const PlanOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (o.texture.empty()) return error_in(ErrorCode::InvalidArgument, "`texture`", "is required");
   if (!(o.pixel_size_mm > 0) || !std::isfinite(o.pixel_size_mm)) {
     return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`", "must be a finite length > 0 mm");
   }
-  if (o.loops < 3 || o.loops > 200) return error_in(ErrorCode::InvalidArgument, "`loops`", "must be in 3..200");
-  if (o.blend_loops < 0 || 2 * o.blend_loops + 1 > o.loops) {
-    return error_in(ErrorCode::InvalidArgument, "`blend_loops`",
-                    "must be >= 0 and leave a loop for the seam: 2 × blend loops + 1 <= loops");
+  if (o.loops != 0 && (o.loops < 3 || o.loops > kMaxLoops)) {
+    return error_in(ErrorCode::InvalidArgument, "`loops`", "must be in 3..200, or 0 for automatic");
   }
+  if (o.blend_loops < -1) return error_in(ErrorCode::InvalidArgument, "`blend_loops`", "must be >= 0, or -1 for automatic");
+  GRAIN_TRY(check_blend_loops(o));
   if (o.seam == SeamMode::Paper && o.band != BandMode::Paper) {
     return error_in(ErrorCode::InvalidArgument, "`seam`", "paper traces the paper's loops: use it with `band` paper");
   }
@@ -149,17 +182,23 @@ class Phases {
 
 // ---- The bands phase: regions in waves ----
 //
-// The regions are planned in waves over a window of the next unplanned regions in the texturing order, whose bands
-// are gathered in parallel. A region joins the current wave unless an earlier region of the window, planned now or
-// later, could change what it reads or read what it writes: their bands share a vertex, or one's band holds a vertex
-// whose home is the other. A region then sees exactly the heights and offsets the one-at-a-time order gives it, so
-// the plan is the same at any thread count and window (docs/design.md §7, "Plan").
+// The regions are planned in waves over a window of the next unplanned regions in the texturing order. A region
+// conflicts with an earlier one of the window when planning either could change what the other reads or writes:
+// their bands share a vertex, or one's band holds a vertex whose home is the other. A region is ready once every
+// earlier region it conflicts with is planned; a wave plans the ready ones side by side while the bands of the
+// regions next to join the window are gathered (a band depends on the ranks only, never on heights). Each region
+// then sees exactly the heights and offsets the one-at-a-time order gives it, so the plan is the same at any thread
+// count and window (docs/design.md §7, "Plan").
 
-constexpr std::uint64_t kBandBytesPerVertex = 100;  // ids, positions, normals, rings, triangles, edges
+constexpr std::uint64_t kBandBytesPerVertex = 100;  // ids, positions, normals, rings, triangles, edges, claims
 
 struct Pending {
   std::uint32_t rank = 0;
   Band band;
+  std::vector<std::uint64_t> claims;  ///< the band vertices its planning reads or writes, but its own
+  std::vector<std::uint32_t> homes;   ///< their home ranks, distinct
+  std::uint32_t blockers = 0;         ///< earlier regions of the window it conflicts with
+  std::vector<std::uint32_t> blocks;  ///< later regions of the window that conflict with it
 };
 
 // Whether planning reads or writes band vertex i: rings >= 1 (the region's own vertices, ring 0, are its homes; the
@@ -168,97 +207,135 @@ bool touches(const Context& ctx, const Band& band, std::size_t i) {
   return band.ring[i] >= 1 || (ctx.options.band == BandMode::Paper && band.ring[i] < 0);
 }
 
-// Members of the next wave: indices into the window, in rank order; never empty for a non-empty window.
-std::vector<std::size_t> select_wave(const Context& ctx, const std::vector<Pending>& window) {
-  std::unordered_set<std::uint64_t> claimed;     // band vertices of the earlier regions of the window
-  std::unordered_set<std::uint32_t> earlier;     // their ranks
-  std::unordered_set<std::uint32_t> homes_read;  // the home ranks of their band vertices
-  std::vector<std::size_t> wave;
-  for (std::size_t i = 0; i < window.size(); ++i) {
-    const Pending& p = window[i];
-    bool blocked = homes_read.count(p.rank) != 0;
-    for (std::size_t k = 0; k < p.band.id.size(); ++k) {
-      if (!touches(ctx, p.band, k)) continue;
-      const GlobalVertexId g = p.band.id[k];
-      const std::uint32_t home = ctx.vertices.rank_of(g);
-      if (home == p.rank) continue;
-      // Band ids are distinct, so the region's own claims never block it.
-      blocked = blocked || claimed.count(g.value) != 0 || earlier.count(home) != 0;
-      claimed.insert(g.value);
-      homes_read.insert(home);
-    }
-    if (!blocked) wave.push_back(i);
-    earlier.insert(p.rank);
+// The region at `rank` with its band (none for an initial region, placed without one) and what the band claims.
+Status gather_pending(Context& ctx, ViewCache& views, std::uint32_t rank, Pending& out) {
+  out.rank = rank;
+  if (ctx.regions[ctx.order.sequence[rank]].initial) return {};
+  auto band = gather_band(ctx, views, rank);
+  GRAIN_TRY(band);
+  out.band = std::move(band).value();
+  for (std::size_t k = 0; k < out.band.id.size(); ++k) {
+    if (!touches(ctx, out.band, k)) continue;
+    const GlobalVertexId g = out.band.id[k];
+    const std::uint32_t home = ctx.vertices.rank_of(g);
+    if (home == rank) continue;
+    out.claims.push_back(g.value);  // band ids are distinct
+    out.homes.push_back(home);
   }
-  return wave;
-}
-
-std::uint64_t band_bytes(const std::vector<Pending>& window) {
-  std::uint64_t bytes = 0;
-  for (const Pending& p : window) bytes += kBandBytesPerVertex * p.band.id.size();
-  return bytes;
-}
-
-// Adds the next regions to the window, a batch of one per thread at a time, while it has room and its bands fit
-// the share of the budget.
-Status fill_window(Context& ctx, tbb::task_arena& arena, ViewCache& views, std::vector<Pending>& window,
-                   std::uint32_t& next) {
-  const std::uint32_t total = static_cast<std::uint32_t>(ctx.order.sequence.size());
-  const std::uint64_t limit = ctx.options.memory_budget_bytes / 8;
-  const auto batch = static_cast<std::size_t>(std::max(1, arena.max_concurrency()));
-  const std::size_t room = ctx.options.wave_window;
-  while (next < total && window.size() < room && (window.empty() || band_bytes(window) < limit)) {
-    const std::size_t first = window.size();
-    while (next < total && window.size() < std::min(room, first + batch)) window.push_back({next++, {}});
-    const auto added = static_cast<std::uint32_t>(window.size() - first);
-    const Status gathered = detail::for_each_index(arena, added, [&](std::uint32_t k) -> Status {
-      Pending& p = window[first + k];
-      if (ctx.regions[ctx.order.sequence[p.rank]].initial) return {};  // placed without a band
-      auto band = gather_band(ctx, views, p.rank);
-      GRAIN_TRY(band);
-      p.band = std::move(band).value();
-      return {};
-    });
-    GRAIN_TRY(gathered);
-  }
+  std::sort(out.homes.begin(), out.homes.end());
+  out.homes.erase(std::unique(out.homes.begin(), out.homes.end()), out.homes.end());
   return {};
+}
+
+// The window: pending regions by rank and who waits for whom. Regions join in rank order.
+class Window {
+ public:
+  bool empty() const { return pending_.empty(); }
+  std::size_t size() const { return pending_.size(); }
+  std::uint64_t band_bytes() const { return band_bytes_; }
+  Pending& at(std::uint32_t rank) { return pending_.at(rank); }
+
+  void add(Pending p) {
+    std::vector<std::uint32_t> earlier;
+    for (const std::uint64_t g : p.claims) {
+      std::vector<std::uint32_t>& ranks = claimants_[g];
+      earlier.insert(earlier.end(), ranks.begin(), ranks.end());
+      ranks.push_back(p.rank);
+    }
+    for (const std::uint32_t home : p.homes) {
+      if (pending_.contains(home)) earlier.push_back(home);
+      if (home > p.rank) readers_[home].push_back(p.rank);  // the paper's loops may reach later regions' corners
+    }
+    if (const auto it = readers_.find(p.rank); it != readers_.end()) {
+      for (const std::uint32_t q : it->second) {
+        if (pending_.contains(q)) earlier.push_back(q);
+      }
+      readers_.erase(it);
+    }
+    std::sort(earlier.begin(), earlier.end());
+    earlier.erase(std::unique(earlier.begin(), earlier.end()), earlier.end());
+    for (const std::uint32_t q : earlier) pending_.at(q).blocks.push_back(p.rank);
+    p.blockers = static_cast<std::uint32_t>(earlier.size());
+    band_bytes_ += bytes_of(p);
+    pending_.emplace(p.rank, std::move(p));
+  }
+
+  // The regions no earlier pending region conflicts with, in rank order; never empty for a non-empty window.
+  std::vector<std::uint32_t> ready() const {
+    std::vector<std::uint32_t> out;
+    for (const auto& [rank, p] : pending_) {
+      if (p.blockers == 0) out.push_back(rank);
+    }
+    return out;
+  }
+
+  // Drops a planned region and releases the regions it held back.
+  void remove(std::uint32_t rank) {
+    const auto it = pending_.find(rank);
+    for (const std::uint64_t g : it->second.claims) {
+      const auto c = claimants_.find(g);
+      std::erase(c->second, rank);
+      if (c->second.empty()) claimants_.erase(c);
+    }
+    for (const std::uint32_t later : it->second.blocks) --pending_.at(later).blockers;
+    band_bytes_ -= bytes_of(it->second);
+    pending_.erase(it);
+  }
+
+ private:
+  static std::uint64_t bytes_of(const Pending& p) { return kBandBytesPerVertex * p.band.id.size(); }
+
+  std::map<std::uint32_t, Pending> pending_;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> claimants_;  // band vertex -> ranks claiming it
+  std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> readers_;    // later home rank -> ranks reading it
+  std::uint64_t band_bytes_ = 0;
+};
+
+// How many regions join the window during the next wave: as many as the wave plans, at least one per thread, while
+// the window has room and its bands fit their share of the budget.
+std::uint32_t joining_count(const Context& ctx, const Window& window, std::size_t wave, std::uint32_t next,
+                            std::uint32_t threads) {
+  const auto total = static_cast<std::uint32_t>(ctx.order.sequence.size());
+  const std::uint64_t limit = ctx.options.memory_budget_bytes / 8;
+  const std::size_t room = ctx.options.wave_window;
+  if (next >= total || window.size() >= room || (!window.empty() && window.band_bytes() >= limit)) return 0;
+  const std::size_t wanted = std::max<std::size_t>(threads, wave);
+  return static_cast<std::uint32_t>(std::min<std::size_t>({wanted, room - window.size(), total - next}));
 }
 
 Status plan_bands(Context& ctx, PlanTotals& totals) {
   ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 4);
-  tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by fill_window
+  tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by joining_count
+  const auto threads = static_cast<std::uint32_t>(std::max(1, arena.max_concurrency()));
   const std::size_t count = ctx.order.sequence.size();
   std::vector<SeamSums> region_sums(count);  // by rank, summed in rank order at the end
   detail::PhaseProgress progress(ctx.options.on_progress, "bands", count, "regions");
-  std::vector<Pending> window;
+  Window window;
   std::uint32_t next = 0;
   while (next < count || !window.empty()) {
     if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
       return Error{ErrorCode::Cancelled, "plan stage cancelled"};
     }
-    GRAIN_TRY(fill_window(ctx, arena, views, window, next));
-    const std::vector<std::size_t> wave = select_wave(ctx, window);
+    const std::vector<std::uint32_t> wave = window.ready();
+    const std::uint32_t joining = joining_count(ctx, window, wave.size(), next, threads);
     std::vector<RegionOutcome> outcomes(wave.size());
-    const Status planned = detail::for_each_index(arena, static_cast<std::uint32_t>(wave.size()), [&](std::uint32_t k) {
-      return plan_region(ctx, window[wave[k]].rank, window[wave[k]].band, outcomes[k]);
+    std::vector<Pending> joined(joining);
+    const auto tasks = static_cast<std::uint32_t>(wave.size() + joining);
+    const Status done = detail::for_each_index(arena, tasks, [&](std::uint32_t k) {
+      if (k < wave.size()) return plan_region(ctx, wave[k], window.at(wave[k]).band, outcomes[k]);
+      const std::uint32_t j = k - static_cast<std::uint32_t>(wave.size());
+      return gather_pending(ctx, views, next + j, joined[j]);
     });
-    GRAIN_TRY(planned);
+    GRAIN_TRY(done);
     for (std::size_t k = 0; k < wave.size(); ++k) {  // disjoint vertices: any order gives the same tables
       for (const auto& [g, h] : outcomes[k].overrides) ctx.vertices.set_override(g, h);
-      region_sums[window[wave[k]].rank] = outcomes[k].sums;
-      window[wave[k]].band = {};
+      region_sums[wave[k]] = outcomes[k].sums;
+      window.remove(wave[k]);
       progress.advance();
     }
-    std::vector<Pending> rest;
-    for (std::size_t i = 0, k = 0; i < window.size(); ++i) {
-      if (k < wave.size() && wave[k] == i) {
-        ++k;
-      } else {
-        rest.push_back(std::move(window[i]));
-      }
-    }
-    window = std::move(rest);
-    ++totals.waves;
+    for (Pending& p : joined) window.add(std::move(p));
+    next += joining;
+    totals.waves += wave.empty() ? 0 : 1;
   }
   progress.finish();
   SeamSums sums;
@@ -392,8 +469,10 @@ Result<PlanReport> plan_quilting(const PlanOptions& options) {
   GRAIN_TRY(labels);
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 8);
   GRAIN_TRY(store);
-  const PlanParameters parameters = plan_parameters(options, texture, tiled_size.value());
   const RegionsRecord& regions = labels.value().record;
+  const PlanOptions resolved = with_band_loops(options, regions);
+  GRAIN_TRY(check_blend_loops(resolved));
+  const PlanParameters parameters = plan_parameters(resolved, texture, tiled_size.value());
   if (labels.value().already_done) {
     if (auto done = finished_plan(store.value(), parameters, regions.parameters)) {
       return PlanReport{.already_done = true, .record = std::move(*done)};
@@ -406,7 +485,8 @@ Result<PlanReport> plan_quilting(const PlanOptions& options) {
   record.parameters = parameters;
   record.label = regions.parameters;
   record.bins = bin_spec_name(regions.parameters.bins);
-  return run_stage(store.value(), options, std::move(texture), std::move(record), regions, start);
+  record.totals.typical_edge_mm = plan_typical_edge_mm(regions);
+  return run_stage(store.value(), resolved, std::move(texture), std::move(record), regions, start);
 }
 
 }  // namespace grain::streaming

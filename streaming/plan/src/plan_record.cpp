@@ -229,7 +229,8 @@ Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
       {"peak_rss_bytes", &t.peak_rss_bytes}}));
   GRAIN_TRY(in.fields<std::optional<double>>(root, "", {
       {"seam_rms_before", &t.seam_rms_before}, {"seam_rms_after", &t.seam_rms_after}}));
-  GRAIN_TRY(in.fields<double>(root, "", {{"area_without_band_mm2", &t.area_without_band_mm2}, {"seconds", &t.seconds}}));
+  GRAIN_TRY(in.fields<double>(root, "", {{"area_without_band_mm2", &t.area_without_band_mm2}, {"typical_edge_mm", &t.typical_edge_mm},
+                                               {"seconds", &t.seconds}}));
   return {};
 }
 
@@ -260,6 +261,7 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"peak_rss_bytes", t.peak_rss_bytes},
                              {"tiles_paged", t.tiles_paged},
                              {"waves", t.waves},
+                             {"typical_edge_mm", t.typical_edge_mm},
                              {"seconds", t.seconds},
                              {"phases", detail::phase_seconds_json(r.phase_seconds)},
                              {"regions", regions}};

@@ -474,6 +474,57 @@ TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
   EXPECT_NE(missing.error().message.find("missing.exr"), std::string::npos);
 }
 
+TEST(PlanBandLoops, AutomaticLoopsSpanTheSameTexturePixelsAtAnyEdge) {
+  // Equilateral triangles of edge e have area √3/4 e²: the typical edge of 1000 of them is e again.
+  const auto labels = [](double edge_mm) {
+    RegionsRecord r;
+    r.regions.push_back(region(0, 0, 1000 * std::sqrt(3.0) / 4 * edge_mm * edge_mm));
+    r.regions[0].triangles = 1000;
+    return r;
+  };
+  EXPECT_NEAR(plan_typical_edge_mm(labels(0.2)), 0.2, 1e-12);
+  EXPECT_EQ(plan_typical_edge_mm(RegionsRecord{}), 0.0);
+  PlanOptions o;
+  o.pixel_size_mm = 0.05;
+  // At the default edge of two pixels, the paper's 21 and 3; at twice that edge, half the loops.
+  PlanOptions at_default = with_band_loops(o, labels(0.1));
+  EXPECT_EQ(at_default.loops, 21);
+  EXPECT_EQ(at_default.blend_loops, 3);
+  PlanOptions coarse = with_band_loops(o, labels(0.2));
+  EXPECT_EQ(coarse.loops, 11);  // 42 px × 0.05 mm / 0.2 mm = 10.5, rounded
+  EXPECT_EQ(coarse.blend_loops, 2);
+  // Never under 3 loops and 1 blend loop, never over 200, the blend always leaving the seam a loop; given counts stay.
+  PlanOptions sparse = with_band_loops(o, labels(5.0));
+  EXPECT_EQ(sparse.loops, 3);
+  EXPECT_EQ(sparse.blend_loops, 1);
+  EXPECT_EQ(with_band_loops(o, labels(0.001)).loops, 200);
+  o.loops = 4;
+  EXPECT_EQ(with_band_loops(o, labels(0.01)).blend_loops, 1);
+  o.loops = 9;
+  o.blend_loops = 0;
+  const PlanOptions given = with_band_loops(o, labels(0.01));
+  EXPECT_EQ(given.loops, 9);
+  EXPECT_EQ(given.blend_loops, 0);
+}
+
+TEST_F(PlanOctant, AutomaticLoopsAreRecordedAndAGivenBlendMustLeaveTheSeamALoop) {
+  const auto w = work("auto-loops");
+  PlanOptions o = plan_options(w, texture_);
+  o.loops = 0;
+  o.blend_loops = -1;
+  auto planned = plan(o);
+  ASSERT_TRUE(planned.ok()) << planned.error().message;
+  const PlanRecord& r = planned.value().record;
+  EXPECT_GT(r.totals.typical_edge_mm, 0);
+  EXPECT_EQ(r.parameters.loops, with_band_loops(o, read_regions(w).value()).loops);
+  EXPECT_EQ(read_plan(w).value().totals.typical_edge_mm, r.totals.typical_edge_mm);
+  o.blend_loops = r.parameters.loops;  // automatic loops, a blend wider than they allow
+  auto refused = plan(o);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(refused.error().message.find("`blend_loops`"), std::string::npos) << refused.error().message;
+}
+
 TEST_F(PlanOctant, ThePlanIsReadStrictlyNamingTheFileAndKey) {
   const auto w = work("strict");
   ASSERT_TRUE(plan(plan_options(w, texture_)).ok());

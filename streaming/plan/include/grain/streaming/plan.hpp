@@ -59,6 +59,11 @@ inline constexpr std::int32_t kTiledGranulePx = 64;
 /// coarse levels (16/3): 80/3 B a pixel.
 inline constexpr std::uint64_t kTiledBytesPerPixelTimes3 = 80;
 
+/// The automatic band and blend widths in texture pixels: the paper's 21 and 3 loops at the default edge of two
+/// texture pixels.
+inline constexpr double kAutoBandWidthPx = 42;
+inline constexpr double kAutoBlendWidthPx = 6;
+
 struct PlanOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
   std::filesystem::path texture;   ///< any height map io::read_height_map reads
@@ -69,8 +74,12 @@ struct PlanOptions {
   /// The texture tiles as it is (the user says so): plan on it directly instead of on a tileable texture quilted
   /// from it. Its wrap lines show as seams where it does not tile; the plan still works.
   bool texture_tiles = false;
-  std::int32_t loops = 21;        ///< n: loops of the overlap band (paper: 21)
-  std::int32_t blend_loops = 3;   ///< m: loops blended each side of the seam, and loops kept out of the seam
+  /// n: loops of the overlap band (paper: 21); 0: the loops that span kAutoBandWidthPx texture pixels at the
+  /// mesh's typical edge (plan_typical_edge_mm()), so the band has the same width on the texture at any refinement.
+  std::int32_t loops = 0;
+  /// m: loops blended each side of the seam, and loops kept out of the seam (paper: 3); -1: the loops that span
+  /// kAutoBlendWidthPx texture pixels, at most (n - 1) / 2.
+  std::int32_t blend_loops = -1;
   BandMode band = BandMode::Rings;
   SeamMode seam = SeamMode::GraphCut;
   double tolerance = 0.1;         ///< placement: offsets within (1 + tolerance) × best qualify
@@ -155,6 +164,7 @@ struct PlanTotals {
   std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
   std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
   std::uint64_t waves = 0;  ///< waves of regions planned side by side (bands phase; regions / waves = parallelism)
+  double typical_edge_mm = 0;  ///< plan_typical_edge_mm() of the labels: what automatic loops were counted in
   std::uint64_t peak_rss_bytes = 0;
   double seconds = 0;
 };
@@ -220,6 +230,12 @@ struct RegionOrder {
   std::vector<std::uint8_t> initial;  ///< per region id
 };
 RegionOrder plan_region_order(const std::vector<RegionRecord>& regions);
+
+/// The mesh's typical edge length: that of an equilateral mesh with the labels' area per triangle (0 for none).
+double plan_typical_edge_mm(const RegionsRecord& labels);
+
+/// `options` with automatic loops (0) and blend loops (-1) counted at plan_typical_edge_mm(labels).
+PlanOptions with_band_loops(PlanOptions options, const RegionsRecord& labels);
 
 /// Plans the texturing of options.work_dir (running or reusing the label stage first) and writes the streams,
 /// DIR/tiles/plan_texture.f32 (the tiled texture, quilted once per run from the sample unless texture_tiles) and
