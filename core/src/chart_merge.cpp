@@ -23,19 +23,27 @@ struct SharedBorder {
 struct Chart {
   std::vector<Vec3d> directions;  ///< the support candidates of its normals
   std::optional<DirectionCone> cone;  ///< none without directions
-  std::uint64_t version = 0;
   std::map<std::uint32_t, SharedBorder> neighbours;
 };
 
-// A candidate merge as it was when pushed: stale once either chart's version moved on.
+// A merge of charts a < b, ranked by the larger chart's area, then the weighted border, then the lower pair.
 struct Candidate {
   std::int64_t larger_area = 0;
   double weight = 0;
-  std::uint32_t a = 0, b = 0;  // a < b
-  std::uint64_t version_a = 0, version_b = 0;
+  std::uint32_t a = 0, b = 0;
   bool operator<(const Candidate& o) const {  // max-heap: larger chart first, larger weight, then the lower pair
     return std::tie(larger_area, weight, o.a, o.b) < std::tie(o.larger_area, o.weight, a, b);
   }
+  bool operator==(const Candidate&) const = default;
+};
+
+// A chart's best merge as it was when pushed. Every chart's current best is at most one of its entries (a best that
+// may have grown is pushed again), so the top entry, once checked against its chart's best now, is the best merge
+// of all; an entry whose chart's best has fallen is pushed again at the lower rank.
+struct Entry {
+  Candidate best;
+  std::uint32_t chart = 0;
+  bool operator<(const Entry& o) const { return best < o.best; }
 };
 
 class ChartMerger {
@@ -56,25 +64,26 @@ class ChartMerger {
         s.crease_length += b.crease_length;
       }
     }
-    for (std::uint32_t i = 0; i < charts_.size(); ++i) {
-      for (const auto& [other, border] : charts_[i].neighbours) {
-        if (i < other) push(i, other, border);
-      }
-    }
+    for (std::uint32_t i = 0; i < charts_.size(); ++i) push_best(i);
   }
 
   ChartMergeResult run() {
     ChartMergeResult result;
     while (!queue_.empty()) {
-      const Candidate c = queue_.top();
+      const Entry e = queue_.top();
       queue_.pop();
-      if (!alive(c.a) || !alive(c.b) || charts_[c.a].version != c.version_a || charts_[c.b].version != c.version_b) {
+      if (!alive(e.chart)) continue;
+      const std::optional<Candidate> best = best_of(e.chart);
+      if (!best) continue;
+      if (!(*best == e.best)) {
+        queue_.push({*best, e.chart});
         continue;
       }
-      if (try_merge(c.a, c.b)) {
+      if (try_merge(best->a, best->b)) {
         ++result.merges;
       } else {
         ++result.rejected;
+        push_best(e.chart);
       }
     }
     result.chart_of_atom.resize(charts_.size());
@@ -88,11 +97,20 @@ class ChartMerger {
     return smooth + options_.crease_weight * static_cast<double>(s.crease_length);
   }
 
-  // Region growing, largest chart first: the candidate's rank is the larger chart's area, then the weighted border.
-  void push(std::uint32_t a, std::uint32_t b, const SharedBorder& s) {
-    if (s.refused) return;
-    if (a > b) std::swap(a, b);
-    queue_.push({std::max(area_[a], area_[b]), weight(s), a, b, charts_[a].version, charts_[b].version});
+  // Region growing, largest chart first: a merge is ranked under the larger of its charts (under both when they
+  // are equal), so chart x's best is among its neighbours no larger than it, not refused.
+  std::optional<Candidate> best_of(std::uint32_t x) const {
+    std::optional<Candidate> best;
+    for (const auto& [other, border] : charts_[x].neighbours) {
+      if (border.refused || area_[other] > area_[x]) continue;
+      const Candidate c{area_[x], weight(border), std::min(x, other), std::max(x, other)};
+      if (!best || *best < c) best = c;
+    }
+    return best;
+  }
+
+  void push_best(std::uint32_t x) {
+    if (const std::optional<Candidate> best = best_of(x)) queue_.push({*best, x});
   }
 
   // A chart is its lowest atom, the root UnionFind keeps (keep < gone in every merge).
@@ -129,7 +147,6 @@ class ChartMerger {
     area_[keep] += area_[gone];
     k.directions = std::move(joined->directions);
     k.cone = joined->cone;
-    ++k.version;
     k.neighbours.erase(gone);
     g.neighbours.erase(keep);
     for (const auto& [other, border] : g.neighbours) {
@@ -141,9 +158,14 @@ class ChartMerger {
       theirs.erase(gone);
       theirs[keep] = s;
     }
+    // The merged chart's best may have grown, and so may those of gone's neighbours (a longer or a new border with
+    // keep); the bests of keep's other neighbours can only have fallen (keep grew past them), left to the check.
+    std::vector<std::uint32_t> touched;
+    for (const auto& [other, border] : g.neighbours) touched.push_back(other);
     g = Chart{};
     members_.unite(keep, gone);
-    for (const auto& [other, border] : k.neighbours) push(keep, other, border);
+    push_best(keep);
+    for (const std::uint32_t other : touched) push_best(other);
     return true;
   }
 
@@ -151,7 +173,7 @@ class ChartMerger {
   std::vector<std::int64_t> area_;
   std::vector<Chart> charts_;
   UnionFind members_;  ///< atoms by chart
-  std::priority_queue<Candidate> queue_;
+  std::priority_queue<Entry> queue_;
 };
 
 }  // namespace

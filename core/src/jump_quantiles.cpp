@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <tbb/parallel_for.h>
+
 #include "grain/core/quilting.hpp"
 
 namespace grain {
@@ -102,20 +104,25 @@ Result<JumpQuantileTable> jump_quantile_table(const HeightMap& texture, const Ju
   table.step_px = options.step_px;
   const auto buckets = static_cast<std::size_t>(std::floor(options.max_distance_px / options.step_px + 1e-9)) + 1;
   table.values.assign(buckets, 0.0);
-  std::vector<float> jumps;
-  for (std::size_t i = 1; i < buckets; ++i) {
-    table.values[i] = bucket_quantile(texture, options, i, options.step_px * static_cast<double>(i), Angles{},
-                                      options.samples_per_bucket, jumps);
-  }
   const double width = std::numbers::pi / options.directions;
   table.by_direction.assign(options.directions, std::vector<double>(buckets, 0.0));
-  for (std::uint32_t k = 0; k < options.directions; ++k) {
-    for (std::size_t i = 1; i < buckets; ++i) {
-      const std::uint64_t stream = (std::uint64_t{k + 1} << 32) | i;  // apart from the all-direction streams
-      table.by_direction[k][i] = bucket_quantile(texture, options, stream, options.step_px * static_cast<double>(i),
-                                                 Angles{width * k, width}, options.samples_per_direction_bucket, jumps);
+  // Row 0: every direction; row k + 1: direction bucket k. Each bucket draws its own stream, so the table does not
+  // depend on how the buckets are shared out among threads.
+  const std::size_t rows = std::size_t{options.directions} + 1;
+  tbb::parallel_for(std::size_t{0}, rows * buckets, [&](std::size_t cell) {
+    const std::size_t row = cell / buckets, i = cell % buckets;
+    if (i == 0) return;  // a point does not jump from itself
+    std::vector<float> jumps;
+    const double d = options.step_px * static_cast<double>(i);
+    if (row == 0) {
+      table.values[i] = bucket_quantile(texture, options, i, d, Angles{}, options.samples_per_bucket, jumps);
+      return;
     }
-  }
+    const std::size_t k = row - 1;
+    const std::uint64_t stream = (std::uint64_t{k + 1} << 32) | i;  // apart from the all-direction streams
+    table.by_direction[k][i] = bucket_quantile(texture, options, stream, d, Angles{width * static_cast<double>(k), width},
+                                               options.samples_per_direction_bucket, jumps);
+  });
   return table;
 }
 

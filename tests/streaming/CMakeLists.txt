@@ -3,6 +3,7 @@
 grain_add_test(grain_tile_store_tests
   SOURCES
     tile_store/tile_test.cpp
+    tile_store/tile_edges_test.cpp
     tile_store/tile_codec_test.cpp
     tile_store/tile_cache_test.cpp
     tile_store/tile_corpus_test.cpp

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "grain/streaming/stage_support.hpp"
+#include "grain/streaming/tile_edges.hpp"
 
 namespace grain::streaming::apply_detail {
 
@@ -260,29 +261,11 @@ Status cancelled_check(const CreaseFieldOptions& o) {
 }  // namespace
 
 std::vector<TileEdge> tile_edges(const Tile& tile) {
-  struct Side {
-    std::uint32_t lo, hi, triangle;
-  };
-  std::vector<Side> sides;
-  sides.reserve(3 * tile.triangles.size());
-  for (std::uint32_t t = 0; t < tile.triangle_count(); ++t) {
-    const auto& r = tile.triangles[t];
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t a = r[k], b = r[(k + 1) % 3];
-      if (a != b) sides.push_back({std::min(a, b), std::max(a, b), t});
-    }
-  }
-  std::sort(sides.begin(), sides.end(), [](const Side& x, const Side& y) {
-    return std::tie(x.lo, x.hi, x.triangle) < std::tie(y.lo, y.hi, y.triangle);
-  });
   std::vector<TileEdge> edges;
-  for (std::size_t i = 0; i < sides.size();) {
-    std::size_t end = i;
-    while (end < sides.size() && sides[end].lo == sides[i].lo && sides[end].hi == sides[i].hi) ++end;
-    const std::uint32_t count = static_cast<std::uint32_t>(end - i);
-    edges.push_back({sides[i].lo, sides[i].hi, count, sides[i].triangle, sides[count > 1 ? i + 1 : i].triangle});
-    i = end;
-  }
+  for_each_tile_edge(tile, [&](std::uint32_t lo, std::uint32_t hi, std::span<const std::uint32_t> triangles) {
+    const auto count = static_cast<std::uint32_t>(triangles.size());
+    edges.push_back({lo, hi, count, triangles[0], triangles[count > 1 ? 1 : 0]});
+  });
   return edges;
 }
 

@@ -26,7 +26,7 @@ inline constexpr double kSeamCreaseDistanceMm = 0.3;
 struct TileEdge {
   std::uint32_t lo = 0, hi = 0, count = 0, first = 0, second = 0;
 };
-/// The edges of `tile`'s triangles, sorted by (lo, hi). Memory: 12 B a triangle while sorting.
+/// The edges of `tile`'s triangles, sorted by (lo, hi) (for_each_tile_edge()).
 std::vector<TileEdge> tile_edges(const Tile& tile);
 
 /// An edge that other tiles may hold too (it has other than two triangles in one tile): the lowest tile holding it

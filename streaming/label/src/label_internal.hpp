@@ -91,7 +91,7 @@ struct TileEdges {
   std::uint64_t non_manifold_edges = 0;  ///< idem
 };
 /// The tile's edges by class. `shared` flags the local vertices other tiles also hold (every ghost, and owned
-/// vertices some other tile has as a ghost). Work O(T log T).
+/// vertices some other tile has as a ghost). The census is for_each_tile_edge(); the border sort O(B log B).
 TileEdges tile_edges(const Tile& tile, std::span<const std::uint8_t> shared);
 
 /// Flags of a tile's local vertices that other tiles also hold (see tile_edges()).

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "grain/streaming/normals.hpp"
+#include "grain/streaming/tile_edges.hpp"
 #include "grain/streaming/whole_file.hpp"
 #include "label_internal.hpp"
 
@@ -109,61 +110,22 @@ std::vector<std::uint8_t> shared_flags(const Tile& tile, std::span<const std::ui
 }
 
 TileEdges tile_edges(const Tile& tile, std::span<const std::uint8_t> shared) {
-  // Each edge once per triangle side, bucketed by its smaller local ref (a counting sort), then by the larger ref:
-  // the order (a, b, triangle) without a full sort.
-  struct Side {
-    std::uint32_t b;
-    std::uint32_t triangle;
-  };
-  const std::uint32_t vertices = tile.vertex_count();
-  std::vector<std::uint32_t> begin(std::size_t{vertices} + 1, 0);
-  for (const auto& tri : tile.triangles) {
-    for (int i = 0; i < 3; ++i) ++begin[std::size_t{std::min(tri[i], tri[(i + 1) % 3])} + 1];
-  }
-  for (std::uint32_t v = 0; v < vertices; ++v) begin[v + 1] += begin[v];
-  std::vector<Side> sides(begin.back());
-  {
-    std::vector<std::uint32_t> cursor(begin.begin(), begin.end() - 1);
-    for (std::uint32_t t = 0; t < tile.triangle_count(); ++t) {
-      const auto& tri = tile.triangles[t];
-      for (int i = 0; i < 3; ++i) {
-        const std::uint32_t a = std::min(tri[i], tri[(i + 1) % 3]), b = std::max(tri[i], tri[(i + 1) % 3]);
-        sides[cursor[a]++] = {b, t};  // triangles ascending within a bucket
-      }
-    }
-  }
   TileEdges out;
-  for (std::uint32_t a = 0; a < vertices; ++a) {
-    Side* first = sides.data() + begin[a];
-    Side* last = sides.data() + begin[a + 1];
-    // Insertion sort by b keeps the triangle order (buckets hold a vertex's few edges).
-    for (Side* i = first + 1; i < last; ++i) {
-      const Side x = *i;
-      Side* j = i;
-      for (; j > first && (j - 1)->b > x.b; --j) *j = *(j - 1);
-      *j = x;
+  for_each_tile_edge(tile, [&](std::uint32_t a, std::uint32_t b, std::span<const std::uint32_t> triangles) {
+    const Vec3d d = vec_cast<double>(tile.position(a)) - vec_cast<double>(tile.position(b));
+    const std::int64_t length = to_fixed(norm(d));
+    if (shared[a] != 0 && shared[b] != 0) {
+      std::uint64_t ga = tile.global_id(a).value, gb = tile.global_id(b).value;
+      if (ga > gb) std::swap(ga, gb);
+      for (const std::uint32_t t : triangles) out.border.push_back({ga, gb, tile.id, t, length, 0});
+    } else if (triangles.size() == 1) {
+      ++out.boundary_edges;
+    } else if (triangles.size() == 2) {
+      out.interior.push_back({triangles[0], triangles[1], length});
+    } else {
+      ++out.non_manifold_edges;
     }
-    for (Side* i = first; i < last;) {
-      Side* j = i + 1;
-      while (j < last && j->b == i->b) ++j;
-      const std::uint32_t b = i->b;
-      const std::size_t count = static_cast<std::size_t>(j - i);
-      const Vec3d d = vec_cast<double>(tile.position(a)) - vec_cast<double>(tile.position(b));
-      const std::int64_t length = to_fixed(norm(d));
-      if (shared[a] != 0 && shared[b] != 0) {
-        std::uint64_t ga = tile.global_id(a).value, gb = tile.global_id(b).value;
-        if (ga > gb) std::swap(ga, gb);
-        for (Side* k = i; k < j; ++k) out.border.push_back({ga, gb, tile.id, k->triangle, length, 0});
-      } else if (count == 1) {
-        ++out.boundary_edges;
-      } else if (count == 2) {
-        out.interior.push_back({i->triangle, (i + 1)->triangle, length});
-      } else {
-        ++out.non_manifold_edges;
-      }
-      i = j;
-    }
-  }
+  });
   std::sort(out.border.begin(), out.border.end(), [](const BorderSide& x, const BorderSide& y) {
     return x.a != y.a ? x.a < y.a : (x.b != y.b ? x.b < y.b : x.triangle < y.triangle);
   });
