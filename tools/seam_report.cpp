@@ -25,6 +25,7 @@ nlohmann::ordered_json seam_excess_json(const streaming::SeamExcess& seam) {
   const streaming::SeamEdgeCounts& c = seam.counts;
   return {{"border", optional_number(seam.border)},
           {"all", optional_number(seam.all)},
+          {"interior", optional_number(seam.interior)},
           {"border_edges", c.border_edges},
           {"border_exceeding", c.border_exceeding},
           {"all_edges", c.all_edges},
@@ -41,9 +42,9 @@ void print_seam_excess(const streaming::SeamExcess& seam) {
   const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const streaming::SeamEdgeCounts& c = seam.counts;
   std::printf("  seam_excess: %s at region borders (%llu edges), %s over all edges (%llu; %llu near creases left "
-              "out; 1 = as seamless as the texture)\n",
+              "out), %s inside regions away from seams (the part's own baseline; 1 = as seamless as the texture)\n",
               figure(seam.border).c_str(), u(c.border_edges), figure(seam.all).c_str(), u(c.all_edges),
-              u(c.excluded_crease_edges));
+              u(c.excluded_crease_edges), figure(seam.interior).c_str());
 }
 
 }  // namespace grain::tools

@@ -58,6 +58,8 @@ SeamExcess seam_excess(const SeamEdgeCounts& counts, JumpQuantileTable quantiles
   return SeamExcess{.counts = counts,
                     .border = score(counts.border_exceeding, counts.border_edges),
                     .all = score(counts.all_exceeding, counts.all_edges),
+                    .interior = score(counts.all_exceeding - counts.border_exceeding,
+                                      counts.all_edges - counts.border_edges),
                     .quantiles = std::move(quantiles)};
 }
 

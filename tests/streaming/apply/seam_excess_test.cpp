@@ -87,6 +87,7 @@ TEST_F(SeamExcessParts, ASingleRegionPlateScoresAboutOneOverAllEdgesAndHasNoBord
   ASSERT_TRUE(s.all.has_value());
   EXPECT_GT(*s.all, 0.5);
   EXPECT_LT(*s.all, 2.0);
+  EXPECT_EQ(s.interior, s.all);  // no seam anywhere: every edge is interior
   EXPECT_EQ(s.quantiles.values.size(), 33u);
 }
 
@@ -103,6 +104,11 @@ TEST_F(SeamExcessParts, AHardCutShowsMoreAtTheBordersThanTheGraphCut) {
   EXPECT_GT(*none.border, 1.5 * *cut.border) << "graph cut " << *cut.border << ", none " << *none.border;
   EXPECT_EQ(cut.counts.all_edges, none.counts.all_edges);
   EXPECT_EQ(cut.counts.excluded_crease_edges, none.counts.excluded_crease_edges);
+  // interior: the edges of all that are not border ones.
+  const SeamEdgeCounts& c = cut.counts;
+  ASSERT_TRUE(cut.interior.has_value());
+  EXPECT_DOUBLE_EQ(*cut.interior, static_cast<double>(c.all_exceeding - c.border_exceeding) /
+                                      static_cast<double>(c.all_edges - c.border_edges) / kSeamExcessShare);
 }
 
 // The demo box made at 4 mm edges turns its 5 mm rounded edges in steps of about 40°: creases, as on a coarse CAD

@@ -99,6 +99,10 @@ struct ApplyFigures {
 struct SeamExcess {
   SeamEdgeCounts counts;
   std::optional<double> border, all;  ///< nullopt for an empty set
+  /// Over the edges inside one region, in no band (all but border): no seam touches them, so this is the part's own
+  /// baseline, 1 only as far as the texture under the part is like the whole texture (a small part reads a small
+  /// patch of it, whose tail may be heavier or lighter).
+  std::optional<double> interior;
   std::uint64_t crease_edges = 0;     ///< found over the whole mesh; 0 when every tile was already applied
   JumpQuantileTable quantiles;
 };
