@@ -236,6 +236,36 @@ AttributeData empty_data_of_type(std::uint8_t type) {
 
 }  // namespace
 
+namespace tile_format {
+
+std::vector<StoredBlob> stored_blobs(std::span<const std::byte> bytes) {
+  Failure fail("");
+  Result<Header> header = read_header(bytes, fail);
+  if (!header.ok() || !check_header_sizes(header.value(), bytes.size(), fail).ok()) return {};
+  Result<std::vector<Entry>> entries = read_directory(bytes, header.value(), fail);
+  if (!entries.ok()) return {};
+  std::vector<StoredBlob> out;
+  out.reserve(entries.value().size());
+  std::size_t name_at = kHeaderBytes;  // the names, in the file's own bytes
+  for (const Entry& e : entries.value()) {
+    const std::string_view name(reinterpret_cast<const char*>(bytes.data() + name_at + 1), e.name.size());
+    out.push_back({name, e.domain, e.type, e.filter, e.count, e.raw_bytes,
+                   bytes.subspan(e.blob_offset, e.compressed_bytes), e.crc});
+    name_at += kEntryFixedBytes + e.name.size();
+  }
+  return out;
+}
+
+bool blob_holds(const StoredBlob& stored, std::span<const std::byte> filtered, ZSTD_DCtx* dctx, Scratch& scratch) {
+  if (stored.raw_bytes != filtered.size() || filtered.empty() || crc_of(stored.blob) != stored.crc) return false;
+  if (ZSTD_getFrameContentSize(stored.blob.data(), stored.blob.size()) != stored.raw_bytes) return false;
+  std::byte* out = scratch.get(filtered.size());
+  const std::size_t n = ZSTD_decompressDCtx(dctx, out, filtered.size(), stored.blob.data(), stored.blob.size());
+  return !ZSTD_isError(n) && n == filtered.size() && std::memcmp(out, filtered.data(), n) == 0;
+}
+
+}  // namespace tile_format
+
 Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view source_name) {
   Failure fail(source_name);
   Result<Header> header = read_header(bytes, fail);

@@ -99,6 +99,18 @@ class StreamCompressor {
     return best;
   }
 
+  // Whether `stored`'s blob holds exactly the stream `le` (its words through the blob's filter).
+  bool holds(const StoredBlob& stored, std::span<const std::byte> le, std::uint32_t stride) {
+    if (!dctx_) return false;
+    std::span<const std::byte> filtered = le;
+    if (stored.filter != TileStreamFilter::None) {
+      std::byte* out = filtered_.get(le.size());
+      apply_filter(stored.filter, stride, le, out);
+      filtered = {out, le.size()};
+    }
+    return blob_holds(stored, filtered, dctx_.get(), held_);
+  }
+
   // Room for all of a tile's compressed streams.
   std::byte* blobs(std::size_t n) { return blobs_.get(n); }
 
@@ -106,11 +118,13 @@ class StreamCompressor {
     le_.trim(kKeepScratchBytes);
     filtered_.trim(kKeepScratchBytes);
     blobs_.trim(kKeepScratchBytes);
+    held_.trim(kKeepScratchBytes);
   }
 
  private:
   std::unique_ptr<ZSTD_CCtx, CCtxDeleter> cctx_{ZSTD_createCCtx()};
-  Scratch le_, filtered_, trial_, blobs_;
+  std::unique_ptr<ZSTD_DCtx, DCtxDeleter> dctx_{ZSTD_createDCtx()};
+  Scratch le_, filtered_, trial_, blobs_, held_;
 };
 
 std::size_t directory_bytes_of(const std::vector<StreamToWrite>& streams) {
@@ -136,6 +150,18 @@ void write_directory(const std::vector<StreamToWrite>& streams, std::byte* p) {
   }
 }
 
+// The earlier blob of stream `s` when it holds the same values: same name, domain, type and count, and a filter the
+// options allow (any, with automatic filters).
+const StoredBlob* same_stored(std::span<const StoredBlob> stored, const StreamToWrite& s, const TileCodecOptions& o) {
+  for (const StoredBlob& b : stored) {
+    if (b.name != s.name) continue;
+    const bool fits = b.domain == s.domain && b.type == s.type && b.count == s.count &&
+                      b.raw_bytes == s.native.size() && (o.automatic_filters || b.filter == o.filter);
+    return fits ? &b : nullptr;
+  }
+  return nullptr;
+}
+
 void write_header(const Tile& tile, std::uint32_t stream_count, std::uint32_t directory_bytes,
                   std::uint64_t payload_bytes, std::uint32_t directory_crc, std::byte* p) {
   std::memcpy(p, kMagic, 8);
@@ -156,7 +182,8 @@ void write_header(const Tile& tile, std::uint32_t stream_count, std::uint32_t di
 
 }  // namespace
 
-Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options) {
+Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options,
+                                           std::span<const std::byte> previous) {
   GRAIN_TRY(validate(tile));
   if (options.zstd_level < ZSTD_minCLevel() || options.zstd_level > ZSTD_maxCLevel()) {
     return Error{ErrorCode::InvalidArgument, "tile " + std::to_string(tile.id) + ": zstd level " +
@@ -175,6 +202,7 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
   std::size_t capacity = 0;
   for (const StreamToWrite& s : streams) capacity += s.native.empty() ? 0 : ZSTD_compressBound(s.native.size());
   std::byte* const blobs = compressor.blobs(capacity);
+  const std::vector<StoredBlob> stored = previous.empty() ? std::vector<StoredBlob>() : stored_blobs(previous);
   std::size_t cursor = 0;
   for (StreamToWrite& s : streams) {
     if (s.native.empty()) continue;  // an empty stream has no blob (compressed size 0)
@@ -182,6 +210,14 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
       return Error{e.code, "tile " + std::to_string(tile.id) + ": stream '" + std::string(s.name) + "': " + e.message};
     };
     const std::span<const std::byte> le = compressor.little_endian(s.native);
+    if (const StoredBlob* kept = same_stored(stored, s, options); kept && compressor.holds(*kept, le, type_words(s.type))) {
+      std::memcpy(blobs + cursor, kept->blob.data(), kept->blob.size());  // unchanged: the very blob
+      s.filter = kept->filter;
+      s.compressed_bytes = kept->blob.size();
+      s.crc = kept->crc;
+      cursor += kept->blob.size();
+      continue;
+    }
     s.filter = options.filter;
     if (options.automatic_filters) {
       Result<TileStreamFilter> best = compressor.best_filter(le, type_words(s.type), options.zstd_level);

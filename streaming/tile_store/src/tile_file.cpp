@@ -5,8 +5,17 @@
 
 namespace grain::streaming {
 
-Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options) {
-  Result<std::vector<std::byte>> bytes = encode_tile(tile, options);
+Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options,
+                       bool reuse_existing) {
+  std::vector<std::byte> existing;
+  if (reuse_existing) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) {
+      Result<std::vector<std::byte>> read = detail::read_whole_file(path);
+      if (read.ok()) existing = std::move(read).value();  // unreadable: compress everything
+    }
+  }
+  Result<std::vector<std::byte>> bytes = encode_tile(tile, options, existing);
   if (!bytes.ok()) return Error{bytes.error().code, path.string() + ": " + bytes.error().message};
   Result<io::AtomicFile> file = io::AtomicFile::create(path);
   if (!file.ok()) return file.error();

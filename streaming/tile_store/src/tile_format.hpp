@@ -201,4 +201,24 @@ class Scratch {
 // Scratch a thread keeps between encodes: enough for tiles of the target size (2^17-2^18 triangles).
 constexpr std::size_t kKeepScratchBytes = std::size_t{32} << 20;
 
+// --- blobs of an earlier encoding (encode_tile's `previous`) -------------------------------------------------------
+
+// A stream of an existing tile file, its blob not yet read.
+struct StoredBlob {
+  std::string_view name;  // into the file's bytes
+  std::uint8_t domain = 0, type = 0;
+  TileStreamFilter filter = TileStreamFilter::None;
+  std::uint32_t count = 0;
+  std::uint64_t raw_bytes = 0;
+  std::span<const std::byte> blob;
+  std::uint32_t crc = 0;
+};
+
+// The streams of tile file `bytes`, with its header and directory checked as decode_tile checks them; empty when they
+// do not hold.
+std::vector<StoredBlob> stored_blobs(std::span<const std::byte> bytes);
+
+// Whether `stored`'s blob is intact (its CRC) and decompresses to exactly `filtered`; `scratch` holds the result.
+bool blob_holds(const StoredBlob& stored, std::span<const std::byte> filtered, ZSTD_DCtx* dctx, Scratch& scratch);
+
 }  // namespace grain::streaming::tile_format

@@ -75,7 +75,7 @@ Status TileStore::write_tile(const Tile& tile) {
                     "a stage may change a tile's attributes, not its geometry (counts or bounds differ)");
   }
   const std::filesystem::path path = tile_path(tile.id);
-  GRAIN_TRY(write_tile_file(path, tile));
+  GRAIN_TRY(write_tile_file(path, tile, {}, /*reuse_existing=*/true));  // streams the stage left as they were
   std::error_code ec;
   const std::uint64_t bytes = std::filesystem::file_size(path, ec);
   if (ec) return io_error(path, "cannot stat tile file", ec.value());

@@ -155,6 +155,60 @@ TEST(TileCodec, EncodingDoesNotDependOnWhatTheThreadEncodedBefore) {
   EXPECT_EQ(encode(tile), fresh);
 }
 
+// --- an earlier encoding as `previous` ------------------------------------------------------------------------------
+
+// The tile a stage makes from `tile`: one stream changed, one added, the rest as they were.
+Tile restaged(Tile tile) {
+  std::vector<float> curvature(tile.owned_count(), 0.25f);
+  tile.set_vertex_attribute("curvature", std::move(curvature));
+  std::vector<std::int32_t> added(tile.triangle_count(), 7);
+  tile.set_triangle_attribute("added", std::move(added));
+  return tile;
+}
+
+TEST(TileCodec, AnEarlierEncodingGivesTheBytesOfAFreshOne) {
+  const Tile tile = test::random_tile(5, 3000, 300, 6000, 31);
+  const std::vector<std::byte> before = encode(tile);
+  const Tile after = restaged(tile);
+  Result<std::vector<std::byte>> reused = encode_tile(after, {}, before);
+  ASSERT_TRUE(reused.ok()) << reused.error().message;
+  EXPECT_EQ(reused.value(), encode(after));
+  // Bytes that are not a tile, or a tile with a corrupt blob, are no help and no harm.
+  const std::vector<std::byte> junk(500, std::byte{0x47});
+  EXPECT_EQ(encode_tile(after, {}, junk).value(), encode(after));
+  std::vector<std::byte> corrupt = before;
+  corrupt[corrupt.size() - 10] ^= std::byte{0x5a};  // inside the last blob
+  EXPECT_EQ(encode_tile(after, {}, corrupt).value(), encode(after));
+}
+
+TEST(TileCodec, UnchangedStreamsKeepTheirEarlierBlobsAndChangedOnesAreCompressedAgain) {
+  const Tile tile = test::random_tile(6, 3000, 300, 6000, 32);
+  TileCodecOptions slow;
+  slow.zstd_level = 19;  // another level than the default, so a copied blob shows
+  const std::vector<std::byte> before = encode(tile, slow);
+  const Tile after = restaged(tile);
+  Result<std::vector<std::byte>> reused = encode_tile(after, {}, before);
+  ASSERT_TRUE(reused.ok()) << reused.error().message;
+  EXPECT_NE(reused.value(), encode(after));
+  Result<Tile> back = decode_tile(reused.value(), "mem");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_TRUE(back.value() == after);
+  // The positions' blob is the level-19 one: find it in both files.
+  const auto blob_of = [](const std::vector<std::byte>& file, std::size_t stream) {
+    const std::size_t directory = le32(file, 36);
+    std::size_t at = 80, offset = 80 + directory;
+    for (std::size_t i = 0;; ++i) {
+      const std::size_t name = std::to_integer<std::size_t>(file[at]);
+      const std::uint64_t size = le64(file, at + 17 + name);  // compressed bytes
+      if (i == stream) return std::vector<std::byte>(file.begin() + static_cast<std::ptrdiff_t>(offset),
+                                                     file.begin() + static_cast<std::ptrdiff_t>(offset + size));
+      offset += size;
+      at += 29 + name;
+    }
+  };
+  EXPECT_EQ(blob_of(reused.value(), 0), blob_of(before, 0));
+}
+
 TEST(TileCodec, HeaderFollowsTheDocumentedLayout) {
   const Tile tile = test::tiny_tile();
   const std::vector<std::byte> b = encode(tile);

@@ -41,7 +41,14 @@ struct TileCodecOptions {
 /// valid); Internal when zstd fails. Memory: the output, plus what each calling thread keeps for its next call (fresh
 /// memory per tile cost more in page faults than zstd took to compress): a zstd context of about 1.3 MB and scratch
 /// of about the largest stream plus the compressed tile, freed after a call when larger than 32 MiB. Thread-safe.
-Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {});
+///
+/// `previous`, when given, is an earlier encoding of the tile (its file, say) made with the same options: a stream
+/// whose blob there decompresses to exactly its values (same name, domain, type and count; checked, CRC and all)
+/// keeps that blob instead of being compressed again, which is what a stage that adds a stream to a tile costs
+/// otherwise for every stream it did not touch. With the same zstd version the bytes are those of a fresh encoding;
+/// bytes that are not a valid tile file are ignored.
+Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {},
+                                           std::span<const std::byte> previous = {});
 
 /// Decodes a tile encoded by encode_tile. Safe on hostile bytes: every count and size is checked in 64-bit arithmetic
 /// against the header, the bytes present and kMaxTileElements before anything is allocated, every stream's checksum
@@ -54,8 +61,10 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
 Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view source_name);
 
 /// Encodes `tile` and writes it to `path` through io::AtomicFile (nothing appears at `path` unless all of it was
-/// written). Errors: those of encode_tile, Io naming the path.
-Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options = {});
+/// written). With `reuse_existing`, the file already at `path` (if any) is `previous` for encode_tile.
+/// Errors: those of encode_tile, Io naming the path.
+Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options = {},
+                       bool reuse_existing = false);
 
 /// Reads the whole tile file at `path` and decodes it; messages name the path. Errors: Io (missing, unreadable, not a
 /// regular file, shrank while read), those of decode_tile. Memory: the file's bytes plus what decode_tile needs.
