@@ -99,8 +99,8 @@ jq -r '
   "Machine: \(.machine.nproc) cores, \(.machine.cpu), \(.machine.memory_bytes / 1073741824 | f(1)) GiB; commit \(.commit); \(.date).",
   "Wall seconds per stage of `grain run --report`; peak RSS is the largest of the stages'"'"' own peaks (each stage'"'"'s VmHWM); µs and bytes per output triangle (bytes: that peak).",
   "",
-  "| part | options | triangles | ingest | texture | normals | plan | apply | merge | total s | peak RSS MB | µs/tri | B/tri | regions | seam_excess border | seam_excess all | seam_excess interior |",
-  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-  (.cases[] | "| \(.part) | `\(.options)` | \(.triangles) | \(s("ingest")) | \(s("texture")) | \(s("normals")) | \(s("plan")) | \(s("apply")) | \(s("merge")) | \(.wall_seconds | f(1)) | \(.peak_rss_bytes / 1e6 | f(0)) | \(.us_per_triangle | f(2)) | \(.bytes_per_triangle | f(1)) | \(.regions) | \(.seam_excess.border | f(2)) | \(.seam_excess.all | f(2)) | \(.seam_excess.interior | f(2)) |")
+  "| part | options | triangles | ingest | texture | normals | label | plan | apply | merge | total s | peak RSS MB | µs/tri | B/tri | regions | seam_excess border | seam_excess all | seam_excess interior |",
+  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+  (.cases[] | "| \(.part) | `\(.options)` | \(.triangles) | \(s("ingest")) | \(s("texture")) | \(s("normals")) | \(s("label")) | \(s("plan")) | \(s("apply")) | \(s("merge")) | \(.wall_seconds | f(1)) | \(.peak_rss_bytes / 1e6 | f(0)) | \(.us_per_triangle | f(2)) | \(.bytes_per_triangle | f(1)) | \(.regions) | \(.seam_excess.border | f(2)) | \(.seam_excess.all | f(2)) | \(.seam_excess.interior | f(2)) |")
 ' "$out/e2e.json" >"$out/e2e.md"
 echo "results in $out/e2e.json and $out/e2e.md"

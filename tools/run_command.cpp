@@ -1,4 +1,4 @@
-// `grain run INPUT -o OUTPUT`: the whole job: ingest, normals, plan, apply, merge (and the preview, the check and
+// `grain run INPUT -o OUTPUT`: the whole job: ingest, normals, label, plan, apply, merge (and the preview, the check and
 // the report), in a work folder beside the output that a second run with the same arguments resumes.
 #include <nlohmann/json.hpp>
 
@@ -136,6 +136,23 @@ Status run_normals(const RunArgs& args, std::uint64_t memory, RunRecord& record)
   });
 }
 
+// The label stage on its own, with the plan's label options, so the report times it apart; the plan then finds it
+// done with the same parameters.
+Status run_label(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+  return run_stage(args, record, "label", [&](ProgressDisplay& display) -> Result<bool> {
+    auto o = plan_options(args.plan);
+    GRAIN_TRY(o);
+    streaming::LabelOptions label = o.value().label;
+    label.work_dir = record.work;
+    label.memory_budget_bytes = memory;
+    label.on_progress = display.callback();
+    label.on_phase_done = display.phase_done_callback();
+    auto r = streaming::label_regions(label);
+    GRAIN_TRY(r);
+    return r.value().already_done;
+  });
+}
+
 Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "plan", [&](ProgressDisplay& display) -> Result<bool> {
     auto o = plan_options(args.plan);
@@ -144,15 +161,11 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
     o.value().texture = record.texture;
     o.value().pixel_size_mm = record.pixel_size_mm;
     o.value().memory_budget_bytes = memory;
-    ProgressDisplay label_display("label", progress_mode(args.quiet));
-    o.value().label.on_progress = label_display.callback();
-    o.value().label.on_phase_done = label_display.phase_done_callback();
     o.value().on_progress = display.callback();
     o.value().on_phase_done = display.phase_done_callback();
     // The built-in leather is periodic with its image (every noise layer is): it tiles as it is.
     o.value().texture_tiles = o.value().texture_tiles || record.default_texture;
     auto r = streaming::plan_quilting(o.value());
-    label_display.close();
     GRAIN_TRY(r);
     display.note(describe_tiled_texture(r.value().record));
     display.note(describe_band(r.value().record));
@@ -351,6 +364,7 @@ Status run_all(const RunArgs& args, RunRecord& record) {
                         [&](ProgressDisplay&) { return make_default_texture(record.texture); }));
   }
   GRAIN_TRY(run_normals(args, memory.value(), record));
+  GRAIN_TRY(run_label(args, memory.value(), record));
   GRAIN_TRY(run_plan(args, memory.value(), record));
   GRAIN_TRY(run_apply(args, memory.value(), rule.value(), record));
   GRAIN_TRY(run_merge(args, format.value(), record));
@@ -383,7 +397,7 @@ int run_job(const RunArgs& args) {
 void register_run(CLI::App& app, Action& action) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "run", "The whole job: ingest, normals, plan, apply and merge a part into a grained STL or PLY");
+      "run", "The whole job: ingest, normals, label, plan, apply and merge a part into a grained STL or PLY");
   cmd->add_option("input", args->input, "The part's surface mesh (STL, PLY, OBJ)")->required();
   cmd->add_option("-o,--output", args->output, "The grained mesh: .stl (binary) or .ply (binary, indexed)")
       ->required();

@@ -53,9 +53,10 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
                     "tileable texture is sampled with wrap-around so regions of any size fit)");
   cmd->add_option("--loops", args.loops,
                   "Loops of the overlap band (paper: 21; default: those that span 42 texture pixels at the mesh's "
-                  "typical edge, the paper's 21 at the default edge of two pixels)");
+                  "typical edge, at most 21: the paper's at the default edge of two pixels and finer)");
   cmd->add_option("--blend-loops", args.blend_loops,
-                  "Loops blended on each side of the seam (paper: 3; default: those that span 6 texture pixels)");
+                  "Loops blended on each side of the seam (paper: 3; default: those that span 6 texture pixels, at "
+                  "most 3)");
   cmd->add_option(
          "--band", args.band,
          "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")

@@ -63,7 +63,7 @@ TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
     }
     EXPECT_FALSE(s.at("already_done").get<bool>());
   }
-  EXPECT_EQ(stages, (std::vector<std::string>{"ingest", "texture", "normals", "plan", "apply", "merge", "check"}));
+  EXPECT_EQ(stages, (std::vector<std::string>{"ingest", "texture", "normals", "label", "plan", "apply", "merge", "check"}));
   const auto& output = report.at("output");
   EXPECT_EQ(output.at("triangles"), report.at("check").at("triangles"));
   EXPECT_EQ(output.at("depth_mm"), 0.1);

@@ -69,7 +69,7 @@ double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32
   return region_texture_height(plan.regions[region], texture, plan.parameters.pixel_size_mm, position);
 }
 
-constexpr std::int32_t kMaxLoops = 200;  // of the band, given or automatic
+constexpr std::int32_t kMaxLoops = 200;  // given loops of the band
 
 double plan_typical_edge_mm(const RegionsRecord& labels) {
   double area = 0;
@@ -84,13 +84,18 @@ double plan_typical_edge_mm(const RegionsRecord& labels) {
 
 PlanOptions with_band_loops(PlanOptions options, const RegionsRecord& labels) {
   const double edge = plan_typical_edge_mm(labels);
+  // The loops that span `width_px` at the typical edge, never more than the paper's count: a mesh finer than two
+  // pixels an edge keeps the paper's loops (its band narrower on the texture, as the paper had it), so a finer mesh
+  // never costs more band vertices per border length than the paper's counts give.
   const auto spanning = [&](double width_px, std::int32_t paper, std::int32_t least) {
     if (!(edge > 0)) return paper;
     const double loops = std::round(width_px * options.pixel_size_mm / edge);
-    return static_cast<std::int32_t>(std::clamp(loops, static_cast<double>(least), static_cast<double>(kMaxLoops)));
+    return static_cast<std::int32_t>(std::clamp(loops, static_cast<double>(least), static_cast<double>(paper)));
   };
-  if (options.loops == 0) options.loops = spanning(kAutoBandWidthPx, 21, 3);
-  if (options.blend_loops < 0) options.blend_loops = std::min(spanning(kAutoBlendWidthPx, 3, 1), (options.loops - 1) / 2);
+  if (options.loops == 0) options.loops = spanning(kAutoBandWidthPx, kPaperLoops, 3);
+  if (options.blend_loops < 0) {
+    options.blend_loops = std::min(spanning(kAutoBlendWidthPx, kPaperBlendLoops, 1), (options.loops - 1) / 2);
+  }
   return options;
 }
 

@@ -493,11 +493,14 @@ TEST(PlanBandLoops, AutomaticLoopsSpanTheSameTexturePixelsAtAnyEdge) {
   PlanOptions coarse = with_band_loops(o, labels(0.2));
   EXPECT_EQ(coarse.loops, 11);  // 42 px × 0.05 mm / 0.2 mm = 10.5, rounded
   EXPECT_EQ(coarse.blend_loops, 2);
-  // Never under 3 loops and 1 blend loop, never over 200, the blend always leaving the seam a loop; given counts stay.
+  // Never under 3 loops and 1 blend loop, never over the paper's 21 and 3 (a finer mesh keeps the paper's counts),
+  // the blend always leaving the seam a loop; given counts stay.
   PlanOptions sparse = with_band_loops(o, labels(5.0));
   EXPECT_EQ(sparse.loops, 3);
   EXPECT_EQ(sparse.blend_loops, 1);
-  EXPECT_EQ(with_band_loops(o, labels(0.001)).loops, 200);
+  PlanOptions fine = with_band_loops(o, labels(0.025));
+  EXPECT_EQ(fine.loops, 21);
+  EXPECT_EQ(fine.blend_loops, 3);
   o.loops = 4;
   EXPECT_EQ(with_band_loops(o, labels(0.01)).blend_loops, 1);
   o.loops = 9;

@@ -59,8 +59,11 @@ inline constexpr std::int32_t kTiledGranulePx = 64;
 /// coarse levels (16/3): 80/3 B a pixel.
 inline constexpr std::uint64_t kTiledBytesPerPixelTimes3 = 80;
 
+/// The paper's loops of the overlap band (n) and of the blend (m).
+inline constexpr std::int32_t kPaperLoops = 21;
+inline constexpr std::int32_t kPaperBlendLoops = 3;
 /// The automatic band and blend widths in texture pixels: the paper's 21 and 3 loops at the default edge of two
-/// texture pixels.
+/// texture pixels. Automatic counts never exceed the paper's (with_band_loops()).
 inline constexpr double kAutoBandWidthPx = 42;
 inline constexpr double kAutoBlendWidthPx = 6;
 
@@ -75,10 +78,11 @@ struct PlanOptions {
   /// from it. Its wrap lines show as seams where it does not tile; the plan still works.
   bool texture_tiles = false;
   /// n: loops of the overlap band (paper: 21); 0: the loops that span kAutoBandWidthPx texture pixels at the
-  /// mesh's typical edge (plan_typical_edge_mm()), so the band has the same width on the texture at any refinement.
+  /// mesh's typical edge (plan_typical_edge_mm()), at most the paper's 21, so a coarse mesh's band is no wider on
+  /// the texture than the paper's at two pixels an edge.
   std::int32_t loops = 0;
   /// m: loops blended each side of the seam, and loops kept out of the seam (paper: 3); -1: the loops that span
-  /// kAutoBlendWidthPx texture pixels, at most (n - 1) / 2.
+  /// kAutoBlendWidthPx texture pixels, at most 3 and (n - 1) / 2.
   std::int32_t blend_loops = -1;
   BandMode band = BandMode::Rings;
   SeamMode seam = SeamMode::GraphCut;
