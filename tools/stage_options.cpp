@@ -52,11 +52,11 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
                     "Split regions whose projection does not fit in a square of this side (mm; default: none, the "
                     "tileable texture is sampled with wrap-around so regions of any size fit)");
   cmd->add_option("--loops", args.loops,
-                  "Loops of the overlap band (paper: 21; default: those that span 42 texture pixels at the mesh's "
-                  "typical edge, at most 21: the paper's at the default edge of two pixels and finer)");
+                  "Loops of the overlap band (paper: 21; default: 21, fewer or more where 21 at the mesh's typical "
+                  "edge would span more than 42 or less than 21 texture pixels)");
   cmd->add_option("--blend-loops", args.blend_loops,
-                  "Loops blended on each side of the seam (paper: 3; default: those that span 6 texture pixels, at "
-                  "most 3)");
+                  "Loops blended on each side of the seam (paper: 3; default: 3, kept between 3 and 6 texture pixels "
+                  "the same way)");
   cmd->add_option(
          "--band", args.band,
          "Overlap band: rings (graph-distance rings) or paper (the paper's loops; rings where they break down)")

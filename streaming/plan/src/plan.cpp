@@ -83,18 +83,17 @@ double plan_typical_edge_mm(const RegionsRecord& labels) {
 }
 
 PlanOptions with_band_loops(PlanOptions options, const RegionsRecord& labels) {
-  const double edge = plan_typical_edge_mm(labels);
-  // The loops that span `width_px` at the typical edge, never more than the paper's count: a mesh finer than two
-  // pixels an edge keeps the paper's loops (its band narrower on the texture, as the paper had it), so a finer mesh
-  // never costs more band vertices per border length than the paper's counts give.
-  const auto spanning = [&](double width_px, std::int32_t paper, std::int32_t least) {
-    if (!(edge > 0)) return paper;
-    const double loops = std::round(width_px * options.pixel_size_mm / edge);
-    return static_cast<std::int32_t>(std::clamp(loops, static_cast<double>(least), static_cast<double>(paper)));
+  const double edge_px = plan_typical_edge_mm(labels) / options.pixel_size_mm;
+  // The paper's count, moved into the band of widths [least_px, most_px] on the texture at the typical edge.
+  const auto loops_for = [&](std::int32_t paper, TexturePixelRange width, std::int32_t least) {
+    if (!(edge_px > 0)) return paper;
+    const double loops = std::clamp(static_cast<double>(paper), width.least / edge_px, width.most / edge_px);
+    return static_cast<std::int32_t>(
+        std::clamp(std::round(loops), static_cast<double>(least), static_cast<double>(kMaxLoops)));
   };
-  if (options.loops == 0) options.loops = spanning(kAutoBandWidthPx, kPaperLoops, 3);
+  if (options.loops == 0) options.loops = loops_for(kPaperLoops, kAutoBandWidthPx, 3);
   if (options.blend_loops < 0) {
-    options.blend_loops = std::min(spanning(kAutoBlendWidthPx, kPaperBlendLoops, 1), (options.loops - 1) / 2);
+    options.blend_loops = std::min(loops_for(kPaperBlendLoops, kAutoBlendWidthPx, 1), (options.loops - 1) / 2);
   }
   return options;
 }

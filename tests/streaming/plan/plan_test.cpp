@@ -474,7 +474,7 @@ TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
   EXPECT_NE(missing.error().message.find("missing.exr"), std::string::npos);
 }
 
-TEST(PlanBandLoops, AutomaticLoopsSpanTheSameTexturePixelsAtAnyEdge) {
+TEST(PlanBandLoops, AutomaticLoopsKeepTheBandBetween21And42TexturePixels) {
   // Equilateral triangles of edge e have area √3/4 e²: the typical edge of 1000 of them is e again.
   const auto labels = [](double edge_mm) {
     RegionsRecord r;
@@ -493,14 +493,17 @@ TEST(PlanBandLoops, AutomaticLoopsSpanTheSameTexturePixelsAtAnyEdge) {
   PlanOptions coarse = with_band_loops(o, labels(0.2));
   EXPECT_EQ(coarse.loops, 11);  // 42 px × 0.05 mm / 0.2 mm = 10.5, rounded
   EXPECT_EQ(coarse.blend_loops, 2);
-  // Never under 3 loops and 1 blend loop, never over the paper's 21 and 3 (a finer mesh keeps the paper's counts),
-  // the blend always leaving the seam a loop; given counts stay.
+  // From one to two pixels an edge the paper's counts (the band 21 to 42 px); finer, the band stays 21 px wide.
+  PlanOptions one_pixel = with_band_loops(o, labels(0.05));
+  EXPECT_EQ(one_pixel.loops, 21);
+  EXPECT_EQ(one_pixel.blend_loops, 3);
+  PlanOptions fine = with_band_loops(o, labels(0.025));
+  EXPECT_EQ(fine.loops, 42);
+  EXPECT_EQ(fine.blend_loops, 6);
+  // Never under 3 loops and 1 blend loop, the blend always leaving the seam a loop; given counts stay.
   PlanOptions sparse = with_band_loops(o, labels(5.0));
   EXPECT_EQ(sparse.loops, 3);
   EXPECT_EQ(sparse.blend_loops, 1);
-  PlanOptions fine = with_band_loops(o, labels(0.025));
-  EXPECT_EQ(fine.loops, 21);
-  EXPECT_EQ(fine.blend_loops, 3);
   o.loops = 4;
   EXPECT_EQ(with_band_loops(o, labels(0.01)).blend_loops, 1);
   o.loops = 9;

@@ -62,10 +62,15 @@ inline constexpr std::uint64_t kTiledBytesPerPixelTimes3 = 80;
 /// The paper's loops of the overlap band (n) and of the blend (m).
 inline constexpr std::int32_t kPaperLoops = 21;
 inline constexpr std::int32_t kPaperBlendLoops = 3;
-/// The automatic band and blend widths in texture pixels: the paper's 21 and 3 loops at the default edge of two
-/// texture pixels. Automatic counts never exceed the paper's (with_band_loops()).
-inline constexpr double kAutoBandWidthPx = 42;
-inline constexpr double kAutoBlendWidthPx = 6;
+/// A range of widths on the texture, pixels.
+struct TexturePixelRange {
+  double least = 0, most = 0;
+};
+/// Automatic loops (with_band_loops()): the paper's counts, with the band kept between 21 and 42 texture pixels wide
+/// and the blend between 3 and 6 (the paper's counts span the upper ends at the default edge of two pixels and the
+/// lower ends at one pixel an edge).
+inline constexpr TexturePixelRange kAutoBandWidthPx{21, 42};
+inline constexpr TexturePixelRange kAutoBlendWidthPx{3, 6};
 
 struct PlanOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
@@ -77,12 +82,11 @@ struct PlanOptions {
   /// The texture tiles as it is (the user says so): plan on it directly instead of on a tileable texture quilted
   /// from it. Its wrap lines show as seams where it does not tile; the plan still works.
   bool texture_tiles = false;
-  /// n: loops of the overlap band (paper: 21); 0: the loops that span kAutoBandWidthPx texture pixels at the
-  /// mesh's typical edge (plan_typical_edge_mm()), at most the paper's 21, so a coarse mesh's band is no wider on
-  /// the texture than the paper's at two pixels an edge.
+  /// n: loops of the overlap band (paper: 21); 0: the paper's 21, or fewer or more where 21 loops at the mesh's
+  /// typical edge (plan_typical_edge_mm()) would span more or less than kAutoBandWidthPx texture pixels.
   std::int32_t loops = 0;
-  /// m: loops blended each side of the seam, and loops kept out of the seam (paper: 3); -1: the loops that span
-  /// kAutoBlendWidthPx texture pixels, at most 3 and (n - 1) / 2.
+  /// m: loops blended each side of the seam, and loops kept out of the seam (paper: 3); -1: the paper's 3 kept within
+  /// kAutoBlendWidthPx the same way, at most (n - 1) / 2.
   std::int32_t blend_loops = -1;
   BandMode band = BandMode::Rings;
   SeamMode seam = SeamMode::GraphCut;
