@@ -50,6 +50,11 @@ void print_summary(const PlanCommandArgs& args, const streaming::PlanRecord& r) 
                 "placed at random, a hard seam at their border\n",
                 u(t.regions_without_band), t.area_without_band_mm2);
   }
+  if (t.regions_with_narrow_band > 0) {
+    std::printf("  %llu regions (%.2f mm2) got a band of fewer than %d rings (the textured set beside them is "
+                "narrower): their seams had less room\n",
+                u(t.regions_with_narrow_band), t.area_with_narrow_band_mm2, r.parameters.loops);
+  }
   std::printf("  seam RMS height difference: %s over the bands before, %s across the seams after blending\n",
               percent_or_dash(t.seam_rms_before).c_str(), percent_or_dash(t.seam_rms_after).c_str());
   std::printf("  %llu tile loads, %.2f s, peak RSS %.1f MB; plan: %s\n", u(t.tiles_paged), t.seconds,

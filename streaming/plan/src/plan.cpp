@@ -405,6 +405,10 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, HeightMap s
       ++t.regions_without_band;
       t.area_without_band_mm2 += r.area_mm2;
     }
+    if (!r.initial && !r.no_band && r.band_rings < static_cast<std::uint32_t>(o.loops)) {
+      ++t.regions_with_narrow_band;
+      t.area_with_narrow_band_mm2 += r.area_mm2;
+    }
   }
   for (const std::vector<float>& heights : ctx.vertices.override_height) {
     t.overrides += static_cast<std::uint64_t>(std::count_if(heights.begin(), heights.end(),

@@ -54,6 +54,7 @@ ordered_json region_json(const PlannedRegion& r) {
           {"band_fallback", r.band_fallback},
           {"no_band", r.no_band},
           {"seam_fallback", r.seam_fallback},
+          {"band_rings", r.band_rings},
           {"tiles_touched", r.tiles_touched}};
 }
 
@@ -183,7 +184,7 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
       {"triangles", &r.triangles}, {"band_vertices", &r.band_vertices}, {"excluded_vertices", &r.excluded_vertices},
       {"placement_candidates", &r.placement_candidates}, {"seam_edges", &r.seam_edges}, {"overrides", &r.overrides}}));
   const std::pair<const char*, std::uint32_t*> small[] = {
-      {"part", &r.part}, {"order", &r.order}, {"tiles_touched", &r.tiles_touched}};
+      {"part", &r.part}, {"order", &r.order}, {"band_rings", &r.band_rings}, {"tiles_touched", &r.tiles_touched}};
   for (const auto& [key, out] : small) {
     auto v = in.u64(j, at, key);
     GRAIN_TRY(v);
@@ -225,11 +226,14 @@ Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
   GRAIN_TRY(in.fields<std::uint64_t>(root, "", {
       {"parts", &t.parts}, {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
       {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks},
-      {"regions_without_band", &t.regions_without_band}, {"tiles_paged", &t.tiles_paged}, {"waves", &t.waves},
+      {"regions_without_band", &t.regions_without_band}, {"regions_with_narrow_band", &t.regions_with_narrow_band},
+      {"tiles_paged", &t.tiles_paged}, {"waves", &t.waves},
       {"peak_rss_bytes", &t.peak_rss_bytes}}));
   GRAIN_TRY(in.fields<std::optional<double>>(root, "", {
       {"seam_rms_before", &t.seam_rms_before}, {"seam_rms_after", &t.seam_rms_after}}));
-  GRAIN_TRY(in.fields<double>(root, "", {{"area_without_band_mm2", &t.area_without_band_mm2}, {"typical_edge_mm", &t.typical_edge_mm},
+  GRAIN_TRY(in.fields<double>(root, "", {{"area_without_band_mm2", &t.area_without_band_mm2},
+                                               {"area_with_narrow_band_mm2", &t.area_with_narrow_band_mm2},
+                                               {"typical_edge_mm", &t.typical_edge_mm},
                                                {"seconds", &t.seconds}}));
   return {};
 }
@@ -254,6 +258,8 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"overrides", t.overrides},
                              {"band_fallbacks", t.band_fallbacks},
                              {"regions_without_band", t.regions_without_band},
+                             {"regions_with_narrow_band", t.regions_with_narrow_band},
+                             {"area_with_narrow_band_mm2", t.area_with_narrow_band_mm2},
                              {"area_without_band_mm2", t.area_without_band_mm2},
                              {"seam_fallbacks", t.seam_fallbacks},
                              {"seam_rms_before", optional_json(t.seam_rms_before)},

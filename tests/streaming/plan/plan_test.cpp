@@ -668,7 +668,9 @@ TEST(PlanPlate, AnIslandGetsAClosedSeamAndAStripNarrowerThanTheBandIsPlanned) {
     EXPECT_GT(region.seam_edges, 0u) << region.id;
     ASSERT_TRUE(region.seam_rms_after.has_value() && region.seam_rms_before.has_value()) << region.id;
     EXPECT_EQ(region.excluded_vertices, 0u) << region.id;
+    EXPECT_EQ(region.band_rings, 9u) << region.id;  // the plate around them is wider than the band
   }
+  EXPECT_EQ(r.totals.regions_with_narrow_band, 0u);
   // The island's seam closes around it: overridden vertices near it in all four quadrants.
   const PlannedMesh m = read_planned(dir.path() / "plate");
   std::set<int> quadrants;
@@ -677,6 +679,26 @@ TEST(PlanPlate, AnIslandGetsAClosedSeamAndAStripNarrowerThanTheBandIsPlanned) {
     if (m.override_height[v] && dx * dx + dy * dy < 2.5f * 2.5f) quadrants.insert((dx > 0) + 2 * (dy > 0));
   }
   EXPECT_EQ(quadrants.size(), 4u);
+}
+
+// The first region is a strip three edges wide along the plate's side: the rest of the plate finds only that much
+// textured surface for its band, and the plan says so.
+TEST(PlanPlate, ABandClippedByANarrowTexturedSetIsCountedWithItsArea) {
+  ScratchDir dir;
+  PlanRecord r;
+  plan_plate(dir, "strip", flat_grid(60, 60, 0.1f), [](Vec3f p) { return p.x > 0.35f; }, r);
+  ASSERT_EQ(r.regions.size(), 2u);
+  const PlannedRegion& rest = r.regions[0].initial ? r.regions[1] : r.regions[0];
+  ASSERT_FALSE(rest.initial);
+  EXPECT_FALSE(rest.no_band);
+  EXPECT_GE(rest.band_rings, 3u);
+  EXPECT_LE(rest.band_rings, 5u);  // the strip's columns, not the 9 loops asked
+  EXPECT_EQ(r.totals.regions_with_narrow_band, 1u);
+  EXPECT_DOUBLE_EQ(r.totals.area_with_narrow_band_mm2, rest.area_mm2);
+  auto back = read_plan(dir.path() / "strip");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back.value().totals.regions_with_narrow_band, 1u);
+  EXPECT_EQ(back.value().regions[rest.id].band_rings, rest.band_rings);
 }
 
 TEST(PlanPlate, APlateLargerThanTheTextureIsOneRegionWhoseHeightsRepeatWithThePeriod) {

@@ -160,6 +160,9 @@ struct PlannedRegion {
   /// Not an initial region, yet no band could be built: every band vertex was left out (its normal too far from
   /// the region's) or none was found; placed at random like an initial region, its border is a hard seam.
   bool no_band = false;
+  /// Rings the band reached, at most the loops asked; fewer where the textured set beside the region is narrower
+  /// than the band (narrow neighbours, or the mesh's border), so the cut has less room. 0 for initial regions.
+  std::uint32_t band_rings = 0;
   std::uint32_t tiles_touched = 0;  ///< distinct tiles this region's band read
 };
 
@@ -169,6 +172,8 @@ struct PlanTotals {
   std::uint64_t band_fallbacks = 0, seam_fallbacks = 0;
   std::uint64_t regions_without_band = 0;  ///< PlannedRegion::no_band
   double area_without_band_mm2 = 0;
+  std::uint64_t regions_with_narrow_band = 0;  ///< with a band of fewer rings than the loops asked (band_rings)
+  double area_with_narrow_band_mm2 = 0;
   std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
   std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
   std::uint64_t waves = 0;  ///< waves of regions planned side by side (bands phase; regions / waves = parallelism)
