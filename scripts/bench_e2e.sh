@@ -3,7 +3,9 @@
 # (per stage wall seconds, the stages' peak RSS, µs and bytes per triangle, regions, seam_excess, machine, commit).
 # scripts/bench_e2e.sh [OUT_DIR] [CASE ...]  (or scripts/bench.sh e2e ...); CASE picks cases by name: counter_mm
 # fandisk bwb box panel huge. The shared-data cases skip when ../shared/data is absent; `huge` (the ~95 M-triangle
-# panel, --memory 2G) runs only with GRAIN_BENCH_HUGE=1. Needs jq (scripts/setup.sh installs it).
+# panel, --memory 2G) runs only with GRAIN_BENCH_HUGE=1. GRAIN_BENCH_REPEAT=N (default 1) runs each case N times:
+# the table gives the fastest run's figures and the median total, as shared machines vary from run to run.
+# Needs jq (scripts/setup.sh installs it).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-$root/out/bench-e2e}
@@ -66,6 +68,19 @@ case_row() {
        seam_excess: {border: .output.seam_excess.border, all: .output.seam_excess.all, interior: .output.seam_excess.interior}}' "$report"
 }
 
+# The fastest of a case's runs as its row, with every run's total and their median (the lower one for an even count).
+best_row() {
+  local name=$1 input=$2 options=$3
+  shift 3
+  local report
+  for report in "$@"; do case_row "$name" "$input" "$options" "$report"; done | jq -s '
+    (map(.wall_seconds) | sort) as $walls
+    | (min_by(.wall_seconds)) + {runs_wall_seconds: map(.wall_seconds),
+                                 median_wall_seconds: $walls[(($walls | length) - 1) / 2 | floor]}'
+}
+
+repeat=${GRAIN_BENCH_REPEAT:-1}
+[[ $repeat =~ ^[1-9][0-9]*$ ]] || { echo "GRAIN_BENCH_REPEAT must be a positive count, not '$repeat'" >&2; exit 2; }
 rows=()
 for entry in "${cases[@]}"; do
   IFS='|' read -r name spec options <<<"$entry"
@@ -75,11 +90,15 @@ for entry in "${cases[@]}"; do
     echo "== $name: skipped ($data absent)"
     continue
   fi
-  echo "== $name: grain run $input $options"
-  # shellcheck disable=SC2086 # options is a list of words
-  "$grain" run "$input" -o "$out/runs/$name.stl" --report "$out/runs/$name.json" -q $options
-  rm -f "$out/runs/$name.stl"
-  rows+=("$(case_row "$name" "$input" "$options" "$out/runs/$name.json")")
+  reports=()
+  for ((k = 1; k <= repeat; k++)); do
+    echo "== $name ($k/$repeat): grain run $input $options"
+    # shellcheck disable=SC2086 # options is a list of words
+    "$grain" run "$input" -o "$out/runs/$name.stl" --report "$out/runs/$name.$k.json" -q $options
+    rm -f "$out/runs/$name.stl"
+    reports+=("$out/runs/$name.$k.json")
+  done
+  rows+=("$(best_row "$name" "$input" "$options" "${reports[@]}")")
 done
 
 cpu=$(grep -m1 '^model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//' || true)
@@ -97,10 +116,10 @@ jq -r '
   "# grain end to end",
   "",
   "Machine: \(.machine.nproc) cores, \(.machine.cpu), \(.machine.memory_bytes / 1073741824 | f(1)) GiB; commit \(.commit); \(.date).",
-  "Wall seconds per stage of `grain run --report`; peak RSS is the largest of the stages'"'"' own peaks (each stage'"'"'s VmHWM); µs and bytes per output triangle (bytes: that peak).",
+  "Wall seconds per stage of `grain run --report` in the fastest of each case'"'"'s runs, and the median total; peak RSS is the largest of the stages'"'"' own peaks (each stage'"'"'s VmHWM); µs and bytes per output triangle (bytes: that peak).",
   "",
-  "| part | options | triangles | ingest | texture | normals | label | plan | apply | merge | total s | peak RSS MB | µs/tri | B/tri | regions | seam_excess border | seam_excess all | seam_excess interior |",
-  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-  (.cases[] | "| \(.part) | `\(.options)` | \(.triangles) | \(s("ingest")) | \(s("texture")) | \(s("normals")) | \(s("label")) | \(s("plan")) | \(s("apply")) | \(s("merge")) | \(.wall_seconds | f(1)) | \(.peak_rss_bytes / 1e6 | f(0)) | \(.us_per_triangle | f(2)) | \(.bytes_per_triangle | f(1)) | \(.regions) | \(.seam_excess.border | f(2)) | \(.seam_excess.all | f(2)) | \(.seam_excess.interior | f(2)) |")
+  "| part | options | triangles | ingest | texture | normals | label | plan | apply | merge | total s | median s (runs) | peak RSS MB | µs/tri | B/tri | regions | seam_excess border | seam_excess all | seam_excess interior |",
+  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+  (.cases[] | "| \(.part) | `\(.options)` | \(.triangles) | \(s("ingest")) | \(s("texture")) | \(s("normals")) | \(s("label")) | \(s("plan")) | \(s("apply")) | \(s("merge")) | \(.wall_seconds | f(1)) | \(.median_wall_seconds | f(1)) (\(.runs_wall_seconds | length)) | \(.peak_rss_bytes / 1e6 | f(0)) | \(.us_per_triangle | f(2)) | \(.bytes_per_triangle | f(1)) | \(.regions) | \(.seam_excess.border | f(2)) | \(.seam_excess.all | f(2)) | \(.seam_excess.interior | f(2)) |")
 ' "$out/e2e.json" >"$out/e2e.md"
 echo "results in $out/e2e.json and $out/e2e.md"
