@@ -15,6 +15,7 @@ using detail::optional_json;
 using detail::ordered_json;
 using detail::vec_json;
 using Reader = detail::JsonReader;
+using detail::TwoNumbers;
 
 ordered_json region_json(const RegionRecord& r) {
   ordered_json neighbours = ordered_json::array();
@@ -92,23 +93,8 @@ Result<RegionRecord> read_region(const Reader& in, const ordered_json& j, const 
   auto area = in.number(j, at, "area_mm2");
   GRAIN_TRY(area);
   r.area_mm2 = area.value();
-  const std::pair<const char*, Vec3d*> vectors[] = {{"normal", &r.normal}, {"u", &r.u}, {"v", &r.v}};
-  for (const auto& [key, out] : vectors) {
-    auto v = in.vec(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, std::array<double, 2>*> pairs[] = {{"origin_mm", &r.origin_mm},
-                                                                     {"extent_mm", &r.extent_mm}};
-  for (const auto& [key, out] : pairs) {
-    auto member = in.member(j, at, key);
-    GRAIN_TRY(member);
-    const ordered_json& e = *member.value();
-    if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number()) {
-      return in.bad(at + "." + key, "must be an array of two numbers");
-    }
-    *out = {e[0].get<double>(), e[1].get<double>()};
-  }
+  GRAIN_TRY(in.fields<Vec3d>(j, at, {{"normal", &r.normal}, {"u", &r.u}, {"v", &r.v}}));
+  GRAIN_TRY(in.fields<TwoNumbers>(j, at, {{"origin_mm", &r.origin_mm}, {"extent_mm", &r.extent_mm}}));
   GRAIN_TRY(in.fields<std::optional<double>>(j, at, {
       {"elongation_bound_percent", &r.elongation_bound_percent},
       {"elongation_bound2_percent", &r.elongation_bound2_percent},

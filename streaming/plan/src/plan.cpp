@@ -9,6 +9,7 @@
 #include <system_error>
 #include <map>
 #include <unordered_map>
+#include <utility>
 
 #include "grain/io/height_map_io.hpp"
 #include "plan_internal.hpp"
@@ -242,9 +243,9 @@ class Window {
   void add(Pending p) {
     std::vector<std::uint32_t> earlier;
     for (const std::uint64_t g : p.claims) {
-      std::vector<std::uint32_t>& ranks = claimants_[g];
-      earlier.insert(earlier.end(), ranks.begin(), ranks.end());
-      ranks.push_back(p.rank);
+      // Only the latest claimant: it waits for the earlier ones, so waiting for it is waiting for them all.
+      const auto [it, first] = last_claimant_.try_emplace(g, p.rank);
+      if (!first) earlier.push_back(std::exchange(it->second, p.rank));
     }
     for (const std::uint32_t home : p.homes) {
       if (pending_.contains(home)) earlier.push_back(home);
@@ -277,9 +278,8 @@ class Window {
   void remove(std::uint32_t rank) {
     const auto it = pending_.find(rank);
     for (const std::uint64_t g : it->second.claims) {
-      const auto c = claimants_.find(g);
-      std::erase(c->second, rank);
-      if (c->second.empty()) claimants_.erase(c);
+      const auto c = last_claimant_.find(g);
+      if (c->second == rank) last_claimant_.erase(c);  // else a later claimant, still waiting for this one, holds it
     }
     for (const std::uint32_t later : it->second.blocks) --pending_.at(later).blockers;
     band_bytes_ -= bytes_of(it->second);
@@ -290,7 +290,7 @@ class Window {
   static std::uint64_t bytes_of(const Pending& p) { return kBandBytesPerVertex * p.band.id.size(); }
 
   std::map<std::uint32_t, Pending> pending_;
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> claimants_;  // band vertex -> ranks claiming it
+  std::unordered_map<std::uint64_t, std::uint32_t> last_claimant_;          // band vertex -> latest rank claiming it
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> readers_;    // later home rank -> ranks reading it
   std::uint64_t band_bytes_ = 0;
 };

@@ -19,6 +19,7 @@ using detail::optional_json;
 using detail::ordered_json;
 using detail::vec_json;
 using Reader = detail::JsonReader;
+using detail::TwoNumbers;
 
 ordered_json pair_json(const std::array<double, 2>& a) { return ordered_json::array({a[0], a[1]}); }
 
@@ -183,31 +184,15 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
   GRAIN_TRY(in.fields<std::uint64_t>(j, at, {
       {"triangles", &r.triangles}, {"band_vertices", &r.band_vertices}, {"excluded_vertices", &r.excluded_vertices},
       {"placement_candidates", &r.placement_candidates}, {"seam_edges", &r.seam_edges}, {"overrides", &r.overrides}}));
-  const std::pair<const char*, std::uint32_t*> small[] = {
-      {"part", &r.part}, {"order", &r.order}, {"band_rings", &r.band_rings}, {"tiles_touched", &r.tiles_touched}};
-  for (const auto& [key, out] : small) {
-    auto v = in.u64(j, at, key);
-    GRAIN_TRY(v);
-    if (v.value() > UINT32_MAX) return in.bad(at + "." + key, "is out of range");
-    *out = static_cast<std::uint32_t>(v.value());
-  }
+  GRAIN_TRY(in.fields<std::uint32_t>(j, at, {
+      {"part", &r.part}, {"order", &r.order}, {"band_rings", &r.band_rings}, {"tiles_touched", &r.tiles_touched}}));
   if (r.order >= count) return in.bad(at + ".order", "is not below the number of regions");
   auto area = in.number(j, at, "area_mm2");
   GRAIN_TRY(area);
   r.area_mm2 = area.value();
-  const std::pair<const char*, Vec3d*> vectors[] = {{"normal", &r.normal}, {"u", &r.u}, {"v", &r.v}};
-  for (const auto& [key, out] : vectors) {
-    auto v = in.vec(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
-  const std::pair<const char*, std::array<double, 2>*> pairs[] = {
-      {"origin_mm", &r.origin_mm}, {"extent_mm", &r.extent_mm}, {"offset_px", &r.offset_px}};
-  for (const auto& [key, out] : pairs) {
-    auto v = in.numbers<2>(j, at, key);
-    GRAIN_TRY(v);
-    *out = v.value();
-  }
+  GRAIN_TRY(in.fields<Vec3d>(j, at, {{"normal", &r.normal}, {"u", &r.u}, {"v", &r.v}}));
+  GRAIN_TRY(in.fields<TwoNumbers>(j, at, {
+      {"origin_mm", &r.origin_mm}, {"extent_mm", &r.extent_mm}, {"offset_px", &r.offset_px}}));
   GRAIN_TRY(in.fields<bool>(j, at, {
       {"initial", &r.initial}, {"band_fallback", &r.band_fallback}, {"no_band", &r.no_band},
       {"seam_fallback", &r.seam_fallback}}));

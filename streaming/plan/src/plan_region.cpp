@@ -172,7 +172,9 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
   }
   region.tiles_touched = band.tiles_touched;
   const std::size_t n = band.id.size();
-  for (const std::int32_t ring : band.ring) region.band_rings = std::max(region.band_rings, static_cast<std::uint32_t>(std::max(ring, 0)));
+  for (const std::int32_t ring : band.ring) {
+    region.band_rings = std::max(region.band_rings, static_cast<std::uint32_t>(std::max(ring, 0)));
+  }
   const RegionPixels pixels{region, 1.0 / o.pixel_size_mm};
   const Classes classes = classify(band, region, o.crease_angle_deg * M_PI / 180.0);
   std::optional<PaperBand> paper_loops;

@@ -635,12 +635,19 @@ TEST_F(PlanOctant, AStoredTextureThatDiffersFromThePlanIsRefused) {
 
 // A plate facing +z whose binning normals the test sets: `tilted` picks the points tilted 25° about x (the first
 // latitude band of latlong:4x8, and within the crease angle of the plate's own normal).
-void plan_plate(const ScratchDir& dir, const std::string& name, const std::vector<Triangle>& triangles,
-                const std::function<bool(Vec3f)>& tilted, PlanRecord& out) {
+// The work folder DIR/NAME with `triangles` ingested and their normals made.
+std::filesystem::path ingested_plate(const ScratchDir& dir, const std::string& name,
+                                     const std::vector<Triangle>& triangles) {
   const auto input = dir.path() / (name + ".stl");
   const auto w = dir.path() / name;
   write_stl(input, triangles);
   ingest_and_normals(input, w);
+  return w;
+}
+
+void plan_plate(const ScratchDir& dir, const std::string& name, const std::vector<Triangle>& triangles,
+                const std::function<bool(Vec3f)>& tilted, PlanRecord& out) {
+  const auto w = ingested_plate(dir, name, triangles);
   const Vec3f tilt{0, -0.42261826f, 0.90630779f};
   set_smoothed_normals(w, [&](Vec3f p) { return tilted(p) ? tilt : Vec3f{0, 0, 1}; });
   PlanOptions o = plan_options(w, write_texture(dir));
@@ -704,10 +711,7 @@ TEST(PlanPlate, ABandClippedByANarrowTexturedSetIsCountedWithItsArea) {
 TEST(PlanPlate, APlateLargerThanTheTextureIsOneRegionWhoseHeightsRepeatWithThePeriod) {
   ScratchDir dir;
   // A 32 mm plate, one region; a 32 px sample gives a 64 px = 12.8 mm tileable texture, 32 steps of the grid.
-  const auto input = dir.path() / "plate.stl";
-  const auto w = dir.path() / "plate";
-  write_stl(input, flat_grid(80, 80, 0.4f));
-  ingest_and_normals(input, w);
+  const auto w = ingested_plate(dir, "plate", flat_grid(80, 80, 0.4f));
   PlanOptions o = plan_options(w, write_texture(dir, 32));
   auto report = plan(o);
   ASSERT_TRUE(report.ok()) << report.error().message;
@@ -730,10 +734,7 @@ TEST(PlanPlate, APlateLargerThanTheTextureIsOneRegionWhoseHeightsRepeatWithThePe
 
 TEST(PlanPlate, TheTiledTextureIsTheLargestSquareTheBudgetAllowsAndBigSamplesNeedTextureTiles) {
   ScratchDir dir;
-  const auto input = dir.path() / "plate.stl";
-  const auto w = dir.path() / "plate";
-  write_stl(input, flat_grid(8, 8, 0.5f));
-  ingest_and_normals(input, w);
+  const auto w = ingested_plate(dir, "plate", flat_grid(8, 8, 0.5f));
   // A 600 px sample wants 2 x 600 = 1152 px (in steps of 64); at 64 MiB, 1152² px x 80/3 B = 35 MiB is more than
   // half the budget, 1088² (32 MiB) fits. 128 MiB takes the whole 1152.
   PlanOptions o = plan_options(w, write_texture(dir, 600));

@@ -33,6 +33,9 @@ Result<ordered_json> read_json_object(const std::filesystem::path& path, const c
 /// Writes `root` to `path` atomically (indented by `indent`). Errors: those of io::AtomicFile, naming the path.
 Status write_json_record(const std::filesystem::path& path, const ordered_json& root, int indent = 1);
 
+/// A pair of numbers in a record (a box corner, an extent, an offset), for JsonReader::fields.
+using TwoNumbers = std::array<double, 2>;
+
 /// Strict typed access to a parsed record.
 class JsonReader {
  public:
@@ -101,7 +104,8 @@ class JsonReader {
     return static_cast<std::uint64_t>(std::stoull(t.value(), nullptr, 16));
   }
   /// Reads every (key, target) of `fields` from the object j into its target: T = double (a number),
-  /// std::uint64_t (an unsigned integer), std::optional<double> (a number or null) or bool.
+  /// std::uint64_t (an unsigned integer), std::uint32_t (one that fits), std::optional<double> (a number or null),
+  /// bool, Vec3d (an array of 3 numbers) or TwoNumbers.
   template <class T>
   Status fields(const ordered_json& j, const std::string& parent,
                 std::initializer_list<std::pair<const char*, T*>> fields) const {
@@ -118,10 +122,19 @@ class JsonReader {
       return number(j, parent, key);
     } else if constexpr (std::is_same_v<T, std::uint64_t>) {
       return u64(j, parent, key);
+    } else if constexpr (std::is_same_v<T, std::uint32_t>) {
+      auto v = u64(j, parent, key);
+      GRAIN_TRY(v);
+      if (v.value() > UINT32_MAX) return bad(name(parent, key), "is out of range");
+      return static_cast<std::uint32_t>(v.value());
     } else if constexpr (std::is_same_v<T, std::optional<double>>) {
       return optional_number(j, parent, key);
+    } else if constexpr (std::is_same_v<T, Vec3d>) {
+      return vec(j, parent, key);
+    } else if constexpr (std::is_same_v<T, TwoNumbers>) {
+      return numbers<2>(j, parent, key);
     } else {
-      static_assert(std::is_same_v<T, bool>, "fields() reads double, std::uint64_t, std::optional<double> or bool");
+      static_assert(std::is_same_v<T, bool>, "fields() reads the types its comment lists");
       return boolean(j, parent, key);
     }
   }
