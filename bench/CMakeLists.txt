@@ -1,8 +1,8 @@
 # Google Benchmark benchmarks (BM_<Unit>_<Operation>), mirroring the source tree. Run by scripts/bench.sh.
 function(grain_add_bench name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
-  add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} grain_options benchmark::benchmark benchmark::benchmark_main)
+  add_executable(${name} ${ARG_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/bench_main.cpp)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} grain_options grain::core benchmark::benchmark)
 endfunction()
 grain_add_bench(grain_mesh_io_bench SOURCES io/mesh_io_bench.cpp LIBS grain::io)
 grain_add_bench(grain_height_map_bench SOURCES io/height_map_bench.cpp LIBS grain::io)

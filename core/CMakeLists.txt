@@ -1,6 +1,7 @@
 # grain::core: the papers' algorithms on in-memory data; no files.
 add_library(grain_core
   src/status.cpp
+  src/allocator.cpp
   src/geometry.cpp
   src/height_map.cpp
   src/procedural_grain.cpp

@@ -6,9 +6,11 @@
 #include <string>
 
 #include "command.hpp"
+#include "grain/core/allocator.hpp"
 
 int main(int argc, char** argv) {
   using namespace grain::tools;
+  grain::keep_freed_memory_for_reuse();
   CLI::App app{"grain: puts grain (leather-like micro-relief) onto die surface meshes by 3D image quilting"};
   app.require_subcommand(1);
   // The version says whether the build checks its invariants, so a benchmark figure shows what it measured.

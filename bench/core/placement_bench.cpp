@@ -54,6 +54,7 @@ void run_searches(benchmark::State& state, const grain::PlacementTemplate& t, st
                   Search&& search) {
   grain::Placement p;
   std::uint64_t seed = 0;
+  benchmark::DoNotOptimize(&prepared_texture());  // made before the clock runs: the first case would pay for it
   for (auto _ : state) {
     grain::quilting::QuiltRng rng = grain::quilting::QuiltRng::for_stream(1, seed++);
     auto r = search(rng);

@@ -298,6 +298,50 @@ void errors_of_lanes(const Level& level, std::int32_t x, std::int32_t y, double*
   }
 }
 
+// The errors of `Lanes` offsets anywhere in a level (offset indices, y * offsets_x + x): each lane reads its own
+// texels, and sums its terms in the template's raster order, so the errors are the same numbers errors_of_run gives.
+// For the isolated offsets of a strided lattice or of sparse candidates, where a run of consecutive offsets would
+// compute mostly lanes nobody asked for.
+template <int Lanes>
+void errors_of_scattered(const Level& level, const std::size_t* offsets, double* out) {
+  const auto ox = to_size(level.offsets_x);
+  const std::int32_t width = level.texture.width;
+  const std::int32_t height = level.texture.height;
+  const float* samples = level.texture.samples.data();
+  const PixelList& p = level.pixels;
+  std::int32_t xs[Lanes];
+  std::int32_t ys[Lanes];
+  for (int j = 0; j < Lanes; ++j) {
+    xs[j] = static_cast<std::int32_t>(offsets[j] % ox);
+    ys[j] = static_cast<std::int32_t>(offsets[j] / ox);
+  }
+  double acc[Lanes] = {};
+  if (level.wrap) {
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const double w = p.weight[k];
+      const double v = p.value[k];
+      for (int j = 0; j < Lanes; ++j) {
+        std::int32_t col = p.col[k] + xs[j];
+        col -= col >= width ? width : 0;
+        std::int32_t row = p.row[k] + ys[j];
+        row -= row >= height ? height : 0;
+        acc[j] += squared_difference(w, static_cast<double>(samples[to_size(row) * to_size(width) + to_size(col)]), v);
+      }
+    }
+  } else {
+    std::size_t origin[Lanes];
+    for (int j = 0; j < Lanes; ++j) origin[j] = to_size(ys[j]) * to_size(width) + to_size(xs[j]);
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const double w = p.weight[k];
+      const double v = p.value[k];
+      for (int j = 0; j < Lanes; ++j) {
+        acc[j] += squared_difference(w, static_cast<double>(samples[origin[j] + to_size(p.texel[k])]), v);
+      }
+    }
+  }
+  for (int j = 0; j < Lanes; ++j) out[j] = acc[j] / p.weight_sum;
+}
+
 // Errors of `count` consecutive offsets of one row starting at offset (x, y). A remainder of fewer than 8 is
 // summed as a run of 8 moved left to fit the row (a lone accumulator would wait on every addition); the extra
 // lanes' errors are dropped, the others are the same numbers either way.
@@ -361,8 +405,12 @@ std::vector<double> errors_of_all(const Level& level) {
   return errors;
 }
 
+// Runs shorter than this are summed with errors_of_scattered, eight offsets from anywhere at a time; longer ones as
+// runs of eight consecutive offsets (errors_of_row_run), which read their texels side by side.
+constexpr std::size_t kShortestRun = 4;
+
 // The errors of a sorted list of offset indices (y * offsets_x + x): runs of consecutive indices in one row are
-// summed together.
+// summed together, the offsets of shorter runs eight at a time from wherever they are.
 std::vector<double> errors_of_list(const Level& level, std::span<const std::size_t> offsets) {
   struct Run {
     std::size_t first;  // position in `offsets`
@@ -378,12 +426,35 @@ std::vector<double> errors_of_list(const Level& level, std::span<const std::size
       runs.push_back({i, 1});
     }
   }
+  std::vector<Run> long_runs;
+  std::vector<std::size_t> scattered;  // positions in `offsets`
+  for (const Run& run : runs) {
+    if (run.count >= kShortestRun) {
+      long_runs.push_back(run);
+    } else {
+      for (std::size_t i = 0; i < run.count; ++i) scattered.push_back(run.first + i);
+    }
+  }
+  constexpr std::size_t kLanes = 8;
+  const std::size_t groups = (scattered.size() + kLanes - 1) / kLanes;
   std::vector<double> errors(offsets.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, runs.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, long_runs.size() + groups),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
-      const std::size_t o = offsets[runs[k].first];
-      errors_of_row_run(level, static_cast<std::int32_t>(o % ox), static_cast<std::int32_t>(o / ox), runs[k].count,
-                        errors.data() + runs[k].first);
+      if (k < long_runs.size()) {
+        const std::size_t o = offsets[long_runs[k].first];
+        errors_of_row_run(level, static_cast<std::int32_t>(o % ox), static_cast<std::int32_t>(o / ox),
+                          long_runs[k].count, errors.data() + long_runs[k].first);
+        continue;
+      }
+      // A group of eight scattered offsets; the last one is filled up with its final offset, whose extra errors
+      // are dropped.
+      const std::size_t g = (k - long_runs.size()) * kLanes;
+      std::size_t group[kLanes];
+      for (std::size_t j = 0; j < kLanes; ++j) group[j] = offsets[scattered[std::min(g + j, scattered.size() - 1)]];
+      double lanes[kLanes];
+      errors_of_scattered<kLanes>(level, group, lanes);
+      for (std::size_t j = 0; j < kLanes && g + j < scattered.size(); ++j) errors[scattered[g + j]] = lanes[j];
     }
   });
   return errors;

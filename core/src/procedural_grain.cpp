@@ -47,7 +47,12 @@ std::uint64_t hash_point(std::uint64_t key, std::int64_t i, std::int64_t j) {
 // Uniform in [0, 1) from the top 53 bits.
 double unit_interval(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
 
-std::int64_t wrap_index(std::int64_t i, std::int64_t period) { return ((i % period) + period) % period; }
+// i mod period in [0, period). Most lattice indices are already in range: they skip the divisions.
+std::int64_t wrap_index(std::int64_t i, std::int64_t period) {
+  if (i >= 0 && i < period) return i;
+  const std::int64_t r = i % period;
+  return r < 0 ? r + period : r;
+}
 
 double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
 double smoothstep01(double v) {

@@ -1,0 +1,14 @@
+// Process-wide allocator settings for grain's programs (the tool and the benchmarks; never set by the library).
+#pragma once
+
+namespace grain {
+
+/// Keeps freed heap memory for reuse instead of handing it back to the kernel after every large free. Each
+/// region's placement search and each tile's scratch allocate and free buffers of a few hundred KB to a few MB; by
+/// default glibc unmaps or trims those at once, and every next call page-faults them in again (on a virtual
+/// machine a page fault costs microseconds: a quarter of a small region's search). Up to 32 MB of free memory
+/// per malloc arena stays mapped (counted in RSS; a few arenas on a few cores), and only blocks of 16 MB and
+/// more get their own mapping. Call once at the start of main, before threads start. No effect off glibc.
+void keep_freed_memory_for_reuse();
+
+}  // namespace grain
