@@ -12,6 +12,7 @@ add_library(grain_core
   src/normal_bins.cpp
   src/direction_cone.cpp
   src/union_find.cpp
+  src/pair_sort.cpp
   src/chart_merge.cpp
   src/region_merge.cpp
   src/mesh_welder.cpp

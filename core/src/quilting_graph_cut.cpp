@@ -8,6 +8,7 @@
 #include <queue>
 #include <string>
 
+#include "grain/core/pair_sort.hpp"
 #include "grain/core/quilting.hpp"
 
 namespace grain::quilting {
@@ -53,8 +54,8 @@ Result<std::vector<std::pair<std::uint32_t, std::uint32_t>>> undirected_edges(co
       if (w < v) backward.emplace_back(w, v);
     }
   }
-  std::sort(forward.begin(), forward.end());
-  std::sort(backward.begin(), backward.end());
+  sort_node_pairs(forward, graph.node_count());
+  sort_node_pairs(backward, graph.node_count());
   if (forward != backward) return bad_graph("an edge is listed from one end only (the graph must be undirected)");
   forward.erase(std::unique(forward.begin(), forward.end()), forward.end());
   return forward;
@@ -186,8 +187,7 @@ SeamAdjacency make_seam_adjacency(std::size_t node_count,
     directed.emplace_back(a, b);
     directed.emplace_back(b, a);
   }
-  std::sort(directed.begin(), directed.end());
-  directed.erase(std::unique(directed.begin(), directed.end()), directed.end());
+  sort_unique_node_pairs(directed, node_count);
   SeamAdjacency adjacency;
   adjacency.offsets.assign(node_count + 1, 0);
   adjacency.neighbours.reserve(directed.size());

@@ -22,6 +22,7 @@ grain_add_test(grain_core_tests
     # stage
     normal_bins_test.cpp
     union_find_test.cpp
+    pair_sort_test.cpp
     direction_cone_test.cpp
     chart_merge_test.cpp
     region_merge_test.cpp

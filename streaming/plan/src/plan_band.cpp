@@ -7,6 +7,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "grain/core/pair_sort.hpp"
 #include "grain/streaming/normals.hpp"
 #include "plan_internal.hpp"
 
@@ -282,8 +283,7 @@ void derive_band_edges(Band& band) {
       band.edges.emplace_back(a, b);
     }
   }
-  std::sort(band.edges.begin(), band.edges.end());
-  band.edges.erase(std::unique(band.edges.begin(), band.edges.end()), band.edges.end());
+  sort_unique_node_pairs(band.edges, band.id.size());
 }
 
 Result<Band> gather_band(Context& ctx, ViewCache& views, std::uint32_t rank) {
