@@ -308,7 +308,7 @@ std::uint32_t joining_count(const Context& ctx, const Window& window, std::size_
 }
 
 Status plan_bands(Context& ctx, PlanTotals& totals) {
-  ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 4);
+  ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 8 * 3);
   tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by joining_count
   const auto threads = static_cast<std::uint32_t>(std::max(1, arena.max_concurrency()));
   const std::size_t count = ctx.order.sequence.size();

@@ -27,10 +27,12 @@ struct RegionPixels {
   }
 };
 
-double angle_of(Vec3d a, Vec3d b) {
+// Whether the angle between a and b is more than the angle whose cosine is `cos_limit` (a zero vector: more than
+// any angle under 180°). Compares cosines: no acos per vertex and triangle corner.
+bool angle_exceeds(Vec3d a, Vec3d b, double cos_limit) {
   const double la = norm(a), lb = norm(b);
-  if (!(la > 0) || !(lb > 0)) return M_PI;
-  return std::acos(std::clamp(dot(a, b) / (la * lb), -1.0, 1.0));
+  if (!(la > 0) || !(lb > 0)) return cos_limit > -1.0;
+  return std::clamp(dot(a, b) / (la * lb), -1.0, 1.0) < cos_limit;
 }
 
 // Per band vertex: left out (its normal is too far from the region's), and on a crease (its triangles' normals
@@ -41,8 +43,10 @@ struct Classes {
 Classes classify(const Band& band, const PlannedRegion& region, double crease_rad) {
   const std::size_t n = band.id.size();
   Classes c{std::vector<std::uint8_t>(n, 0), std::vector<std::uint8_t>(n, 0)};
+  const double cos_crease = std::cos(crease_rad);
+  const double cos_half_crease = std::cos(crease_rad / 2);
   for (std::size_t i = 0; i < n; ++i) {
-    if (band.ring[i] >= 1) c.excluded[i] = angle_of(vec_cast<double>(band.normal[i]), region.normal) > crease_rad;
+    if (band.ring[i] >= 1) c.excluded[i] = angle_exceeds(vec_cast<double>(band.normal[i]), region.normal, cos_crease);
   }
   for (const auto& tri : band.triangles) {
     const Vec3d a = vec_cast<double>(band.position[tri[0]]);
@@ -50,7 +54,7 @@ Classes classify(const Band& band, const PlannedRegion& region, double crease_ra
     if (!(norm(face) > 0)) continue;
     for (const std::uint32_t v : tri) {
       if (band.ring[v] < 0) continue;
-      if (angle_of(face, vec_cast<double>(band.normal[v])) > crease_rad / 2) c.crease[v] = 1;
+      if (angle_exceeds(face, vec_cast<double>(band.normal[v]), cos_half_crease)) c.crease[v] = 1;
     }
   }
   return c;
