@@ -5,6 +5,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -303,7 +307,7 @@ void errors_of_lanes(const Level& level, std::int32_t x, std::int32_t y, double*
 // For the isolated offsets of a strided lattice or of sparse candidates, where a run of consecutive offsets would
 // compute mostly lanes nobody asked for.
 template <int Lanes>
-void errors_of_scattered(const Level& level, const std::size_t* offsets, double* out) {
+[[gnu::always_inline]] inline void errors_of_scattered(const Level& level, const std::size_t* offsets, double* out) {
   const auto ox = to_size(level.offsets_x);
   const std::int32_t width = level.texture.width;
   const std::int32_t height = level.texture.height;
@@ -405,6 +409,66 @@ std::vector<double> errors_of_all(const Level& level) {
   return errors;
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// errors_of_scattered<8> on the torus with AVX2: the eight lanes' texel indices computed side by side and their
+// samples gathered. The same operations on each lane as the generic code (no FMA), so the same bits.
+__attribute__((target("avx2"))) void errors_of_torus_scattered8_avx2(const Level& level, const std::size_t* offsets,
+                                                                     double* out) {
+  const auto ox = to_size(level.offsets_x);
+  alignas(32) std::int32_t xs[8];
+  alignas(32) std::int32_t ys[8];
+  for (int j = 0; j < 8; ++j) {
+    xs[j] = static_cast<std::int32_t>(offsets[j] % ox);
+    ys[j] = static_cast<std::int32_t>(offsets[j] / ox);
+  }
+  const __m256i x = _mm256_load_si256(reinterpret_cast<const __m256i*>(xs));
+  const __m256i y = _mm256_load_si256(reinterpret_cast<const __m256i*>(ys));
+  const __m256i width = _mm256_set1_epi32(level.texture.width);
+  const __m256i height = _mm256_set1_epi32(level.texture.height);
+  const __m256i last_col = _mm256_set1_epi32(level.texture.width - 1);
+  const __m256i last_row = _mm256_set1_epi32(level.texture.height - 1);
+  const float* samples = level.texture.samples.data();
+  const PixelList& p = level.pixels;
+  __m256d acc_lo = _mm256_setzero_pd();
+  __m256d acc_hi = _mm256_setzero_pd();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    __m256i col = _mm256_add_epi32(_mm256_set1_epi32(p.col[k]), x);
+    col = _mm256_sub_epi32(col, _mm256_and_si256(_mm256_cmpgt_epi32(col, last_col), width));
+    __m256i row = _mm256_add_epi32(_mm256_set1_epi32(p.row[k]), y);
+    row = _mm256_sub_epi32(row, _mm256_and_si256(_mm256_cmpgt_epi32(row, last_row), height));
+    const __m256i index = _mm256_add_epi32(_mm256_mullo_epi32(row, width), col);
+    const __m256 t = _mm256_i32gather_ps(samples, index, 4);
+    const __m256d w = _mm256_set1_pd(p.weight[k]);
+    const __m256d v = _mm256_set1_pd(p.value[k]);
+    const __m256d d_lo = _mm256_sub_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(t)), v);
+    const __m256d d_hi = _mm256_sub_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(t, 1)), v);
+    acc_lo = _mm256_add_pd(acc_lo, _mm256_mul_pd(_mm256_mul_pd(w, d_lo), d_lo));
+    acc_hi = _mm256_add_pd(acc_hi, _mm256_mul_pd(_mm256_mul_pd(w, d_hi), d_hi));
+  }
+  const __m256d sum = _mm256_set1_pd(p.weight_sum);
+  _mm256_storeu_pd(out, _mm256_div_pd(acc_lo, sum));
+  _mm256_storeu_pd(out + 4, _mm256_div_pd(acc_hi, sum));
+}
+
+bool has_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+#endif
+
+// Eight scattered offsets: AVX2 gathers on the torus where the processor has them (a texture of fewer than 2^31
+// samples, as every texel index is then an int32), the generic code otherwise.
+void errors_of_scattered8(const Level& level, const std::size_t* offsets, double* out) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  const std::size_t samples = to_size(level.texture.width) * to_size(level.texture.height);
+  if (level.wrap && has_avx2() && samples < (std::size_t{1} << 31)) {
+    errors_of_torus_scattered8_avx2(level, offsets, out);
+    return;
+  }
+#endif
+  errors_of_scattered<8>(level, offsets, out);
+}
+
 // Runs shorter than this are summed with errors_of_scattered, eight offsets from anywhere at a time; longer ones as
 // runs of eight consecutive offsets (errors_of_row_run), which read their texels side by side.
 constexpr std::size_t kShortestRun = 4;
@@ -453,7 +517,7 @@ std::vector<double> errors_of_list(const Level& level, std::span<const std::size
       std::size_t group[kLanes];
       for (std::size_t j = 0; j < kLanes; ++j) group[j] = offsets[scattered[std::min(g + j, scattered.size() - 1)]];
       double lanes[kLanes];
-      errors_of_scattered<kLanes>(level, group, lanes);
+      errors_of_scattered8(level, group, lanes);
       for (std::size_t j = 0; j < kLanes && g + j < scattered.size(); ++j) errors[scattered[g + j]] = lanes[j];
     }
   });
