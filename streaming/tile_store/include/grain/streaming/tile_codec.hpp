@@ -26,8 +26,8 @@ enum class TileStreamFilter : std::uint8_t {
 };
 
 struct TileCodecOptions {
-  /// zstd compression level, 1 (fastest) .. 19 (ZSTD_maxCLevel()); 3 is zstd's default and fast.
-  int zstd_level = 3;
+  /// zstd compression level, 1 (fastest, the default: work folders are short-lived) .. 19 (ZSTD_maxCLevel()).
+  int zstd_level = 1;
   /// Pick for each stream the filter that compresses its first 64 KiB best (a trial compression of each; about 20 %
   /// of the encoding time). When false, `filter` is used for every stream. Either way the result is deterministic.
   bool automatic_filters = true;
