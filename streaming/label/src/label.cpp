@@ -50,9 +50,14 @@ BinSpec chart_atom_bins(double max_elongation_percent) {
     spec.nside = nside;
     if (nside >= kMaxHealpixNside) return spec;
     auto bins = NormalBins::create(spec, Vec3d{0, 0, 1});
+    // One base face of each of HEALPix's three rings (north 0-3, equator 4-7, south 8-11): the faces of a ring are
+    // turns of one another by a quarter about the pole, so their pixels have the same radii.
     double largest = 0;
-    for (std::uint32_t k = 0; bins.ok() && k < bins.value().bin_count(); ++k) {
-      largest = std::max(largest, bins.value().max_angle_rad(k));
+    const std::uint32_t per_face = nside * nside;
+    for (const std::uint32_t face : {0u, 4u, 8u}) {
+      for (std::uint32_t k = face * per_face; bins.ok() && k < (face + 1) * per_face; ++k) {
+        largest = std::max(largest, bins.value().max_angle_rad(k));
+      }
     }
     if (bins.ok() && largest <= limit) return spec;
   }

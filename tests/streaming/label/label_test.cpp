@@ -272,6 +272,30 @@ TEST(Charts, FewerRegionsAndShorterBordersThanTheBinsWithEveryChartInsideItsBoun
   EXPECT_NEAR(c.totals.border_length_mm, border_sum / 2, 1e-6);
 }
 
+// The atoms' bins are the coarsest whose every pixel (all twelve base faces, though chart_atom_bins looks at one
+// face of each ring) has a radius within a third of the chart's cone.
+TEST(Charts, AtomBinsAreTheCoarsestHealpixWithinAThirdOfTheCone) {
+  const auto largest_radius = [](std::uint32_t nside) {
+    BinSpec spec;
+    spec.scheme = BinScheme::Healpix;
+    spec.nside = nside;
+    auto bins = NormalBins::create(spec, Vec3d{0, 0, 1});
+    EXPECT_TRUE(bins.ok());
+    double largest = 0;
+    for (std::uint32_t k = 0; k < bins.value().bin_count(); ++k) largest = std::max(largest, bins.value().max_angle_rad(k));
+    return largest;
+  };
+  for (const double percent : {kDefaultMaxElongationPercent, 12.0}) {
+    const BinSpec spec = chart_atom_bins(percent);
+    const double limit = chart_half_angle_rad(percent) / 3;
+    EXPECT_EQ(spec.scheme, BinScheme::Healpix);
+    EXPECT_LE(largest_radius(spec.nside), limit) << percent << " %";
+    if (spec.nside > 1) {
+      EXPECT_GT(largest_radius(spec.nside - 1), limit) << percent << " %";
+    }
+  }
+}
+
 TEST(Charts, ACubesChartsAreItsFacesAndAllTheirBordersAreCreases) {
   ScratchDir dir;
   write_stl(dir / "cube.stl", test::box_triangles({0, 0, 0}, {10, 10, 10}));
