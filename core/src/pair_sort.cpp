@@ -18,14 +18,12 @@ void sort_node_pairs(std::vector<NodePair>& pairs, std::size_t node_count) {
     std::vector<std::size_t> cursor(begin.begin(), begin.end() - 1);
     for (const NodePair& p : pairs) second[cursor[p.first]++] = p.second;
   }
-  for (std::size_t v = 0; v < node_count; ++v) {
-    std::uint32_t* first = second.data() + begin[v];
-    std::uint32_t* last = second.data() + begin[v + 1];
-    for (std::uint32_t* i = first + 1; i < last; ++i) {
-      const std::uint32_t x = *i;
-      std::uint32_t* j = i;
-      for (; j > first && *(j - 1) > x; --j) *j = *(j - 1);
-      *j = x;
+  for (std::size_t v = 0; v < node_count; ++v) {  // indices, not pointers: an empty list has no data() to offset
+    for (std::size_t i = begin[v] + 1; i < begin[v + 1]; ++i) {
+      const std::uint32_t x = second[i];
+      std::size_t j = i;
+      for (; j > begin[v] && second[j - 1] > x; --j) second[j] = second[j - 1];
+      second[j] = x;
     }
     for (std::size_t k = begin[v]; k < begin[v + 1]; ++k) pairs[k] = {static_cast<std::uint32_t>(v), second[k]};
   }
