@@ -107,6 +107,15 @@ Status run_stage(const RunArgs& args, RunRecord& record, const char* name, Body 
   return {};
 }
 
+// What the stages after ingest share in a run: the work folder, the budget and the progress display.
+template <class Options>
+void set_run_context(Options& o, const RunRecord& record, std::uint64_t memory, ProgressDisplay& display) {
+  o.work_dir = record.work;
+  o.memory_budget_bytes = memory;
+  o.on_progress = display.callback();
+  o.on_phase_done = display.phase_done_callback();
+}
+
 Status run_ingest(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "ingest", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::IngestOptions o = ingest_options(args.ingest);
@@ -125,11 +134,8 @@ Status run_ingest(const RunArgs& args, std::uint64_t memory, RunRecord& record) 
 Status run_normals(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "normals", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::NormalsOptions o;
-    o.work_dir = record.work;
+    set_run_context(o, record, memory, display);
     o.smoothing_passes = args.smoothing_passes;
-    o.memory_budget_bytes = memory;
-    o.on_progress = display.callback();
-    o.on_phase_done = display.phase_done_callback();
     auto r = streaming::compute_normals(o);
     GRAIN_TRY(r);
     return r.value().already_done;
@@ -143,10 +149,7 @@ Status run_label(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
     auto o = plan_options(args.plan);
     GRAIN_TRY(o);
     streaming::LabelOptions label = o.value().label;
-    label.work_dir = record.work;
-    label.memory_budget_bytes = memory;
-    label.on_progress = display.callback();
-    label.on_phase_done = display.phase_done_callback();
+    set_run_context(label, record, memory, display);
     auto r = streaming::label_regions(label);
     GRAIN_TRY(r);
     return r.value().already_done;
@@ -157,12 +160,9 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "plan", [&](ProgressDisplay& display) -> Result<bool> {
     auto o = plan_options(args.plan);
     GRAIN_TRY(o);
-    o.value().work_dir = record.work;
+    set_run_context(o.value(), record, memory, display);
     o.value().texture = record.texture;
     o.value().pixel_size_mm = record.pixel_size_mm;
-    o.value().memory_budget_bytes = memory;
-    o.value().on_progress = display.callback();
-    o.value().on_phase_done = display.phase_done_callback();
     // The built-in leather is periodic with its image (every noise layer is): it tiles as it is.
     o.value().texture_tiles = o.value().texture_tiles || record.default_texture;
     auto r = streaming::plan_quilting(o.value());
@@ -176,11 +176,8 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
 Status run_apply(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
   return run_stage(args, record, "apply", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::ApplyOptions o;
-    o.work_dir = record.work;
+    set_run_context(o, record, memory, display);
     o.rule = rule;
-    o.memory_budget_bytes = memory;
-    o.on_progress = display.callback();
-    o.on_phase_done = display.phase_done_callback();
     auto r = streaming::apply_displacement(o);
     GRAIN_TRY(r);
     record.seam = r.value().seam_excess;
