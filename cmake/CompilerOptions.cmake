@@ -16,13 +16,23 @@ if(GRAIN_SANITIZE)
   target_link_options(grain_options INTERFACE -fsanitize=${GRAIN_SANITIZE})
 endif()
 
-# Fuzz builds instrument the libraries for coverage (what the fuzzers explore); the fuzz targets add the libFuzzer
-# main. Executables (tests, the tool) are left out: the instrumentation costs them compile time and buys nothing.
+# Fuzz builds instrument for coverage only the code the fuzz targets explore: the readers (grain_io, the tile
+# store, the stages' record files), marked by grain_fuzz_coverage(TARGET [SOURCES ...]). The rest (placement,
+# quilting, the stages' work) runs the sanitizer suite too, where the comparison hooks of coverage would only slow it.
 if(GRAIN_BUILD_FUZZ)
-  target_compile_options(grain_options INTERFACE
-    $<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,STATIC_LIBRARY>:-fsanitize=fuzzer-no-link>)
   target_link_options(grain_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
+function(grain_fuzz_coverage target)
+  if(NOT GRAIN_BUILD_FUZZ)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  if(ARG_SOURCES)
+    set_source_files_properties(${ARG_SOURCES} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  else()
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
 
 # Glue code (the tests and the command line's option handling) compiles at low optimisation where that halves its
 # compile time and costs little run time: the tests at -O1 in Release and -O0 in Debug, the tool at -O0 in Debug

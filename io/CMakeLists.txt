@@ -29,3 +29,4 @@ target_link_libraries(grain_io
   PRIVATE $<BUILD_INTERFACE:grain_options> OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_io)
+grain_fuzz_coverage(grain_io)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Configures and builds the sanitizer tree, build/sanitize: clang, AddressSanitizer + UndefinedBehaviorSanitizer,
-# asserts on, holding both the test suite and the libFuzzer targets (every library instrumented for coverage too).
+# asserts on, holding both the test suite and the libFuzzer targets (the readers instrumented for coverage too).
 # Used by scripts/test.sh and scripts/fuzz.sh; GRAIN_TARGET builds only some targets (scripts/build.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

@@ -9,3 +9,4 @@ grain_add_streaming_library(label
     src/label_record.cpp
   PUBLIC_LIBS grain::tile_store
   PRIVATE_LIBS grain::normals TBB::tbb)
+grain_fuzz_coverage(grain_label SOURCES src/label_record.cpp)

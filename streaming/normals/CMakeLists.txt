@@ -9,3 +9,4 @@ grain_add_streaming_library(normals
     src/normals_smooth.cpp
   PUBLIC_LIBS grain::tile_store
   PRIVATE_LIBS TBB::tbb)
+grain_fuzz_coverage(grain_normals SOURCES src/normals_record.cpp)

@@ -12,3 +12,4 @@ grain_add_streaming_library(plan
     src/plan_texture.cpp
   PUBLIC_LIBS grain::label
   PRIVATE_LIBS grain::normals grain::io TBB::tbb)
+grain_fuzz_coverage(grain_plan SOURCES src/plan_record.cpp)

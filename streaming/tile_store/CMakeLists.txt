@@ -19,3 +19,4 @@ grain_add_streaming_library(tile_store
   PUBLIC_LIBS grain::core nlohmann_json::nlohmann_json TBB::tbb
   # io for AtomicFile; zstd compresses the streams and zlib's crc32 checks them.
   PRIVATE_LIBS grain::io PkgConfig::ZSTD ZLIB::ZLIB)
+grain_fuzz_coverage(grain_tile_store)

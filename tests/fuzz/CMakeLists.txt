@@ -1,5 +1,5 @@
-# libFuzzer targets, one per reader (clang only). The libraries are built with -fsanitize=fuzzer-no-link (see
-# cmake/CompilerOptions.cmake); each target links the fuzzer main.
+# libFuzzer targets, one per reader (clang only). The readers are built with -fsanitize=fuzzer-no-link
+# (grain_fuzz_coverage in cmake/CompilerOptions.cmake); each target links the fuzzer main.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "GRAIN_BUILD_FUZZ needs clang (CC=clang CXX=clang++)")
 endif()
