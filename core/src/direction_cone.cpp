@@ -134,6 +134,44 @@ std::optional<DirectionCone> smallest_enclosing_cone(std::span<const Vec3d> dire
   return cone;
 }
 
+namespace {
+
+// Akl and Toussaint's throw-away step: the points extreme in eight directions span a convex polygon inside the
+// hull, and a point strictly inside it is no hull vertex. On the many near-equal normals of a refined face this
+// leaves the sort a handful of points.
+template <class Point, class Turn>
+void drop_inside_extremes(std::vector<Point>& points, const Turn& turn) {
+  if (points.size() < 16) return;
+  // Extremes of x, x + y, y, y - x, -x, -x - y, -y, x - y: counter-clockwise around the set.
+  const std::array<std::pair<double, double>, 8> dirs = {
+      {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}}};
+  std::array<std::size_t, 8> extreme{};
+  for (std::size_t k = 0; k < 8; ++k) {
+    const auto [dx, dy] = dirs[k];
+    for (std::size_t i = 1; i < points.size(); ++i) {
+      if (dx * points[i].x + dy * points[i].y > dx * points[extreme[k]].x + dy * points[extreme[k]].y) extreme[k] = i;
+    }
+  }
+  std::vector<Point> polygon;
+  for (const std::size_t i : extreme) {
+    const Point& p = points[i];
+    if (polygon.empty() || p.x != polygon.back().x || p.y != polygon.back().y) polygon.push_back(p);
+  }
+  while (polygon.size() > 1 && polygon.front().x == polygon.back().x && polygon.front().y == polygon.back().y) {
+    polygon.pop_back();
+  }
+  if (polygon.size() < 3) return;
+  const auto strictly_inside = [&](const Point& p) {
+    for (std::size_t k = 0; k < polygon.size(); ++k) {
+      if (!(turn(polygon[k], polygon[(k + 1) % polygon.size()], p) > 0)) return false;
+    }
+    return true;
+  };
+  points.erase(std::remove_if(points.begin(), points.end(), strictly_inside), points.end());
+}
+
+}  // namespace
+
 std::vector<Vec3d> cone_support_candidates(std::span<const Vec3d> directions, Vec3d centre) {
   const Vec3d c = normalized(centre);
   // Any orthonormal tangent basis at c will do: convexity does not depend on it.
@@ -159,6 +197,10 @@ std::vector<Vec3d> cone_support_candidates(std::span<const Vec3d> directions, Ve
     }
     points.push_back({dot(d, e1) / h, dot(d, e2) / h, i});
   }
+  const auto turn = [](const Projected& o, const Projected& a, const Projected& b) {
+    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  };
+  drop_inside_extremes(points, turn);
   std::sort(points.begin(), points.end(), [](const Projected& a, const Projected& b) {
     return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.index < b.index);
   });
@@ -166,9 +208,6 @@ std::vector<Vec3d> cone_support_candidates(std::span<const Vec3d> directions, Ve
                            [](const Projected& a, const Projected& b) { return a.x == b.x && a.y == b.y; }),
                points.end());
   // Andrew's monotone chain; collinear points are dropped (they lie on a hull edge, inside any cone of its ends).
-  const auto turn = [](const Projected& o, const Projected& a, const Projected& b) {
-    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
-  };
   std::vector<Projected> hull;
   if (points.size() <= 2) {
     hull = points;

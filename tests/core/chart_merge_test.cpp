@@ -1,5 +1,6 @@
 // merge_charts: charts grow while their normals fit the cone, the largest chart first and along smooth borders before
-// creases, refused pairs stay apart, atoms without normals join, and the result does not depend on the border order.
+// creases, refused pairs stay apart, atoms without normals join, a chart squeezed between two others is dissolved
+// into them, and the result does not depend on the border order.
 #include "grain/core/chart_merge.hpp"
 
 #include <gtest/gtest.h>
@@ -7,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include "grain/core/union_find.hpp"
 
 namespace grain {
 namespace {
@@ -52,6 +55,26 @@ TEST(ChartMerge, TheLargestChartGrowsFirstAlongItsSmoothBorder) {
   EXPECT_EQ(merge_charts(area, normals, smooth, within(10)).chart_of_atom, (std::vector<std::uint32_t>{0, 1, 1}));
 }
 
+TEST(ChartMerge, AChartSqueezedBetweenTwoIsDissolvedIntoThem) {
+  // A strip 0-1-2-3 turning by 4° an atom. The two large middle atoms merge first (a 2° cone); the union then fits
+  // with neither small end (4° > 3.5°), so growth leaves three charts. Each middle atom fits with its end: dissolving
+  // the middle chart leaves two.
+  const std::vector<std::vector<Vec3d>> normals{{tilted(0)}, {tilted(4)}, {tilted(8)}, {tilted(12)}};
+  const std::vector<std::int64_t> area{100, 2000, 1500, 100};
+  const std::vector<ChartBorder> borders{{0, 1, 10, 0}, {1, 2, 50, 0}, {2, 3, 10, 0}};
+  ChartMergeOptions grow_only = within(3.5);
+  grow_only.dissolve = false;
+  const ChartMergeResult grown = merge_charts(area, normals, borders, grow_only);
+  EXPECT_EQ(grown.chart_of_atom, (std::vector<std::uint32_t>{0, 1, 1, 3}));
+  EXPECT_EQ(grown.dissolved, 0u);
+  const ChartMergeResult r = merge_charts(area, normals, borders, within(3.5));
+  EXPECT_EQ(r.chart_of_atom, (std::vector<std::uint32_t>{0, 0, 2, 2}));
+  EXPECT_EQ(r.dissolved, 1u);
+  // A chart goes whole or not at all: with the far end too steep for atom 2, nothing is dissolved.
+  const std::vector<std::vector<Vec3d>> steep{{tilted(0)}, {tilted(4)}, {tilted(8)}, {tilted(13)}};
+  EXPECT_EQ(merge_charts(area, steep, borders, within(2.4)).chart_of_atom, (std::vector<std::uint32_t>{0, 1, 1, 3}));
+}
+
 TEST(ChartMerge, AnAtomWithoutNormalsJoinsAndIsolatedAtomsStay) {
   const std::vector<std::vector<Vec3d>> normals{{tilted(0)}, {}, {tilted(5)}, {tilted(0)}};
   const std::vector<std::int64_t> area{100, 0, 100, 100};
@@ -89,6 +112,14 @@ TEST(ChartMerge, TheResultDoesNotDependOnTheOrderOfTheBorders) {
   EXPECT_EQ(merge_charts(area, normals, halves, within(9)).chart_of_atom, forwards.chart_of_atom);
   EXPECT_GT(forwards.merges, 5u);
   EXPECT_LT(forwards.merges, 24u);
+  // Every chart is connected through its own borders.
+  UnionFind joined(normals.size());
+  for (const ChartBorder& b : borders) {
+    if (forwards.chart_of_atom[b.a] == forwards.chart_of_atom[b.b]) joined.unite(b.a, b.b);
+  }
+  for (std::uint32_t a = 0; a < normals.size(); ++a) {
+    EXPECT_EQ(joined.find(a), joined.find(forwards.chart_of_atom[a])) << "atom " << a;
+  }
   // Every chart's normals fit the bound.
   for (std::uint32_t c = 0; c < normals.size(); ++c) {
     std::vector<Vec3d> members;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <tuple>
 
 #include "grain/core/normal_bins.hpp"
 
@@ -110,6 +111,39 @@ TEST(DirectionCone, SupportCandidatesKeepTheConeAndAreFew) {
   const std::vector<Vec3d> far{dir(89, 0), dir(10, 0), dir(10, 120), dir(10, 240), dir(2, 0)};
   const std::vector<Vec3d> kept = cone_support_candidates(far, {0, 0, 1});
   EXPECT_EQ(kept.size(), 4u);
+}
+
+// The candidates are the vertices of the set's hull: in their order, every direction lies on the inner side of each
+// hull edge's great circle, and each candidate turns strictly (no candidate lies inside the others' hull).
+void expect_hull(const std::vector<Vec3d>& points, const std::vector<Vec3d>& hull) {
+  ASSERT_GE(hull.size(), 3u);
+  const auto side = [](const Vec3d& a, const Vec3d& b, const Vec3d& p) { return dot(cross(a, b), p); };
+  const double orientation = side(hull[0], hull[1], hull[2]) > 0 ? 1.0 : -1.0;
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Vec3d& a = hull[i];
+    const Vec3d& b = hull[(i + 1) % hull.size()];
+    EXPECT_GT(orientation * side(a, b, hull[(i + 2) % hull.size()]), 0) << "candidate " << i;
+    for (const Vec3d& p : points) ASSERT_GE(orientation * side(a, b, p), -1e-15) << "edge " << i;
+  }
+}
+
+TEST(DirectionCone, SupportCandidatesOfADenseClusterAreItsHull) {
+  // Many near-equal normals (a refined face's) with a few further out, and the same after a shuffle.
+  std::vector<Vec3d> points = scattered(5000, 0.5, 3);
+  for (const Vec3d& extra : {dir(3, 10), dir(2.5, 130), dir(2, 250), dir(1, 300)}) points.push_back(extra);
+  const std::vector<Vec3d> hull = cone_support_candidates(points, {0, 0, 1});
+  expect_hull(points, hull);
+  std::mt19937 rng(5);
+  std::shuffle(points.begin(), points.end(), rng);
+  std::vector<Vec3d> again = cone_support_candidates(points, dir(1, 40));
+  expect_hull(points, again);
+  const auto bits = [](const Vec3d& v) { return std::tuple(std::bit_cast<std::uint64_t>(v.x), std::bit_cast<std::uint64_t>(v.y), std::bit_cast<std::uint64_t>(v.z)); };
+  std::vector<std::tuple<std::uint64_t, std::uint64_t, std::uint64_t>> a, b;
+  for (const Vec3d& v : hull) a.push_back(bits(v));
+  for (const Vec3d& v : again) b.push_back(bits(v));
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  EXPECT_EQ(a, b) << "the same vertices about another centre and in another order";
 }
 
 }  // namespace

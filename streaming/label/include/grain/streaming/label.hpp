@@ -204,8 +204,9 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 ///    and lengths in fixed point so the result does not depend on summation order).
 ///  - Regions (charts): atoms are the connected components of same-bin triangles of chart_atom_bins() that do not
 ///    cross a crease; core merge_charts() grows charts from them (largest smooth shared border first) while each
-///    chart's faces' geometric normals fit in the cone of half angle chart_half_angle_rad(). No chart is merged
-///    past the bound, whatever its area (min_region_area_mm2 is for bins).
+///    chart's faces' geometric normals fit in the cone of half angle chart_half_angle_rad(), then dissolves charts
+///    whose atoms each fit a neighbouring chart. No chart is merged past the bound, whatever its area
+///    (min_region_area_mm2 is for bins).
 ///  - Then, for both, with max_extent_mm, split on
 ///    a grid of cells of side max_extent_mm - 4/3 × the region's longest edge in its plane (each triangle by its
 ///    centroid, so every piece's projection fits), pieces re-split into connected components, and pieces under
