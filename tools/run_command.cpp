@@ -90,7 +90,8 @@ Result<bool> make_default_texture(const std::filesystem::path& path) {
   o.seed = 1;
   auto map = make_procedural_grain(o);
   GRAIN_TRY(map);
-  GRAIN_TRY(io::write_height_map(path, map.value()));
+  // Uncompressed: read back by the plan at once, and ZIP was a fifth of the stage.
+  GRAIN_TRY(io::write_height_map_exr(path, map.value(), io::ExrCompression::None));
   return false;
 }
 

@@ -9,7 +9,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace grain {
 
@@ -54,6 +56,63 @@ std::int64_t wrap_index(std::int64_t i, std::int64_t period) {
   return r < 0 ? r + period : r;
 }
 
+// The hashes of one noise layer's periodic lattice (ps x pt points), each computed once: every pixel reads a few
+// corners or cells, and neighbouring pixels share them. A lattice too large for a table is hashed on the fly.
+class Lattice {
+ public:
+  Lattice(std::uint64_t key, std::int64_t ps, std::int64_t pt) : key_(key), ps_(ps), pt_(pt) {
+    if (ps * pt > kMaxTabled) return;
+    table_.resize(static_cast<std::size_t>(ps * pt));
+    for (std::int64_t j = 0; j < pt; ++j) {
+      for (std::int64_t i = 0; i < ps; ++i) table_[static_cast<std::size_t>(j * ps + i)] = hash_point(key, i, j);
+    }
+  }
+  std::int64_t ps() const { return ps_; }
+  std::int64_t pt() const { return pt_; }
+  /// The hash of lattice point (i, j), wrapped into the period.
+  std::uint64_t at(std::int64_t i, std::int64_t j) const {
+    i = wrap_index(i, ps_);
+    j = wrap_index(j, pt_);
+    return table_.empty() ? hash_point(key_, i, j) : table_[static_cast<std::size_t>(j * ps_ + i)];
+  }
+
+ private:
+  static constexpr std::int64_t kMaxTabled = std::int64_t{1} << 22;  // 32 MiB
+  std::uint64_t key_;
+  std::int64_t ps_, pt_;
+  std::vector<std::uint64_t> table_;
+};
+
+// A cell's feature point for cellular noise: its jitter inside the cell (0.8 × uniform, added to the cell's corner
+// + 0.1) and the cell's hash.
+struct Feature {
+  double jx, jy;
+  std::uint64_t id;
+};
+
+Feature feature_of(std::uint64_t h) { return {0.8 * unit_interval(h), 0.8 * unit_interval(mix64(h)), h}; }
+
+// The feature points of a cellular layer's lattice, tabled like Lattice's hashes.
+class FeatureLattice {
+ public:
+  FeatureLattice(std::uint64_t key, std::int64_t ps, std::int64_t pt) : hashes_(key, ps, pt) {
+    if (ps * pt > kMaxTabled) return;
+    table_.resize(static_cast<std::size_t>(ps * pt));
+    for (std::int64_t j = 0; j < pt; ++j) {
+      for (std::int64_t i = 0; i < ps; ++i) table_[static_cast<std::size_t>(j * ps + i)] = feature_of(hashes_.at(i, j));
+    }
+  }
+  Feature at(std::int64_t i, std::int64_t j) const {
+    if (table_.empty()) return feature_of(hashes_.at(i, j));
+    return table_[static_cast<std::size_t>(wrap_index(j, hashes_.pt()) * hashes_.ps() + wrap_index(i, hashes_.ps()))];
+  }
+
+ private:
+  static constexpr std::int64_t kMaxTabled = std::int64_t{1} << 21;  // 48 MiB
+  Lattice hashes_;
+  std::vector<Feature> table_;
+};
+
 double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
 double smoothstep01(double v) {
   v = clamp01(v);
@@ -63,8 +122,8 @@ double quintic(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
 
 // --- periodic noises (lattice coordinates; periods are integer lattice counts) ---------------------------------------
 
-// Perlin-style gradient noise in about [-1, 1]; f(s + ps, t) = f(s, t + pt) = f(s, t).
-double gradient_noise(double s, double t, std::int64_t ps, std::int64_t pt, std::uint64_t key) {
+// Perlin-style gradient noise in about [-1, 1]; f(s + ps, t) = f(s, t + pt) = f(s, t) for the lattice's periods.
+double gradient_noise(double s, double t, const Lattice& lattice) {
   static constexpr double kDiag = 0.70710678118654752;
   static constexpr std::array<double, 8> kGx = {1.0, -1.0, 0.0, 0.0, kDiag, -kDiag, kDiag, -kDiag};
   static constexpr std::array<double, 8> kGy = {0.0, 0.0, 1.0, -1.0, kDiag, kDiag, -kDiag, -kDiag};
@@ -75,7 +134,7 @@ double gradient_noise(double s, double t, std::int64_t ps, std::int64_t pt, std:
   const double u = s - fs;
   const double v = t - ft;
   const auto corner = [&](std::int64_t di, std::int64_t dj) {
-    const std::uint64_t g = hash_point(key, wrap_index(i + di, ps), wrap_index(j + dj, pt)) & 7U;
+    const std::uint64_t g = lattice.at(i + di, j + dj) & 7U;
     return kGx[g] * (u - static_cast<double>(di)) + kGy[g] * (v - static_cast<double>(dj));
   };
   const double a = quintic(u);
@@ -86,13 +145,13 @@ double gradient_noise(double s, double t, std::int64_t ps, std::int64_t pt, std:
 }
 
 // Smooth value noise in [0, 1], periodic like gradient_noise.
-double value_noise(double s, double t, std::int64_t ps, std::int64_t pt, std::uint64_t key) {
+double value_noise(double s, double t, const Lattice& lattice) {
   const double fs = std::floor(s);
   const double ft = std::floor(t);
   const auto i = static_cast<std::int64_t>(fs);
   const auto j = static_cast<std::int64_t>(ft);
   const auto corner = [&](std::int64_t di, std::int64_t dj) {
-    return unit_interval(hash_point(key, wrap_index(i + di, ps), wrap_index(j + dj, pt)));
+    return unit_interval(lattice.at(i + di, j + dj));
   };
   const double a = quintic(s - fs);
   const double b = quintic(t - ft);
@@ -116,8 +175,8 @@ constexpr std::array<std::array<int, 2>, 25> kCellOrder = {{
 }};
 
 // Worley noise with one feature point per cell, jittered within the middle 80 % of the cell (more even cell sizes
-// than full jitter, like real grain); the lattice repeats every (ps, pt) cells.
-Cellular cellular_noise(double s, double t, std::int64_t ps, std::int64_t pt, std::uint64_t key) {
+// than full jitter, like real grain); the lattice repeats with its periods.
+Cellular cellular_noise(double s, double t, const FeatureLattice& lattice) {
   const double fs = std::floor(s);
   const double ft = std::floor(t);
   const auto i = static_cast<std::int64_t>(fs);
@@ -135,14 +194,14 @@ Cellular cellular_noise(double s, double t, std::int64_t ps, std::int64_t pt, st
     const double bx = std::max({ox - u, 0.0, u - (ox + 1.0)});
     const double by = std::max({oy - v, 0.0, v - (oy + 1.0)});
     if (bx * bx + by * by >= d2) continue;
-    const std::uint64_t h = hash_point(key, wrap_index(i + offset[0], ps), wrap_index(j + offset[1], pt));
-    const double px = ox + 0.1 + 0.8 * unit_interval(h);
-    const double py = oy + 0.1 + 0.8 * unit_interval(mix64(h));
+    const Feature f = lattice.at(i + offset[0], j + offset[1]);
+    const double px = ox + 0.1 + f.jx;
+    const double py = oy + 0.1 + f.jy;
     const double d = (px - u) * (px - u) + (py - v) * (py - v);
     if (d < d1) {
       d2 = d1;
       d1 = d;
-      id = h;
+      id = f.id;
     } else if (d < d2) {
       d2 = d;
     }
@@ -209,6 +268,25 @@ std::uint64_t layer_key(const GrainLayout& layout, std::uint64_t layer) {
   return mix64(layout.seed_key + layer * 0xbb67ae8584caa73bULL);
 }
 
+// The lattices of the leather's layers, tabled once per image.
+struct LeatherLattices {
+  explicit LeatherLattices(const GrainLayout& l)
+      : warp_x(layer_key(l, 1), l.warp, l.warp),
+        warp_y(layer_key(l, 2), l.warp, l.warp),
+        cells(layer_key(l, 3), l.cells, l.cells),
+        sub_cells(layer_key(l, 4), l.sub_cells, l.sub_cells),
+        fine(layer_key(l, 5), l.fine, l.fine),
+        relief(layer_key(l, 6), l.warp, l.warp),
+        wrinkles{Lattice(layer_key(l, 10), l.wrinkles[0].across, l.wrinkles[0].along),
+                 Lattice(layer_key(l, 11), l.wrinkles[1].across, l.wrinkles[1].along)},
+        bends{Lattice(layer_key(l, 20), l.wrinkles[0].across, 2 * l.wrinkles[0].along),
+              Lattice(layer_key(l, 21), l.wrinkles[1].across, 2 * l.wrinkles[1].along)} {}
+  Lattice warp_x, warp_y;
+  FeatureLattice cells, sub_cells;
+  Lattice fine, relief;
+  std::array<Lattice, 2> wrinkles, bends;
+};
+
 // A crease profile from the Worley "edge distance" f2 - f1 (0 on a cell boundary): 0 in the groove, rising with
 // rounded shoulders to 1 on the cell's plateau at `width` (cell units).
 double shoulder(double edge, double width) {
@@ -217,13 +295,13 @@ double shoulder(double edge, double width) {
 }
 
 // Ridged directional noise: close to 1 on narrow lines where the noise crosses zero (the wrinkles), 0 elsewhere.
-double wrinkle(const GrainLayout& layout, std::size_t k, double x, double y) {
+double wrinkle(const GrainLayout& layout, const LeatherLattices& lattices, std::size_t k, double x, double y) {
   const GrainLayout::Wrinkle& w = layout.wrinkles[k];
   const double s = (static_cast<double>(w.a) * x + static_cast<double>(w.b) * y) * static_cast<double>(w.across);
   const double t = (static_cast<double>(-w.b) * x + static_cast<double>(w.a) * y) * static_cast<double>(w.along);
   // Bend the lines: a second noise on the same periodic lattice shifts them across by up to about a wavelength.
-  const double bend = 0.9 * gradient_noise(s, 2.0 * t, w.across, 2 * w.along, layer_key(layout, 20 + k));
-  const double n = gradient_noise(s + bend, t, w.across, w.along, layer_key(layout, 10 + k));
+  const double bend = 0.9 * gradient_noise(s, 2.0 * t, lattices.bends[k]);
+  const double n = gradient_noise(s + bend, t, lattices.wrinkles[k]);
   const double r = clamp01(1.0 - std::fabs(n) * 1.8);
   return r * r;
 }
@@ -231,31 +309,30 @@ double wrinkle(const GrainLayout& layout, std::size_t k, double x, double y) {
 // Leather: warped pebbles (irregular rounded cells of varying height) between creases, a faint finer secondary
 // cell pattern, two directional wrinkle families that cut across pebbles as furrows, slow variation of the pebble
 // relief, and a little fine noise (pores).
-double leather_height(const GrainLayout& layout, double x, double y) {
+double leather_height(const GrainLayout& layout, const LeatherLattices& lattices, double x, double y) {
   const double cells = static_cast<double>(layout.cells);
   const double warp = static_cast<double>(layout.warp);
-  const double wx = 0.32 * gradient_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 1));
-  const double wy = 0.32 * gradient_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 2));
-  const Cellular c = cellular_noise(x * cells + wx, y * cells + wy, layout.cells, layout.cells, layer_key(layout, 3));
-  const double relief = 0.55 + 0.45 * value_noise(x * warp, y * warp, layout.warp, layout.warp, layer_key(layout, 6));
+  const double wx = 0.32 * gradient_noise(x * warp, y * warp, lattices.warp_x);
+  const double wy = 0.32 * gradient_noise(x * warp, y * warp, lattices.warp_y);
+  const Cellular c = cellular_noise(x * cells + wx, y * cells + wy, lattices.cells);
+  const double relief = 0.55 + 0.45 * value_noise(x * warp, y * warp, lattices.relief);
   const double pebble = shoulder(c.f2 - c.f1, 0.7) * (1.0 - 0.45 * std::min(c.f1 * c.f1, 1.0)) *
                         (0.7 + 0.3 * unit_interval(mix64(c.id))) * relief;
 
   const double sub = static_cast<double>(layout.sub_cells);
-  const Cellular f = cellular_noise(x * sub + 0.5 * wx, y * sub + 0.5 * wy, layout.sub_cells, layout.sub_cells,
-                                    layer_key(layout, 4));
+  const Cellular f = cellular_noise(x * sub + 0.5 * wx, y * sub + 0.5 * wy, lattices.sub_cells);
   const double secondary = shoulder(f.f2 - f.f1, 0.5);
 
-  const double creases = wrinkle(layout, 0, x, y) + 0.6 * wrinkle(layout, 1, x, y);
+  const double creases = wrinkle(layout, lattices, 0, x, y) + 0.6 * wrinkle(layout, lattices, 1, x, y);
   const double fine_n = static_cast<double>(layout.fine);
-  const double fine = value_noise(x * fine_n, y * fine_n, layout.fine, layout.fine, layer_key(layout, 5));
+  const double fine = value_noise(x * fine_n, y * fine_n, lattices.fine);
   return 0.62 * pebble + 0.05 * secondary - 0.4 * creases + 0.05 * fine;
 }
 
 // Cells: clean flat-topped Voronoi cells with smooth grooves, no warp or noise.
-double cells_height(const GrainLayout& layout, double x, double y) {
+double cells_height(const GrainLayout& layout, const FeatureLattice& lattice, double x, double y) {
   const double cells = static_cast<double>(layout.cells);
-  const Cellular c = cellular_noise(x * cells, y * cells, layout.cells, layout.cells, layer_key(layout, 3));
+  const Cellular c = cellular_noise(x * cells, y * cells, lattice);
   return smoothstep01((c.f2 - c.f1) / 0.3);
 }
 
@@ -285,6 +362,11 @@ Result<HeightMap> make_procedural_grain(const ProceduralGrainOptions& options) {
   const std::int32_t n = options.size_px;
   const double inv_n = 1.0 / static_cast<double>(n);
   const bool leather = options.kind == ProceduralGrainKind::Leather;
+  const std::optional<LeatherLattices> leather_lattices =
+      leather ? std::optional<LeatherLattices>(layout) : std::nullopt;
+  const std::optional<FeatureLattice> cell_lattice =
+      leather ? std::nullopt
+              : std::optional<FeatureLattice>(std::in_place, layer_key(layout, 3), layout.cells, layout.cells);
   tbb::parallel_for(tbb::blocked_range<std::int32_t>(0, n), [&](const tbb::blocked_range<std::int32_t>& rows) {
     for (std::int32_t y = rows.begin(); y != rows.end(); ++y) {
       std::span<float> out = map.row(y);
@@ -293,7 +375,8 @@ Result<HeightMap> make_procedural_grain(const ProceduralGrainOptions& options) {
       for (std::int32_t x = 0; x < n; ++x) {
         const double u = (static_cast<double>(x) + 0.5) * inv_n;
         out[static_cast<std::size_t>(x)] =
-            static_cast<float>(leather ? leather_height(layout, u, v) : cells_height(layout, u, v));
+            static_cast<float>(leather ? leather_height(layout, *leather_lattices, u, v)
+                                       : cells_height(layout, *cell_lattice, u, v));
       }
     }
   });

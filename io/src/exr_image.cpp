@@ -304,7 +304,9 @@ Result<std::vector<std::byte>> encode_exr(const HeightMap& map, ExrCompression c
     MemoryOStream stream;
     {
       Imf::Header header(map.width(), map.height());
-      header.compression() = compression == ExrCompression::Piz ? Imf::PIZ_COMPRESSION : Imf::ZIP_COMPRESSION;
+      header.compression() = compression == ExrCompression::Piz    ? Imf::PIZ_COMPRESSION
+                             : compression == ExrCompression::None ? Imf::NO_COMPRESSION
+                                                                   : Imf::ZIP_COMPRESSION;
       header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
       if (map.pixel_pitch_mm() > 0.0) header.insert(kPitchKey, Imf::DoubleAttribute(map.pixel_pitch_mm()));
       Imf::OutputFile file(stream, header);  // writes the offset table when it goes out of scope

@@ -320,7 +320,7 @@ void expect_rejected(const Result<LoadedHeightMap>& r, const std::string& name, 
 TEST(HeightMapIo, RoundtripsExrFloatBitExact) {
   test::ScratchDir dir;
   const HeightMap map = ramp_map(37, 21, 0.05);
-  for (ExrCompression c : {ExrCompression::Zip, ExrCompression::Piz}) {
+  for (ExrCompression c : {ExrCompression::Zip, ExrCompression::Piz, ExrCompression::None}) {
     const fs::path path = dir / "map.exr";
     ASSERT_TRUE(write_height_map_exr(path, map, c).ok());
     const Result<LoadedHeightMap> back = read_height_map(path);

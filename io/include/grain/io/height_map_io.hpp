@@ -81,8 +81,8 @@ Result<LoadedHeightMap> read_height_map(const std::filesystem::path& path, const
 Result<LoadedHeightMap> read_height_map(std::span<const std::byte> bytes, std::string name,
                                         const HeightMapReadOptions& options = {});
 
-/// Compression of written EXR files (both lossless).
-enum class ExrCompression { Zip, Piz };
+/// Compression of written EXR files (all lossless). None for files read back at once (a work folder's texture).
+enum class ExrCompression { Zip, Piz, None };
 
 /// Writes `map` as an OpenEXR scanline file with one FLOAT channel "Y", bit exact, and the pixel pitch in the
 /// double attribute "grainPixelPitchMm" (when the pitch is known). Through AtomicFile: on error nothing new stands at
