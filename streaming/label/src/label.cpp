@@ -150,6 +150,7 @@ Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const Nor
   auto tiles = label_tiles(ctx);
   GRAIN_TRY(tiles);
   phases.done("label");
+  store.drop_cached_tiles();  // the merge holds no tile: its tables get the cache's quarter
   MergedRegions merged = merge_components(ctx, tiles.value());
   auto frames = region_frames(ctx, merged);
   GRAIN_TRY(frames);

@@ -246,6 +246,7 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
   std::uint32_t bin_count = 0, part_count = 0;
   const std::vector<std::uint32_t> bin_comp = canonical_ids(by_bin, keys, bin_count);
   const std::vector<std::uint32_t> part_of = canonical_ids(by_part, keys, part_count);
+  keys = {};
   merged.bin_components = bin_count;
   merged.parts = part_count;
 
@@ -265,6 +266,11 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
   for (const ChartBorder& b : comp_boundaries) {
     if (bin_comp[b.a] != bin_comp[b.b]) bc.boundaries.push_back({bin_comp[b.a], bin_comp[b.b], b.length, b.crease_length});
   }
+  // What the merge needs is in bc now: the components' own tables go (in bins mode, with many small components,
+  // they were a fifth of the stage's peak).
+  comp_boundaries = {};
+  comp = {};
+  for (TileComponents& t : tiles) t.components = {};
   const std::vector<std::uint32_t> host =
       ctx.charts() ? chart_hosts(ctx, bc, merged.chart_merges_refused) : small_region_hosts(ctx, bc);
 

@@ -134,14 +134,15 @@ Result<std::vector<Frame>> region_frames(Context& ctx, const MergedRegions& merg
 }
 
 FinalRegions unsplit_regions(const MergedRegions& merged, std::vector<Frame> frames,
-                             const std::vector<TileComponents>& tiles) {
+                             std::vector<TileComponents>& tiles) {
   FinalRegions out;
   out.label_kind = "comp";
   out.final_of_local.resize(tiles.size());
   for (std::size_t t = 0; t < tiles.size(); ++t) {
     auto& map = out.final_of_local[t];
-    map.resize(tiles[t].components.size());
+    map.resize(merged.comp_offset[t + 1] - merged.comp_offset[t]);
     for (std::size_t c = 0; c < map.size(); ++c) map[c] = merged.region_of_comp[merged.comp_offset[t] + c];
+    out.local_boundaries.push_back(std::move(tiles[t].boundaries));
   }
   out.frames = std::move(frames);
   out.bin = merged.regions.bin;

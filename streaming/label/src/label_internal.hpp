@@ -213,6 +213,7 @@ struct MergedRegions {
   std::uint64_t parts = 0;
   std::uint64_t chart_merges_refused = 0;
 };
+/// Frees the tiles' component tables (their counts stay in comp_offset, their boundaries in the tiles).
 MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles);
 
 /// A region's projection frame.
@@ -234,10 +235,14 @@ struct FinalRegions {
   std::vector<std::uint32_t> part;
   std::uint64_t split_regions = 0;
   std::uint64_t merged_pieces = 0;
+  /// Per tile, the boundaries between its local labels when they are the label phase's components (unsplit): the
+  /// final regions' boundaries are then theirs, and the write phase needs no edges of its own.
+  std::vector<std::vector<LocalBoundary>> local_boundaries;
 };
-/// Without max_extent_mm: the merged regions as they are, ordered by smallest triangle key.
+/// Without max_extent_mm: the merged regions as they are, ordered by smallest triangle key. Takes the tiles'
+/// component boundaries.
 FinalRegions unsplit_regions(const MergedRegions& merged, std::vector<Frame> frames,
-                             const std::vector<TileComponents>& tiles);
+                             std::vector<TileComponents>& tiles);
 /// With max_extent_mm: phases "extent" and "split". When no region needs splitting, only split_regions == 0 is set
 /// (use unsplit_regions()).
 Result<FinalRegions> split_regions(Context& ctx, const MergedRegions& merged, const std::vector<Frame>& frames);

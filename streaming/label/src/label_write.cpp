@@ -44,6 +44,23 @@ struct TileResult {
   std::vector<LocalBoundary> boundaries;
 };
 
+// Tile id's boundaries between final regions: its components' boundaries renamed, when the local labels are the
+// components (sums of the same edges' fixed-point lengths), else from its interior edges.
+std::vector<LocalBoundary> final_boundaries(const Context& ctx, const FinalRegions& fr, TileId id, const Tile& tile,
+                                            const TriangleData& d, std::span<const std::uint32_t> final_id) {
+  if (fr.local_boundaries.empty()) {
+    TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
+    mark_creases(edges.interior, d, ctx.crease_cos);
+    return local_boundaries(final_id, edges.interior);
+  }
+  std::vector<LocalBoundary> out;
+  for (const LocalBoundary& b : fr.local_boundaries[id]) {
+    const std::uint32_t x = fr.final_of_local[id][b.a], y = fr.final_of_local[id][b.b];
+    if (x != y) out.push_back({std::min(x, y), std::max(x, y), b.length, b.crease_length});
+  }
+  return out;
+}
+
 Status write_tile(Context& ctx, const FinalRegions& fr, TileId id, TileResult& out) {
   auto loaded = ctx.store.tile(id);
   GRAIN_TRY(loaded);
@@ -89,9 +106,7 @@ Status write_tile(Context& ctx, const FinalRegions& fr, TileId id, TileResult& o
     s.weight_sum += d.area[t];
     s.plain_sum += e;
   }
-  TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
-  mark_creases(edges.interior, d, ctx.crease_cos);
-  out.boundaries = local_boundaries(final_id, edges.interior);
+  out.boundaries = final_boundaries(ctx, fr, id, tile, d, final_id);
   ctx.border.set_labels(id, final_id);
   tile.set_triangle_attribute(std::string(kRegionStream), std::move(region_stream));
   tile.set_triangle_attribute(std::string(kBinStream), std::move(bin_stream));

@@ -104,4 +104,6 @@ Status TileStore::mark_stage_done(const std::string& name, const StageRecord& re
 
 TileCacheStats TileStore::cache_stats() const { return state_->cache->stats(); }
 
+void TileStore::drop_cached_tiles() { state_->cache->clear(); }
+
 }  // namespace grain::streaming

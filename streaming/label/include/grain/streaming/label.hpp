@@ -221,8 +221,9 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir);
 /// tiles also use), matched by their global vertex ids.
 /// Resuming: like the normals stage: the manifest has the stage done and the table says the same parameters: nothing
 /// is done (already_done); otherwise the table is removed first and everything is computed anew.
-/// Memory: a quarter of the budget for the tile cache, tiles in flight so that 200 B per triangle of the largest
-/// tile fit in half the budget, and tables of about 60 B per border edge side and a few hundred bytes per region.
+/// Memory: a quarter of the budget for the tile cache (emptied for the merge), tiles in flight so that 200 B per
+/// triangle of the largest tile fit in half the budget, and tables of about 60 B per border edge side and up to
+/// about 1 KB per component during the merge (outside the budget: bins of smoothed normals can speckle).
 /// Errors: InvalidArgument (options, a folder without normals), those of the store, Io naming a temporary or the
 /// table, Malformed (a tile without smoothed normals or with ghosts that do not fit their owners), Cancelled.
 Result<LabelReport> label_regions(const LabelOptions& options);

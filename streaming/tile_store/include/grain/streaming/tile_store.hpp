@@ -60,6 +60,10 @@ class TileStore {
 
   TileCacheStats cache_stats() const;
 
+  /// Empties the cache: a stage gives its quarter to a serial phase that holds no tile (tiles callers still hold
+  /// stay alive). Thread-safe.
+  void drop_cached_tiles();
+
  private:
   struct State;
   explicit TileStore(std::unique_ptr<State> state);
