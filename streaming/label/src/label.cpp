@@ -8,6 +8,7 @@
 #include <numbers>
 #include <system_error>
 
+#include "grain/core/allocator.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/work_folder.hpp"
 #include "label_internal.hpp"
@@ -151,6 +152,7 @@ Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const Nor
   GRAIN_TRY(tiles);
   phases.done("label");
   store.drop_cached_tiles();  // the merge holds no tile: its tables get the cache's quarter
+  release_freed_memory();
   MergedRegions merged = merge_components(ctx, tiles.value());
   auto frames = region_frames(ctx, merged);
   GRAIN_TRY(frames);

@@ -1,4 +1,5 @@
-// Process-wide allocator settings for grain's programs (the tool and the benchmarks; never set by the library).
+// Process-wide allocator settings for grain's programs (the tool and the benchmarks; never set by the library), and
+// the return of freed memory between phases.
 #pragma once
 
 namespace grain {
@@ -10,5 +11,10 @@ namespace grain {
 /// per malloc arena stays mapped (counted in RSS; a few arenas on a few cores), and only blocks of 16 MB and
 /// more get their own mapping. Call once at the start of main, before threads start. No effect off glibc.
 void keep_freed_memory_for_reuse();
+
+/// Hands the free pages inside the heap back to the kernel (glibc's malloc_trim): for a stage that has just freed
+/// per-tile memory (a dropped tile cache) and goes on to tables of another shape, which would fragment around it.
+/// Safe from the library at any time; costs a walk of the free lists. No effect off glibc.
+void release_freed_memory();
 
 }  // namespace grain
