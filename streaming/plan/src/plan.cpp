@@ -307,8 +307,18 @@ std::uint32_t joining_count(const Context& ctx, const Window& window, std::size_
   return static_cast<std::uint32_t>(std::min<std::size_t>({wanted, room - window.size(), total - next}));
 }
 
+// The band walks' tile views, which read past the store's cache (emptied for them): 3/8 of the budget and the
+// store's eighth, less the vertex tables, which grow with the part and not with the budget (21 M vertices take
+// 170 MB), and at least an eighth.
+std::uint64_t view_budget(const Context& ctx) {
+  const std::uint64_t share = ctx.options.memory_budget_bytes / 2;
+  const std::uint64_t tables = ctx.vertices.full_bytes();
+  return std::max(ctx.options.memory_budget_bytes / 8, share > tables ? share - tables : 0);
+}
+
 Status plan_bands(Context& ctx, PlanTotals& totals) {
-  ViewCache views(ctx.store, ctx.options.memory_budget_bytes / 8 * 3);
+  ctx.store.drop_cached_tiles();
+  ViewCache views(ctx.store, view_budget(ctx));
   tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by joining_count
   const auto threads = static_cast<std::uint32_t>(std::max(1, arena.max_concurrency()));
   const std::size_t count = ctx.order.sequence.size();

@@ -27,10 +27,17 @@ std::optional<std::uint32_t> TileView::local_ref(GlobalVertexId g) const {
 namespace {
 
 Result<TileView> make_view(TileStore& store, TileId id) {
-  auto loaded = store.tile(id);
+  // The views are the cache (the store's would hold the same tiles again), of the streams the walk reads only.
+  auto loaded = store.read_tile(id);
   GRAIN_TRY(loaded);
+  Tile kept = std::move(loaded).value();
+  std::vector<std::string> unread;
+  for (const AttributeStream& s : kept.attributes.streams()) {
+    if (s.name != kRegionStream && s.name != kNormalStream) unread.push_back(s.name);
+  }
+  for (const std::string& name : unread) kept.attributes.erase(name);
   TileView view;
-  view.tile = std::move(loaded).value();
+  view.tile = std::make_shared<const Tile>(std::move(kept));
   const Tile& tile = *view.tile;
   const std::string path = store.tile_path(id).string();
   auto region = tile.triangle_attribute<std::int32_t>(kRegionStream);

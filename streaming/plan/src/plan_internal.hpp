@@ -43,6 +43,14 @@ struct VertexTables {
     if (o.empty()) o.assign(home_rank[g.tile()].size(), std::numeric_limits<float>::quiet_NaN());
     o[g.local()] = h;
   }
+  /// What the tables take once every tile has overrides: 8 B per vertex and 8 B per ghost.
+  std::uint64_t full_bytes() const {
+    std::uint64_t bytes = 0;
+    for (std::size_t t = 0; t < home_rank.size(); ++t) {
+      bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float)) + holders[t].size() * 8;
+    }
+    return bytes;
+  }
 };
 
 /// A decoded tile with what the band walk needs: each local vertex's incident triangles.

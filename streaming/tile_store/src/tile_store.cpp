@@ -63,6 +63,14 @@ Result<std::shared_ptr<const Tile>> TileStore::tile(TileId id) {
   return state_->cache->get(id);
 }
 
+Result<Tile> TileStore::read_tile(TileId id) const {
+  if (id >= tile_count()) {
+    return error_in(ErrorCode::InvalidArgument, work_dir().string(),
+                    "tile " + std::to_string(id) + " does not exist (" + std::to_string(tile_count()) + " tiles)");
+  }
+  return state_->load(id);
+}
+
 Status TileStore::write_tile(const Tile& tile) {
   if (tile.id >= tile_count()) {
     return error_in(ErrorCode::InvalidArgument, work_dir().string(),

@@ -256,8 +256,8 @@ PlanOptions with_band_loops(PlanOptions options, const RegionsRecord& labels);
 /// (PlacementOptions::wrap), whatever its size. Deterministic: the same plan, texture and overrides, byte for byte,
 /// at any thread count and tile size. Memory: the sample, then the tiled texture with its pyramid and the largest
 /// template (kTiledBytesPerPixelTimes3 / 3 B a pixel; with the quilting's own 9 B an output pixel and 54 B a sample
-/// pixel, within half the budget), the tiles a band touches (as tile views under a quarter of the budget), 8 B per
-/// vertex of the part (each vertex's region and override), and the band being planned.
+/// pixel, within half the budget), the tiles a band touches (as tile views under half the budget less the vertex
+/// tables), 8 B per vertex of the part (each vertex's region and override), and the band being planned.
 /// Errors: InvalidArgument (options), TooLarge (even a tiled texture of the sample's size does not fit half of
 /// `memory_budget_bytes`; a sample larger than quilting takes without texture_tiles), those of the label stage,
 /// the store, the texture reader and the quilting (naming the file), Cancelled.

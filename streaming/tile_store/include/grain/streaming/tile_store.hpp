@@ -44,6 +44,9 @@ class TileStore {
   /// those of read_tile_file() (Io, Malformed naming the file), Malformed when the file's counts or bounds differ
   /// from the manifest's.
   Result<std::shared_ptr<const Tile>> tile(TileId id);
+  /// The same, read from its file past the cache, the caller's to change (for a caller that keeps tiles, or parts
+  /// of them, in a cache of its own). Thread-safe.
+  Result<Tile> read_tile(TileId id) const;
 
   /// The tile owning a vertex at `p` (the partition's leaf).
   TileId locate(Vec3f p) const { return partition().locate(p); }
