@@ -1,6 +1,7 @@
 // The normals stage: the tiled streams are bitwise those of an in-memory reference of the same formulas at any
 // tile size, thread count and budget; closed parts get outward unit normals; degenerate triangles are counted and
 // change nothing; K = 0 keeps the area-weighted normals; a finished stage is not redone; a cancelled one is.
+// Also the store's reads past its cache, on an ingested part (the stages' view caches use them).
 #include "grain/streaming/normals.hpp"
 
 #include <gtest/gtest.h>
@@ -441,6 +442,32 @@ TEST(Normals, FinishedStageWithTheSamePassesIsNotRedoneAndOtherPassesAre) {
   auto store = TileStore::open(dir / "w", 16 << 20);
   ASSERT_TRUE(store.ok());
   EXPECT_TRUE(store.value().manifest().is_stage_done(std::string(kNormalsStage)));
+}
+
+TEST(TileStoreReads, ReadTileGoesPastTheCacheAndDroppingEmptiesIt) {
+  ScratchDir dir;
+  write_demo_part(dir / "octant.stl", DemoShape::Octant, 0.6);
+  ingest(dir / "octant.stl", dir / "w", kMinTileTriangles);
+  auto store = TileStore::open(dir / "w", 16 << 20);
+  ASSERT_TRUE(store.ok());
+  TileStore& s = store.value();
+  auto cached = s.tile(0);
+  ASSERT_TRUE(cached.ok()) << cached.error().message;
+  const LruCacheStats before = s.cache_stats();
+  EXPECT_GT(before.resident_bytes, 0u);
+  auto read = s.read_tile(0);
+  ASSERT_TRUE(read.ok()) << read.error().message;
+  EXPECT_TRUE(read.value() == *cached.value());
+  const LruCacheStats after = s.cache_stats();
+  EXPECT_EQ(after.hits, before.hits);
+  EXPECT_EQ(after.misses, before.misses);
+  EXPECT_EQ(after.resident_bytes, before.resident_bytes);
+  auto missing = s.read_tile(s.tile_count());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().code, ErrorCode::InvalidArgument);
+  s.drop_cached_tiles();
+  EXPECT_EQ(s.cache_stats().resident_bytes, 0u);
+  EXPECT_EQ(cached.value()->id, 0u) << "a tile a caller holds outlives the drop";
 }
 
 TEST(Normals, CancelledRunIsNotDoneAndTheNextRunComputesEverything) {
