@@ -17,6 +17,12 @@ namespace grain {
 
 namespace {
 
+// A border's rank weight: smooth length + crease_weight × crease length (a border along a crease hides its seam,
+// so it is the last to be merged away).
+double border_weight(std::int64_t length, std::int64_t crease_length, double crease_weight) {
+  return static_cast<double>(length - crease_length) + crease_weight * static_cast<double>(crease_length);
+}
+
 struct SharedBorder {
   std::int64_t length = 0;
   std::int64_t crease_length = 0;
@@ -192,10 +198,7 @@ class ChartMerger {
   }
 
  private:
-  double weight(const SharedBorder& s) const {
-    const auto smooth = static_cast<double>(s.length - s.crease_length);
-    return smooth + options_.crease_weight * static_cast<double>(s.crease_length);
-  }
+  double weight(const SharedBorder& s) const { return border_weight(s.length, s.crease_length, options_.crease_weight); }
 
   Rank rank(std::uint32_t x, std::uint32_t other, const SharedBorder& s) const {
     return {weight(s), std::min(x, other), std::max(x, other), other};
@@ -305,9 +308,7 @@ class ChartDissolver {
           length += l[i].length;
           crease += l[i].crease_length;
         }
-        const double weight =
-            static_cast<double>(length - crease) + options.crease_weight * static_cast<double>(crease);
-        links_[a].push_back({other, weight});
+        links_[a].push_back({other, border_weight(length, crease, options.crease_weight)});
       }
     }
     for (std::uint32_t a = 0; a < chart_.size(); ++a) {
@@ -364,13 +365,9 @@ class ChartDissolver {
     std::vector<std::uint32_t> atoms;
   };
 
-  static constexpr std::uint32_t kNone = 0xffffffffu;
-
-  // Whether chart `g` (as grown) holds atom a's directions within the bound; if so it takes them.
-  bool take(Grown& g, std::uint32_t a) const {
-    if (!join(g.normals, cone_set(directions_[a], options_.max_half_angle_rad), options_.max_half_angle_rad)) {
-      return false;
-    }
+  // Whether chart `g` (as grown) holds atom a (its normals `own`) within the bound; if so it takes it.
+  bool take(Grown& g, std::uint32_t a, const ConeSet& own) const {
+    if (!join(g.normals, own, options_.max_half_angle_rad)) return false;
     g.atoms.push_back(a);
     return true;
   }
@@ -427,10 +424,11 @@ class ChartDissolver {
     std::vector<std::pair<double, std::uint32_t>> ranked;
     for (const auto& [t, w] : border) ranked.push_back({-w, t});
     std::sort(ranked.begin(), ranked.end());
+    const ConeSet own = cone_set(directions_[a], options_.max_half_angle_rad);  // once for every candidate
     for (const auto& [w, t] : ranked) {
       auto [it, added] = grown.try_emplace(t);
       if (added) it->second = Grown{normals_[t], {}};
-      if (take(it->second, a)) return t;
+      if (take(it->second, a, own)) return t;
     }
     return std::nullopt;
   }

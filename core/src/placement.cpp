@@ -480,24 +480,18 @@ std::vector<double> errors_of_list(const Level& level, std::span<const std::size
     std::size_t first;  // position in `offsets`
     std::size_t count;
   };
-  std::vector<Run> runs;
-  const auto ox = to_size(level.offsets_x);
-  for (std::size_t i = 0; i < offsets.size(); ++i) {
-    const bool extends = !runs.empty() && offsets[i] == offsets[i - 1] + 1 && offsets[i] % ox != 0;
-    if (extends) {
-      ++runs.back().count;
-    } else {
-      runs.push_back({i, 1});
-    }
-  }
   std::vector<Run> long_runs;
   std::vector<std::size_t> scattered;  // positions in `offsets`
-  for (const Run& run : runs) {
-    if (run.count >= kShortestRun) {
-      long_runs.push_back(run);
+  const auto ox = to_size(level.offsets_x);
+  for (std::size_t first = 0; first < offsets.size();) {
+    std::size_t end = first + 1;
+    while (end < offsets.size() && offsets[end] == offsets[end - 1] + 1 && offsets[end] % ox != 0) ++end;
+    if (end - first >= kShortestRun) {
+      long_runs.push_back({first, end - first});
     } else {
-      for (std::size_t i = 0; i < run.count; ++i) scattered.push_back(run.first + i);
+      for (std::size_t i = first; i < end; ++i) scattered.push_back(i);
     }
+    first = end;
   }
   constexpr std::size_t kLanes = 8;
   const std::size_t groups = (scattered.size() + kLanes - 1) / kLanes;

@@ -56,33 +56,6 @@ std::int64_t wrap_index(std::int64_t i, std::int64_t period) {
   return r < 0 ? r + period : r;
 }
 
-// The hashes of one noise layer's periodic lattice (ps x pt points), each computed once: every pixel reads a few
-// corners or cells, and neighbouring pixels share them. A lattice too large for a table is hashed on the fly.
-class Lattice {
- public:
-  Lattice(std::uint64_t key, std::int64_t ps, std::int64_t pt) : key_(key), ps_(ps), pt_(pt) {
-    if (ps * pt > kMaxTabled) return;
-    table_.resize(static_cast<std::size_t>(ps * pt));
-    for (std::int64_t j = 0; j < pt; ++j) {
-      for (std::int64_t i = 0; i < ps; ++i) table_[static_cast<std::size_t>(j * ps + i)] = hash_point(key, i, j);
-    }
-  }
-  std::int64_t ps() const { return ps_; }
-  std::int64_t pt() const { return pt_; }
-  /// The hash of lattice point (i, j), wrapped into the period.
-  std::uint64_t at(std::int64_t i, std::int64_t j) const {
-    i = wrap_index(i, ps_);
-    j = wrap_index(j, pt_);
-    return table_.empty() ? hash_point(key_, i, j) : table_[static_cast<std::size_t>(j * ps_ + i)];
-  }
-
- private:
-  static constexpr std::int64_t kMaxTabled = std::int64_t{1} << 22;  // 32 MiB
-  std::uint64_t key_;
-  std::int64_t ps_, pt_;
-  std::vector<std::uint64_t> table_;
-};
-
 // A cell's feature point for cellular noise: its jitter inside the cell (0.8 × uniform, added to the cell's corner
 // + 0.1) and the cell's hash.
 struct Feature {
@@ -91,27 +64,37 @@ struct Feature {
 };
 
 Feature feature_of(std::uint64_t h) { return {0.8 * unit_interval(h), 0.8 * unit_interval(mix64(h)), h}; }
+std::uint64_t hash_of(std::uint64_t h) { return h; }
 
-// The feature points of a cellular layer's lattice, tabled like Lattice's hashes.
-class FeatureLattice {
+// What one noise layer reads at each point of its periodic lattice (ps x pt points), `of` its hash, each computed
+// once: every pixel reads a few corners or cells, and neighbouring pixels share them. A lattice too large for a
+// table is computed on the fly.
+template <class Value, Value (*of)(std::uint64_t)>
+class Lattice {
  public:
-  FeatureLattice(std::uint64_t key, std::int64_t ps, std::int64_t pt) : hashes_(key, ps, pt) {
-    if (ps * pt > kMaxTabled) return;
+  Lattice(std::uint64_t key, std::int64_t ps, std::int64_t pt) : key_(key), ps_(ps), pt_(pt) {
+    if (ps * pt > kMaxTabledBytes / static_cast<std::int64_t>(sizeof(Value))) return;
     table_.resize(static_cast<std::size_t>(ps * pt));
     for (std::int64_t j = 0; j < pt; ++j) {
-      for (std::int64_t i = 0; i < ps; ++i) table_[static_cast<std::size_t>(j * ps + i)] = feature_of(hashes_.at(i, j));
+      for (std::int64_t i = 0; i < ps; ++i) table_[static_cast<std::size_t>(j * ps + i)] = of(hash_point(key, i, j));
     }
   }
-  Feature at(std::int64_t i, std::int64_t j) const {
-    if (table_.empty()) return feature_of(hashes_.at(i, j));
-    return table_[static_cast<std::size_t>(wrap_index(j, hashes_.pt()) * hashes_.ps() + wrap_index(i, hashes_.ps()))];
+  /// The value of lattice point (i, j), wrapped into the period.
+  Value at(std::int64_t i, std::int64_t j) const {
+    i = wrap_index(i, ps_);
+    j = wrap_index(j, pt_);
+    return table_.empty() ? of(hash_point(key_, i, j)) : table_[static_cast<std::size_t>(j * ps_ + i)];
   }
 
  private:
-  static constexpr std::int64_t kMaxTabled = std::int64_t{1} << 21;  // 48 MiB
-  Lattice hashes_;
-  std::vector<Feature> table_;
+  static constexpr std::int64_t kMaxTabledBytes = std::int64_t{32} << 20;
+  std::uint64_t key_;
+  std::int64_t ps_, pt_;
+  std::vector<Value> table_;
 };
+
+using HashLattice = Lattice<std::uint64_t, hash_of>;  // gradient and value noise: the corners' hashes
+using FeatureLattice = Lattice<Feature, feature_of>;   // cellular noise: the cells' feature points
 
 double clamp01(double v) { return v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v); }
 double smoothstep01(double v) {
@@ -123,7 +106,7 @@ double quintic(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
 // --- periodic noises (lattice coordinates; periods are integer lattice counts) ---------------------------------------
 
 // Perlin-style gradient noise in about [-1, 1]; f(s + ps, t) = f(s, t + pt) = f(s, t) for the lattice's periods.
-double gradient_noise(double s, double t, const Lattice& lattice) {
+double gradient_noise(double s, double t, const HashLattice& lattice) {
   static constexpr double kDiag = 0.70710678118654752;
   static constexpr std::array<double, 8> kGx = {1.0, -1.0, 0.0, 0.0, kDiag, -kDiag, kDiag, -kDiag};
   static constexpr std::array<double, 8> kGy = {0.0, 0.0, 1.0, -1.0, kDiag, kDiag, -kDiag, -kDiag};
@@ -145,7 +128,7 @@ double gradient_noise(double s, double t, const Lattice& lattice) {
 }
 
 // Smooth value noise in [0, 1], periodic like gradient_noise.
-double value_noise(double s, double t, const Lattice& lattice) {
+double value_noise(double s, double t, const HashLattice& lattice) {
   const double fs = std::floor(s);
   const double ft = std::floor(t);
   const auto i = static_cast<std::int64_t>(fs);
@@ -277,14 +260,14 @@ struct LeatherLattices {
         sub_cells(layer_key(l, 4), l.sub_cells, l.sub_cells),
         fine(layer_key(l, 5), l.fine, l.fine),
         relief(layer_key(l, 6), l.warp, l.warp),
-        wrinkles{Lattice(layer_key(l, 10), l.wrinkles[0].across, l.wrinkles[0].along),
-                 Lattice(layer_key(l, 11), l.wrinkles[1].across, l.wrinkles[1].along)},
-        bends{Lattice(layer_key(l, 20), l.wrinkles[0].across, 2 * l.wrinkles[0].along),
-              Lattice(layer_key(l, 21), l.wrinkles[1].across, 2 * l.wrinkles[1].along)} {}
-  Lattice warp_x, warp_y;
+        wrinkles{HashLattice(layer_key(l, 10), l.wrinkles[0].across, l.wrinkles[0].along),
+                 HashLattice(layer_key(l, 11), l.wrinkles[1].across, l.wrinkles[1].along)},
+        bends{HashLattice(layer_key(l, 20), l.wrinkles[0].across, 2 * l.wrinkles[0].along),
+              HashLattice(layer_key(l, 21), l.wrinkles[1].across, 2 * l.wrinkles[1].along)} {}
+  HashLattice warp_x, warp_y;
   FeatureLattice cells, sub_cells;
-  Lattice fine, relief;
-  std::array<Lattice, 2> wrinkles, bends;
+  HashLattice fine, relief;
+  std::array<HashLattice, 2> wrinkles, bends;
 };
 
 // A crease profile from the Worley "edge distance" f2 - f1 (0 on a cell boundary): 0 in the groove, rising with

@@ -47,7 +47,8 @@ struct VertexTables {
   std::uint64_t full_bytes() const {
     std::uint64_t bytes = 0;
     for (std::size_t t = 0; t < home_rank.size(); ++t) {
-      bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float)) + holders[t].size() * 8;
+      bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float)) +
+               holders[t].size() * sizeof(std::pair<std::uint32_t, TileId>);
     }
     return bytes;
   }

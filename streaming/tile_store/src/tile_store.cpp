@@ -55,27 +55,29 @@ Result<TileStore> TileStore::open(const std::filesystem::path& work_dir, std::ui
 const std::filesystem::path& TileStore::work_dir() const { return state_->work_dir; }
 const WorkManifest& TileStore::manifest() const { return state_->manifest; }
 
+namespace {
+
+// InvalidArgument naming the folder when the store has no tile `id`.
+Status check_tile_id(const TileStore& store, TileId id) {
+  if (id < store.tile_count()) return {};
+  return error_in(ErrorCode::InvalidArgument, store.work_dir().string(),
+                  "tile " + std::to_string(id) + " does not exist (" + std::to_string(store.tile_count()) + " tiles)");
+}
+
+}  // namespace
+
 Result<std::shared_ptr<const Tile>> TileStore::tile(TileId id) {
-  if (id >= tile_count()) {
-    return error_in(ErrorCode::InvalidArgument, work_dir().string(),
-                    "tile " + std::to_string(id) + " does not exist (" + std::to_string(tile_count()) + " tiles)");
-  }
+  GRAIN_TRY(check_tile_id(*this, id));
   return state_->cache->get(id);
 }
 
 Result<Tile> TileStore::read_tile(TileId id) const {
-  if (id >= tile_count()) {
-    return error_in(ErrorCode::InvalidArgument, work_dir().string(),
-                    "tile " + std::to_string(id) + " does not exist (" + std::to_string(tile_count()) + " tiles)");
-  }
+  GRAIN_TRY(check_tile_id(*this, id));
   return state_->load(id);
 }
 
 Status TileStore::write_tile(const Tile& tile) {
-  if (tile.id >= tile_count()) {
-    return error_in(ErrorCode::InvalidArgument, work_dir().string(),
-                    "tile " + std::to_string(tile.id) + " does not exist (" + std::to_string(tile_count()) + " tiles)");
-  }
+  GRAIN_TRY(check_tile_id(*this, tile.id));
   const TileRecord& r = state_->manifest.tiles[tile.id];
   if (tile.owned_count() != r.owned_vertices || tile.ghost_count() != r.ghosts ||
       tile.triangle_count() != r.triangles || !(Box3f{tile.bounds_min, tile.bounds_max} == r.bounds)) {
