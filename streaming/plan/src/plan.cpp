@@ -1,6 +1,7 @@
 // plan_quilting: options, the label stage underneath, resuming, the phases in order (index, seeds, bands, write),
 // the plan record and the manifest's stage; and the height function every later stage uses.
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -8,6 +9,8 @@
 #include <cstring>
 #include <system_error>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <unordered_map>
 #include <utility>
 
@@ -185,15 +188,14 @@ class Phases {
   Clock::time_point start_ = Clock::now();
 };
 
-// ---- The bands phase: regions in waves ----
+// ---- The bands phase: each region as soon as the earlier ones it meets are planned ----
 //
-// The regions are planned in waves over a window of the next unplanned regions in the texturing order. A region
-// conflicts with an earlier one of the window when planning either could change what the other reads or writes:
-// their bands share a vertex, or one's band holds a vertex whose home is the other. A region is ready once every
-// earlier region it conflicts with is planned; a wave plans the ready ones side by side while the bands of the
-// regions next to join the window are gathered (a band depends on the ranks only, never on heights). Each region
-// then sees exactly the heights and offsets the one-at-a-time order gives it, so the plan is the same at any thread
-// count and window (docs/design.md §7, "Plan").
+// The regions join a window of the next unplanned regions in the texturing order. A region conflicts with an
+// earlier one of the window when planning either could change what the other reads or writes: their bands share a
+// vertex, or one's band holds a vertex whose home is the other. A region is started as soon as every earlier region
+// it conflicts with is planned, while the bands of the regions next to join are gathered (a band depends on the
+// ranks only, never on heights) and join in rank order. Each region then sees exactly the heights and offsets the
+// one-at-a-time order gives it, so the plan is the same at any thread count and window (docs/design.md §7, "Plan").
 
 constexpr std::uint64_t kBandBytesPerVertex = 100;  // ids, positions, normals, rings, triangles, edges, claims
 
@@ -204,6 +206,7 @@ struct Pending {
   std::vector<std::uint32_t> homes;   ///< their home ranks, distinct
   std::uint32_t blockers = 0;         ///< earlier regions of the window it conflicts with
   std::vector<std::uint32_t> blocks;  ///< later regions of the window that conflict with it
+  std::uint64_t bytes() const { return kBandBytesPerVertex * band.id.size(); }
 };
 
 // Whether planning reads or writes band vertex i: rings >= 1 (the region's own vertices, ring 0, are its homes; the
@@ -240,7 +243,8 @@ class Window {
   std::uint64_t band_bytes() const { return band_bytes_; }
   Pending& at(std::uint32_t rank) { return pending_.at(rank); }
 
-  void add(Pending p) {
+  // Adds p (the next rank) and says whether it is ready: no earlier pending region conflicts with it.
+  bool add(Pending p) {
     std::vector<std::uint32_t> earlier;
     for (const std::uint64_t g : p.claims) {
       // Only the latest claimant: it waits for the earlier ones, so waiting for it is waiting for them all.
@@ -261,51 +265,34 @@ class Window {
     earlier.erase(std::unique(earlier.begin(), earlier.end()), earlier.end());
     for (const std::uint32_t q : earlier) pending_.at(q).blocks.push_back(p.rank);
     p.blockers = static_cast<std::uint32_t>(earlier.size());
-    band_bytes_ += bytes_of(p);
-    pending_.emplace(p.rank, std::move(p));
+    band_bytes_ += p.bytes();
+    const std::uint32_t rank = p.rank;
+    pending_.emplace(rank, std::move(p));
+    return earlier.empty();
   }
 
-  // The regions no earlier pending region conflicts with, in rank order; never empty for a non-empty window.
-  std::vector<std::uint32_t> ready() const {
-    std::vector<std::uint32_t> out;
-    for (const auto& [rank, p] : pending_) {
-      if (p.blockers == 0) out.push_back(rank);
-    }
-    return out;
-  }
-
-  // Drops a planned region and releases the regions it held back.
-  void remove(std::uint32_t rank) {
+  // Drops a planned region and returns the regions it was the last to hold back, in rank order.
+  std::vector<std::uint32_t> remove(std::uint32_t rank) {
     const auto it = pending_.find(rank);
     for (const std::uint64_t g : it->second.claims) {
       const auto c = last_claimant_.find(g);
       if (c->second == rank) last_claimant_.erase(c);  // else a later claimant, still waiting for this one, holds it
     }
-    for (const std::uint32_t later : it->second.blocks) --pending_.at(later).blockers;
-    band_bytes_ -= bytes_of(it->second);
+    std::vector<std::uint32_t> released;
+    for (const std::uint32_t later : it->second.blocks) {
+      if (--pending_.at(later).blockers == 0) released.push_back(later);
+    }
+    band_bytes_ -= it->second.bytes();
     pending_.erase(it);
+    return released;
   }
 
  private:
-  static std::uint64_t bytes_of(const Pending& p) { return kBandBytesPerVertex * p.band.id.size(); }
-
   std::map<std::uint32_t, Pending> pending_;
   std::unordered_map<std::uint64_t, std::uint32_t> last_claimant_;          // band vertex -> latest rank claiming it
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> readers_;    // later home rank -> ranks reading it
   std::uint64_t band_bytes_ = 0;
 };
-
-// How many regions join the window during the next wave: as many as the wave plans, at least one per thread, while
-// the window has room and its bands fit their share of the budget.
-std::uint32_t joining_count(const Context& ctx, const Window& window, std::size_t wave, std::uint32_t next,
-                            std::uint32_t threads) {
-  const auto total = static_cast<std::uint32_t>(ctx.order.sequence.size());
-  const std::uint64_t limit = ctx.options.memory_budget_bytes / 8;
-  const std::size_t room = ctx.options.wave_window;
-  if (next >= total || window.size() >= room || (!window.empty() && window.band_bytes() >= limit)) return 0;
-  const std::size_t wanted = std::max<std::size_t>(threads, wave);
-  return static_cast<std::uint32_t>(std::min<std::size_t>({wanted, room - window.size(), total - next}));
-}
 
 // The band walks' tile views, which read past the store's cache (emptied for them): 3/8 of the budget and the
 // store's eighth, less the vertex tables, which grow with the part and not with the budget (21 M vertices take
@@ -316,52 +303,149 @@ std::uint64_t view_budget(const Context& ctx) {
   return std::max(ctx.options.memory_budget_bytes / 8, share > tables ? share - tables : 0);
 }
 
+// Runs the bands phase as tasks: band gathers, which join the window in rank order, and region plans, each started
+// when it is ready. Every decision is taken under one lock; the gathers and plans themselves run outside it.
+class BandScheduler {
+ public:
+  BandScheduler(Context& ctx, ViewCache& views, std::uint32_t threads)
+      : ctx_(ctx), views_(views), threads_(threads), count_(static_cast<std::uint32_t>(ctx.order.sequence.size())),
+        region_sums_(count_), progress_(ctx.options.on_progress, "bands", count_, "regions") {}
+
+  Status run(tbb::task_arena& arena, PlanTotals& totals) {
+    arena.execute([&] {
+      {
+        const std::lock_guard lock(mutex_);
+        start_gathers_locked();
+      }
+      group_.wait();
+    });
+    if (error_) return error_->second;
+    progress_.finish();
+    totals.max_regions_in_flight = max_planning_;
+    SeamSums sums;
+    for (const SeamSums& r : region_sums_) {  // in rank order
+      sums.before_sq += r.before_sq;
+      sums.before_count += r.before_count;
+      sums.after_sq += r.after_sq;
+      sums.after_count += r.after_count;
+    }
+    if (sums.before_count > 0) totals.seam_rms_before = std::sqrt(sums.before_sq / static_cast<double>(sums.before_count));
+    if (sums.after_count > 0) totals.seam_rms_after = std::sqrt(sums.after_sq / static_cast<double>(sums.after_count));
+    return {};
+  }
+
+ private:
+  bool stopping_locked() {
+    if (error_) return true;
+    if (ctx_.options.is_cancelled && ctx_.options.is_cancelled()) {
+      fail_locked(count_, Error{ErrorCode::Cancelled, "plan stage cancelled"});
+      return true;
+    }
+    return false;
+  }
+
+  // Keeps the lowest rank's error, so a failing plan reports the same error at any thread count.
+  void fail_locked(std::uint32_t rank, Error error) {
+    if (!error_ || rank < error_->first) error_.emplace(rank, std::move(error));
+  }
+
+  // Starts band gathers while the window has room (wave_window regions, counting those gathered or being gathered),
+  // its bands fit an eighth of the budget, and fewer gathers than threads are running.
+  void start_gathers_locked() {
+    const std::uint64_t limit = ctx_.options.memory_budget_bytes / 8;
+    while (!stopping_locked() && next_gather_ < count_ && gathering_ < threads_ &&
+           window_.size() + gathered_.size() + gathering_ < ctx_.options.wave_window &&
+           (window_.empty() || window_.band_bytes() + gathered_bytes_ < limit)) {
+      const std::uint32_t rank = next_gather_++;
+      ++gathering_;
+      group_.run([this, rank] { gather(rank); });
+    }
+  }
+
+  void gather(std::uint32_t rank) {
+    Pending p;
+    const Status status = gather_pending(ctx_, views_, rank, p);
+    const std::lock_guard lock(mutex_);
+    --gathering_;
+    if (!status.ok()) {
+      fail_locked(rank, status.error());
+      return;
+    }
+    gathered_bytes_ += p.bytes();
+    gathered_.emplace(rank, std::move(p));
+    for (auto it = gathered_.find(next_join_); it != gathered_.end(); it = gathered_.find(next_join_)) {
+      gathered_bytes_ -= it->second.bytes();
+      const bool ready = window_.add(std::move(it->second));
+      gathered_.erase(it);
+      if (ready) start_plan_locked(next_join_);
+      ++next_join_;
+    }
+    start_gathers_locked();
+  }
+
+  void start_plan_locked(std::uint32_t rank) {
+    if (stopping_locked()) return;
+    group_.run([this, rank] { plan(rank); });
+  }
+
+  void plan(std::uint32_t rank) {
+    {
+      const std::lock_guard lock(mutex_);
+      max_planning_ = std::max(max_planning_, ++planning_);
+    }
+    RegionOutcome outcome;
+    Status status;
+    // Isolated: a thread waiting for the region's own parallel loops takes no other region meanwhile, so at most one
+    // region per thread is under way (their scratch memory is not budgeted) and a started region finishes soon.
+    tbb::this_task_arena::isolate([&] { status = plan_region(ctx_, rank, window_band(rank), outcome); });
+    // No region that reads these vertices runs before this one is removed from the window, and none runs now.
+    if (status.ok()) {
+      for (const auto& [g, h] : outcome.overrides) ctx_.vertices.set_override(g, h);
+    }
+    const std::lock_guard lock(mutex_);
+    --planning_;
+    if (!status.ok()) {
+      fail_locked(rank, status.error());
+      return;
+    }
+    region_sums_[rank] = outcome.sums;
+    progress_.advance();
+    for (const std::uint32_t released : window_.remove(rank)) start_plan_locked(released);
+    start_gathers_locked();
+  }
+
+  Band& window_band(std::uint32_t rank) {
+    const std::lock_guard lock(mutex_);  // the window's map may be changing; the entry itself stays put
+    return window_.at(rank).band;
+  }
+
+  Context& ctx_;
+  ViewCache& views_;
+  const std::uint32_t threads_;
+  const std::uint32_t count_;
+  tbb::task_group group_;
+  std::mutex mutex_;
+  Window window_;
+  std::map<std::uint32_t, Pending> gathered_;  // gathered, waiting for an earlier rank to join first
+  std::uint64_t gathered_bytes_ = 0;
+  std::uint32_t next_gather_ = 0;
+  std::uint32_t next_join_ = 0;
+  std::uint32_t gathering_ = 0;
+  std::uint32_t planning_ = 0;
+  std::uint32_t max_planning_ = 0;
+  std::optional<std::pair<std::uint32_t, Error>> error_;
+  std::vector<SeamSums> region_sums_;  // by rank, summed in rank order at the end
+  detail::PhaseProgress progress_;
+};
+
 Status plan_bands(Context& ctx, PlanTotals& totals) {
   ctx.store.drop_cached_tiles();
   ViewCache views(ctx.store, view_budget(ctx));
-  tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by joining_count
+  tbb::task_arena arena;  // every thread: a region's memory is its band, bounded by the window
   const auto threads = static_cast<std::uint32_t>(std::max(1, arena.max_concurrency()));
-  const std::size_t count = ctx.order.sequence.size();
-  std::vector<SeamSums> region_sums(count);  // by rank, summed in rank order at the end
-  detail::PhaseProgress progress(ctx.options.on_progress, "bands", count, "regions");
-  Window window;
-  std::uint32_t next = 0;
-  while (next < count || !window.empty()) {
-    if (ctx.options.is_cancelled && ctx.options.is_cancelled()) {
-      return Error{ErrorCode::Cancelled, "plan stage cancelled"};
-    }
-    const std::vector<std::uint32_t> wave = window.ready();
-    const std::uint32_t joining = joining_count(ctx, window, wave.size(), next, threads);
-    std::vector<RegionOutcome> outcomes(wave.size());
-    std::vector<Pending> joined(joining);
-    const auto tasks = static_cast<std::uint32_t>(wave.size() + joining);
-    const Status done = detail::for_each_index(arena, tasks, [&](std::uint32_t k) {
-      if (k < wave.size()) return plan_region(ctx, wave[k], window.at(wave[k]).band, outcomes[k]);
-      const std::uint32_t j = k - static_cast<std::uint32_t>(wave.size());
-      return gather_pending(ctx, views, next + j, joined[j]);
-    });
-    GRAIN_TRY(done);
-    for (std::size_t k = 0; k < wave.size(); ++k) {  // disjoint vertices: any order gives the same tables
-      for (const auto& [g, h] : outcomes[k].overrides) ctx.vertices.set_override(g, h);
-      region_sums[wave[k]] = outcomes[k].sums;
-      window.remove(wave[k]);
-      progress.advance();
-    }
-    for (Pending& p : joined) window.add(std::move(p));
-    next += joining;
-    totals.waves += wave.empty() ? 0 : 1;
-  }
-  progress.finish();
-  SeamSums sums;
-  for (const SeamSums& r : region_sums) {
-    sums.before_sq += r.before_sq;
-    sums.before_count += r.before_count;
-    sums.after_sq += r.after_sq;
-    sums.after_count += r.after_count;
-  }
+  BandScheduler scheduler(ctx, views, threads);
+  GRAIN_TRY(scheduler.run(arena, totals));
   totals.tiles_paged = views.loads();
-  if (sums.before_count > 0) totals.seam_rms_before = std::sqrt(sums.before_sq / static_cast<double>(sums.before_count));
-  if (sums.after_count > 0) totals.seam_rms_after = std::sqrt(sums.after_sq / static_cast<double>(sums.after_count));
   return {};
 }
 

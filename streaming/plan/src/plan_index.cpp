@@ -2,6 +2,7 @@
 // among its triangles, in whatever tile they are), which tiles hold each vertex as a ghost, and per region the tiles
 // where it touches regions textured before it (where its band starts).
 #include <algorithm>
+#include <limits>
 #include <string>
 
 #include "plan_internal.hpp"
@@ -69,7 +70,11 @@ Status build_vertex_tables(Context& ctx) {
   v.home_rank.resize(tiles);
   v.override_height.assign(tiles, {});
   v.holders.assign(tiles, {});
-  for (TileId t = 0; t < tiles; ++t) v.home_rank[t] = std::move(local[t].owned);
+  for (TileId t = 0; t < tiles; ++t) {
+    v.home_rank[t] = std::move(local[t].owned);
+    // Allocated now, not on a tile's first override: regions that finish at once set overrides concurrently.
+    v.override_height[t].assign(v.home_rank[t].size(), std::numeric_limits<float>::quiet_NaN());
+  }
   // Ghost minima go to their owners, in tile order (min is order-free; the holder lists are sorted after).
   for (TileId t = 0; t < tiles; ++t) {
     for (std::uint32_t g = 0; g < local[t].ghosts.size(); ++g) {

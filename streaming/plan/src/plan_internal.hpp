@@ -24,8 +24,9 @@ namespace grain::streaming::plan_detail {
 inline constexpr std::uint32_t kNoRank = std::numeric_limits<std::uint32_t>::max();
 
 /// Per tile, per owned vertex: the rank (position in the texturing order) of the earliest region among the
-/// vertex's triangles, whose texture the vertex takes; the height override (NaN: none; a tile's vector stays empty
-/// until it gets one); and which other tiles use the vertex as a ghost. 8 B a vertex plus 8 B a ghost.
+/// vertex's triangles, whose texture the vertex takes; the height override (NaN: none); and which other tiles use
+/// the vertex as a ghost. 8 B a vertex plus 8 B a ghost. Regions planned at once read and write the overrides of
+/// disjoint vertices, so the vectors are sized once (phase index) and never resized.
 struct VertexTables {
   std::vector<std::vector<std::uint32_t>> home_rank;
   std::vector<std::vector<float>> override_height;
@@ -34,16 +35,12 @@ struct VertexTables {
 
   std::uint32_t rank_of(GlobalVertexId g) const { return home_rank[g.tile()][g.local()]; }
   std::optional<float> override_of(GlobalVertexId g) const {
-    const std::vector<float>& o = override_height[g.tile()];
-    if (o.empty() || std::isnan(o[g.local()])) return std::nullopt;
-    return o[g.local()];
+    const float h = override_height[g.tile()][g.local()];
+    if (std::isnan(h)) return std::nullopt;
+    return h;
   }
-  void set_override(GlobalVertexId g, float h) {
-    std::vector<float>& o = override_height[g.tile()];
-    if (o.empty()) o.assign(home_rank[g.tile()].size(), std::numeric_limits<float>::quiet_NaN());
-    o[g.local()] = h;
-  }
-  /// What the tables take once every tile has overrides: 8 B per vertex and 8 B per ghost.
+  void set_override(GlobalVertexId g, float h) { override_height[g.tile()][g.local()] = h; }
+  /// What the tables take: 8 B per vertex and 8 B per ghost.
   std::uint64_t full_bytes() const {
     std::uint64_t bytes = 0;
     for (std::size_t t = 0; t < home_rank.size(); ++t) {
@@ -142,14 +139,14 @@ struct SeamSums {
   std::uint64_t before_count = 0, after_count = 0;
 };
 /// What planning one region changes besides its own record: the overrides of its band's vertices (applied by the
-/// caller once the region's wave is done) and its seam sums.
+/// caller once the region is done) and its seam sums.
 struct RegionOutcome {
   std::vector<std::pair<GlobalVertexId, float>> overrides;
   SeamSums sums;
 };
 /// Places, cuts and blends the region at `rank` over its band (gather_band(); initial regions: placement only, the
 /// band unused). Reads the vertex tables, writes only the region's figures into ctx.regions and `out`, so regions
-/// whose bands and homes do not meet can be planned at the same time (plan.cpp's waves).
+/// whose bands and homes do not meet can be planned at the same time (plan.cpp's BandScheduler).
 Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOutcome& out);
 
 /// The tiled texture's size: the sample's own with texture_tiles, else the largest square of side

@@ -212,7 +212,7 @@ Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
       {"parts", &t.parts}, {"initial_regions", &t.initial_regions}, {"overrides", &t.overrides},
       {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks},
       {"regions_without_band", &t.regions_without_band}, {"regions_with_narrow_band", &t.regions_with_narrow_band},
-      {"tiles_paged", &t.tiles_paged}, {"waves", &t.waves},
+      {"tiles_paged", &t.tiles_paged}, {"max_regions_in_flight", &t.max_regions_in_flight},
       {"peak_rss_bytes", &t.peak_rss_bytes}}));
   GRAIN_TRY(in.fields<std::optional<double>>(root, "", {
       {"seam_rms_before", &t.seam_rms_before}, {"seam_rms_after", &t.seam_rms_after}}));
@@ -251,7 +251,7 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"seam_rms_after", optional_json(t.seam_rms_after)},
                              {"peak_rss_bytes", t.peak_rss_bytes},
                              {"tiles_paged", t.tiles_paged},
-                             {"waves", t.waves},
+                             {"max_regions_in_flight", t.max_regions_in_flight},
                              {"typical_edge_mm", t.typical_edge_mm},
                              {"seconds", t.seconds},
                              {"phases", detail::phase_seconds_json(r.phase_seconds)},

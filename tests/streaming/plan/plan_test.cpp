@@ -357,9 +357,9 @@ TEST_F(PlanOctant, TheSamePlanAndHeightsAtAnyTileSizeAndThreadCount) {
   }
 }
 
-// Charts of the demo box: many regions, planned in waves. One at a time, or side by side on 1, 2 or 4 threads, the
-// same tile bytes and the same figures.
-TEST(PlanWaves, TheSameBytesOneAtATimeAndInWavesAtAnyThreadCount) {
+// Charts of the demo box: many regions, each planned once the earlier ones it meets are. One at a time, or side by
+// side on 1, 2 or 4 threads, the same tile bytes and the same figures.
+TEST(PlanWaves, TheSameBytesOneAtATimeAndSideBySideAtAnyThreadCount) {
   ScratchDir dir;
   write_demo_part(dir / "box.stl", DemoShape::Box, 1.5);
   const auto texture = write_texture(dir);
@@ -380,8 +380,8 @@ TEST(PlanWaves, TheSameBytesOneAtATimeAndInWavesAtAnyThreadCount) {
     records.push_back(r.value().record);
   }
   ASSERT_GT(records[0].regions.size(), 20u);
-  EXPECT_EQ(records[0].totals.waves, records[0].regions.size());
-  EXPECT_LT(records[1].totals.waves, records[1].regions.size() * 3 / 4) << "fronts give regions planned side by side";
+  EXPECT_EQ(records[0].totals.max_regions_in_flight, 1u) << "a window of one plans one region at a time";
+  EXPECT_EQ(records[1].totals.max_regions_in_flight, 1u) << "one thread";
   for (std::size_t k = 1; k < std::size(runs); ++k) {
     for (TileId id = 0;; ++id) {
       const auto x = tile_file_path(dir / runs[0].name, id), y = tile_file_path(dir / runs[k].name, id);

@@ -176,7 +176,7 @@ struct PlanTotals {
   double area_with_narrow_band_mm2 = 0;
   std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
   std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
-  std::uint64_t waves = 0;  ///< waves of regions planned side by side (bands phase; regions / waves = parallelism)
+  std::uint64_t max_regions_in_flight = 0;  ///< the most regions planned at once (bands phase; depends on timing)
   double typical_edge_mm = 0;  ///< plan_typical_edge_mm() of the labels: what automatic loops were counted in
   std::uint64_t peak_rss_bytes = 0;
   double seconds = 0;
