@@ -5,6 +5,12 @@
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
+#if defined(__GLIBC__) && defined(__linux__)
+#include <unistd.h>
+
+#include <fstream>
+#include <string>
+#endif
 
 namespace grain {
 
@@ -14,6 +20,42 @@ void keep_freed_memory_for_reuse() {
   constexpr int kTrimThreshold = 32 << 20;
   mallopt(M_MMAP_THRESHOLD, kMmapThreshold);
   mallopt(M_TRIM_THRESHOLD, kTrimThreshold);
+#endif
+}
+
+#if defined(__GLIBC__) && defined(__linux__)
+namespace {
+
+constexpr const char* kHugeTunable = "glibc.malloc.hugetlb";
+
+bool kernel_gives_huge_pages_on_request() {
+  std::ifstream in("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  std::getline(in, modes);
+  return modes.find("[madvise]") != std::string::npos;
+}
+
+}  // namespace
+#endif
+
+void restart_with_huge_pages(char** argv) {
+#if defined(__GLIBC__) && defined(__linux__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 35)
+  const char* opt_out = std::getenv("GRAIN_HUGE_PAGES");
+  if (opt_out != nullptr && std::string(opt_out) == "0") return;
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  const std::string current = tunables != nullptr ? tunables : "";
+  if (current.find(kHugeTunable) != std::string::npos || !kernel_gives_huge_pages_on_request()) return;
+  const std::string updated = (current.empty() ? "" : current + ":") + kHugeTunable + "=1";
+  if (setenv("GLIBC_TUNABLES", updated.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  // Still here: the new start failed; go on without huge pages, leaving the environment as it was.
+  if (tunables != nullptr) {
+    setenv("GLIBC_TUNABLES", current.c_str(), 1);
+  } else {
+    unsetenv("GLIBC_TUNABLES");
+  }
+#else
+  (void)argv;
 #endif
 }
 
