@@ -1,6 +1,7 @@
 grain_add_test(grain_core_tests
   SOURCES
     status_test.cpp
+    allocator_test.cpp
     lru_cache_test.cpp
     geometry_test.cpp
     height_map_test.cpp
