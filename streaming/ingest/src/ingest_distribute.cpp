@@ -109,7 +109,7 @@ Result<BucketCounts> distribute_triangles(const IngestOptions& options, const Kd
       const TileId home = partition.locate(centroid_of(t));
       GRAIN_TRY(writer.add_triangle(home, t));
       for (const Vec3f& p : t.v) {
-        const TileId owner = partition.locate(p);
+        const TileId owner = partition.locate(p, home);
         if (owner != home) GRAIN_TRY(writer.add_corner(owner, p));
       }
     }

@@ -127,7 +127,7 @@ Result<std::uint32_t> build_owned_list(const IngestOptions& options, const KdPar
   OwnedIndex distinct;
   for (const Triangle& t : triangles.value()) {
     for (const Vec3f& p : t.v) {
-      if (partition.locate(p) == id) distinct.insert(p);
+      if (partition.locate(p, id) == id) distinct.insert(p);
     }
   }
   triangles.value() = {};
@@ -172,7 +172,7 @@ Result<TileRecord> build_tile(const IngestOptions& options, const KdPartition& p
   for (std::size_t i = 0; i < tris.size(); ++i) {
     for (int c = 0; c < 3; ++c) {
       const Vec3f p = tris[i].v[c];
-      const TileId owner = partition.locate(p);
+      const TileId owner = partition.locate(p, id);
       std::optional<std::uint32_t> local;
       if (owner == id) {
         local = own.value()->find(p);

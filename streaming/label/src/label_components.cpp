@@ -131,7 +131,12 @@ Status label_tile(Context& ctx, TileId id, TileComponents& out, std::vector<Bord
   mark_creases(edges.interior, d, ctx.crease_cos);
   const std::uint32_t n = tile.triangle_count();
   std::vector<std::uint64_t> bin(n), same(n, 0);
-  for (std::uint32_t t = 0; t < n; ++t) bin[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
+  std::vector<std::uint32_t> bin_file(n);  // for the write phase's bin stream, so it bins no triangle again
+  for (std::uint32_t t = 0; t < n; ++t) {
+    bin_file[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
+    bin[t] = bin_file[t];
+  }
+  GRAIN_TRY(write_labels(labels_path(ctx.store.work_dir(), "bin", id), bin_file));
   std::uint32_t count = 0, part_count = 0;
   const std::vector<std::uint32_t> comp = local_components(bin, joining_edges(ctx, edges.interior), count);
   const std::vector<std::uint32_t> part = local_components(same, edges.interior, part_count);

@@ -73,13 +73,15 @@ Status write_tile(Context& ctx, const FinalRegions& fr, TileId id, TileResult& o
   auto local = read_labels(labels_path(ctx.store.work_dir(), fr.label_kind, id), n);
   GRAIN_TRY(local);
   std::vector<std::uint32_t> final_id = std::move(local).value();
+  auto bins = read_labels(labels_path(ctx.store.work_dir(), "bin", id), n);  // the label phase's
+  GRAIN_TRY(bins);
   for (std::uint32_t& r : final_id) r = fr.final_of_local[id][r];
 
   std::vector<std::int32_t> region_stream(n), bin_stream(n);
   for (std::uint32_t t = 0; t < n; ++t) {
     const std::uint32_t r = final_id[t];
     region_stream[t] = static_cast<std::int32_t>(r);
-    bin_stream[t] = d.has_normal[t] ? static_cast<std::int32_t>(ctx.bins.bin_of(d.normal[t])) : -1;
+    bin_stream[t] = bins.value()[t] == kNoBin ? -1 : static_cast<std::int32_t>(bins.value()[t]);
     Totals& s = out.totals[r];
     const Frame& f = fr.frames[r];
     const auto& tri = tile.triangles[t];

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace grain::streaming {
@@ -128,13 +129,16 @@ Result<KdPartition> KdPartition::from_splits(const Box3f& root_box, std::uint32_
 void KdPartition::link_nodes() {
   nodes_.clear();
   leaf_boxes_.clear();
+  reach_.clear();
   nodes_.reserve(splits_.size());
   leaf_boxes_.reserve(leaf_count_);
+  reach_.reserve(leaf_count_);
   std::size_t next_split = 0;
   // Depth is about log2(leaf_count) <= 25, so recursion is fine.
-  const auto make = [&](const auto& self, std::uint32_t leaves, const Box3f& box) -> std::uint32_t {
+  const auto make = [&](const auto& self, std::uint32_t leaves, const Box3f& box, const Reach& reach) -> std::uint32_t {
     if (leaves == 1) {
       leaf_boxes_.push_back(box);
+      reach_.push_back(reach);
       return kLeafFlag | static_cast<std::uint32_t>(leaf_boxes_.size() - 1);
     }
     const KdSplit split = splits_[next_split++];
@@ -143,12 +147,16 @@ void KdPartition::link_nodes() {
     Box3f left_box = box, right_box = box;
     left_box.max[split.axis] = split.value;
     right_box.min[split.axis] = split.value;
-    const std::uint32_t left = self(self, leaves / 2, left_box);
-    const std::uint32_t right = self(self, leaves - leaves / 2, right_box);
+    Reach left_reach = reach, right_reach = reach;
+    left_reach.hi[split.axis] = split.value;
+    right_reach.lo[split.axis] = split.value;
+    const std::uint32_t left = self(self, leaves / 2, left_box, left_reach);
+    const std::uint32_t right = self(self, leaves - leaves / 2, right_box, right_reach);
     nodes_[index] = {left, right, split.value, split.axis};
     return index;
   };
-  make(make, leaf_count_, root_box_);
+  const float inf = std::numeric_limits<float>::infinity();
+  make(make, leaf_count_, root_box_, Reach{{-inf, -inf, -inf}, {inf, inf, inf}});
 }
 
 TileId KdPartition::locate(Vec3f p) const {

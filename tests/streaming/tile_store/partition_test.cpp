@@ -83,6 +83,33 @@ TEST(KdPartition, LocateAgreesWithTheLeafBoxes) {
   EXPECT_LT(far, 53u);
 }
 
+// locate(p, hint) answers locate(p) for every hint: points in the cloud, on split planes (where a point goes right),
+// and outside the root box.
+TEST(KdPartition, LocateWithAHintAnswersAsWithout) {
+  const std::vector<Vec3f> points = cloud(5000);
+  std::vector<Vec3f> sample = points;
+  auto partition = KdPartition::build(sample, bounds_of(points), 23);
+  ASSERT_TRUE(partition.ok());
+  const KdPartition& k = partition.value();
+  std::vector<Vec3f> probes(points.begin(), points.begin() + 500);
+  for (const KdSplit& split : k.splits()) {
+    Vec3f on_plane = points[probes.size() % points.size()];
+    on_plane[split.axis] = split.value;
+    probes.push_back(on_plane);
+    on_plane[split.axis] = std::nextafter(split.value, -1e30f);
+    probes.push_back(on_plane);
+  }
+  probes.push_back({1e6f, -1e6f, 0.0f});
+  probes.push_back({-1e6f, 1e6f, 1e6f});
+  probes.push_back({-0.0f, 0.0f, -0.0f});
+  for (const Vec3f& p : probes) {
+    const TileId expected = k.locate(p);
+    for (TileId hint = 0; hint < k.leaf_count(); ++hint) {
+      ASSERT_EQ(k.locate(p, hint), expected) << p.x << " " << p.y << " " << p.z << " hint " << hint;
+    }
+  }
+}
+
 TEST(KdPartition, RebuildsIdenticallyFromItsSplits) {
   std::vector<Vec3f> sample = cloud(5000);
   const Box3f root = bounds_of(sample);

@@ -59,6 +59,13 @@ class KdPartition {
 
   /// The leaf containing `p` (p[axis] < value goes left at every node). O(depth) comparisons, no allocation.
   TileId locate(Vec3f p) const;
+  /// locate(p), first asking whether p lies in leaf `hint`'s part of space (six comparisons): for points that
+  /// mostly lie in a known tile (a tile's own corners), where the descent's branches mispredict. hint < leaf_count().
+  TileId locate(Vec3f p, TileId hint) const {
+    const Reach& r = reach_[hint];
+    const bool inside = r.lo.x <= p.x && p.x < r.hi.x && r.lo.y <= p.y && p.y < r.hi.y && r.lo.z <= p.z && p.z < r.hi.z;
+    return inside ? hint : locate(p);
+  }
 
   std::uint32_t leaf_count() const { return leaf_count_; }
   const Box3f& root_box() const { return root_box_; }
@@ -80,6 +87,12 @@ class KdPartition {
     std::uint8_t axis = 0;
   };
   static constexpr std::uint32_t kLeafFlag = 0x80000000u;
+  // The points a leaf takes: lo <= p < hi on every axis (the splits on its path; unbounded at the root box's sides,
+  // as locate() answers outside it too).
+  struct Reach {
+    Vec3f lo;
+    Vec3f hi;
+  };
 
   void link_nodes();
 
@@ -88,6 +101,7 @@ class KdPartition {
   std::vector<KdSplit> splits_;
   std::vector<Node> nodes_;
   std::vector<Box3f> leaf_boxes_;
+  std::vector<Reach> reach_;
 };
 
 }  // namespace grain::streaming
