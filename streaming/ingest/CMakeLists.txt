@@ -7,4 +7,4 @@ grain_add_streaming_library(ingest
     src/ingest_distribute.cpp
     src/ingest_tiles.cpp
   PUBLIC_LIBS grain::tile_store
-  PRIVATE_LIBS grain::io TBB::tbb)
+  PRIVATE_LIBS grain::io TBB::tbb $<BUILD_INTERFACE:Boost::headers>)

@@ -1,5 +1,6 @@
 // Passes 3 and 4 of ingest, tile by tile on TBB: each tile's owned vertex list (its welded vertices in Morton
 // order), then its tile file with ghosts resolved against the owners' lists through a small byte-budgeted cache.
+#include <boost/sort/spreadsort/integer_sort.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -217,11 +218,14 @@ Result<TileRecord> build_tile(const IngestOptions& options, const KdPartition& p
     order[i] = {morton_code(centroid_of(tris[i]), partition.root_box()), static_cast<std::uint32_t>(i)};
   }
   codes = {};
-  // Ties of the Morton code broken by the refs: a total order on the triangles' content, not on bucket order.
-  std::sort(order.begin(), order.end(), [&](const auto& a, const auto& b) {
-    if (a.first != b.first) return a.first < b.first;
-    return refs[a.second] < refs[b.second];
-  });
+  // Ties of the Morton code broken by the refs: a total order on the triangles' content, not on bucket order. A
+  // radix sort on the code (spreadsort: the comparison only orders equal codes), a few times faster than std::sort.
+  boost::sort::spreadsort::integer_sort(
+      order.begin(), order.end(), [](const auto& x, unsigned shift) { return x.first >> shift; },
+      [&](const auto& a, const auto& b) {
+        if (a.first != b.first) return a.first < b.first;
+        return refs[a.second] < refs[b.second];
+      });
   tile.triangles.reserve(tris.size());
   for (const auto& entry : order) tile.triangles.push_back(refs[entry.second]);
 
