@@ -43,5 +43,7 @@ target_include_directories(grain_core PUBLIC
 target_link_libraries(grain_core PRIVATE $<BUILD_INTERFACE:grain_options> TBB::tbb)
 # Eigen's FFT module (header-only, MPL2) for the quilting search: nothing of it to link or install.
 target_link_libraries(grain_core PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
+# Boost.Graph (headers only, BSL-1.0) for the seam's max flow (Boykov-Kolmogorov).
+target_link_libraries(grain_core PRIVATE $<BUILD_INTERFACE:Boost::headers>)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_core)

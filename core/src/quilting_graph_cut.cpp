@@ -1,5 +1,10 @@
-// The general (graph) form of the seam: a minimum s-t cut with Kwatra et al. 2003's costs (Dinic's max flow on
-// integer-scaled capacities, exact and deterministic) and a node-weighted shortest path (Dijkstra).
+// The general (graph) form of the seam: a minimum s-t cut with Kwatra et al. 2003's costs (Boost.Graph's
+// Boykov-Kolmogorov max flow on integer-scaled capacities, exact and deterministic) and a node-weighted shortest path
+// (Dijkstra).
+#include <boost/graph/boykov_kolmogorov_max_flow.hpp>
+#include <boost/graph/compressed_sparse_row_graph.hpp>
+#include <boost/range/iterator_range.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -61,42 +66,68 @@ Result<std::vector<std::pair<std::uint32_t, std::uint32_t>>> undirected_edges(co
   return forward;
 }
 
-// Dinic's max flow on integer capacities. Arcs 2k and 2k + 1 are each other's reverse.
+// An s-t flow network on integer capacities, solved by Boost.Graph's Boykov-Kolmogorov max flow (the algorithm made
+// for graph cuts on image and mesh grids). Arcs are added in pairs, each the other's reverse.
 class FlowNetwork {
  public:
   explicit FlowNetwork(std::size_t node_count) : node_count_(node_count) {}
 
   void add_edge(std::uint32_t from, std::uint32_t to, std::int64_t cap_forward, std::int64_t cap_backward) {
-    from_.push_back(from);
-    to_.push_back(to);
-    cap_.push_back(cap_forward);
-    from_.push_back(to);
-    to_.push_back(from);
-    cap_.push_back(cap_backward);
+    arcs_.push_back({from, to, cap_forward});
+    arcs_.push_back({to, from, cap_backward});
   }
 
-  void max_flow(std::uint32_t source, std::uint32_t sink) {
-    build_arc_lists();
-    while (build_levels(source, sink)) {
-      next_arc_.assign(arc_offsets_.begin(), arc_offsets_.end() - 1);
-      while (augment_once(source, sink) > 0) {
-      }
+  // The maximum flow from source to sink; then the nodes reachable from the source in the residual network, the
+  // source side of the minimum cut. That set is the same for every maximum flow (the smallest minimum cut's source
+  // side), so the cut does not depend on how the solver found its flow.
+  std::vector<std::uint8_t> min_cut_source_side(std::uint32_t source, std::uint32_t sink) {
+    using Graph = boost::compressed_sparse_row_graph<boost::directedS>;
+    using Edge = boost::graph_traits<Graph>::edge_descriptor;
+    // The arcs by tail (a stable counting sort), as the graph stores them; reverse[k]: the sorted index of k's pair.
+    const std::size_t m = arcs_.size();
+    std::vector<std::size_t> start(node_count_ + 1, 0);
+    for (const Arc& a : arcs_) ++start[a.from + 1];
+    for (std::size_t v = 0; v < node_count_; ++v) start[v + 1] += start[v];
+    std::vector<std::size_t> position(m);
+    for (std::size_t k = 0; k < m; ++k) position[k] = start[arcs_[k].from]++;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> ends(m);
+    std::vector<std::int64_t> capacity(m);
+    std::vector<std::size_t> reverse(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      ends[position[k]] = {arcs_[k].from, arcs_[k].to};
+      capacity[position[k]] = arcs_[k].cap;
+      reverse[position[k]] = position[k ^ 1];
     }
-  }
-
-  // Nodes reachable from `source` in the residual network: the source side of the minimum cut.
-  std::vector<std::uint8_t> source_side(std::uint32_t source) const {
+    arcs_ = {};
+    const Graph g(boost::edges_are_sorted, ends.begin(), ends.end(), node_count_);
+    const auto edge_index = get(boost::edge_index, g);
+    std::vector<Edge> edge_at(m);
+    for (const Edge e : boost::make_iterator_range(edges(g))) edge_at[get(edge_index, e)] = e;
+    std::vector<Edge> reverse_edge(m);
+    for (std::size_t k = 0; k < m; ++k) reverse_edge[k] = edge_at[reverse[k]];
+    std::vector<std::int64_t> residual(m);
+    std::vector<Edge> predecessor(node_count_);
+    std::vector<boost::default_color_type> color(node_count_);
+    std::vector<std::int64_t> distance(node_count_);
+    const auto vertex_index = get(boost::vertex_index, g);
+    boost::boykov_kolmogorov_max_flow(
+        g, boost::make_iterator_property_map(capacity.begin(), edge_index),
+        boost::make_iterator_property_map(residual.begin(), edge_index),
+        boost::make_iterator_property_map(reverse_edge.begin(), edge_index),
+        boost::make_iterator_property_map(predecessor.begin(), vertex_index),
+        boost::make_iterator_property_map(color.begin(), vertex_index),
+        boost::make_iterator_property_map(distance.begin(), vertex_index), vertex_index, source, sink);
     std::vector<std::uint8_t> seen(node_count_, 0);
     std::deque<std::uint32_t> queue{source};
     seen[source] = 1;
     while (!queue.empty()) {
       const std::uint32_t v = queue.front();
       queue.pop_front();
-      for (std::uint64_t k = arc_offsets_[v]; k < arc_offsets_[v + 1]; ++k) {
-        const std::uint64_t a = arcs_[k];
-        if (cap_[a] > 0 && !seen[to_[a]]) {
-          seen[to_[a]] = 1;
-          queue.push_back(to_[a]);
+      for (const Edge e : boost::make_iterator_range(out_edges(Graph::vertex_descriptor{v}, g))) {
+        const auto w = static_cast<std::uint32_t>(target(e, g));
+        if (residual[get(edge_index, e)] > 0 && !seen[w]) {
+          seen[w] = 1;
+          queue.push_back(w);
         }
       }
     }
@@ -104,75 +135,13 @@ class FlowNetwork {
   }
 
  private:
-  void build_arc_lists() {
-    arc_offsets_.assign(node_count_ + 1, 0);
-    for (const std::uint32_t f : from_) ++arc_offsets_[f + 1];
-    for (std::size_t v = 0; v < node_count_; ++v) arc_offsets_[v + 1] += arc_offsets_[v];
-    arcs_.resize(from_.size());
-    std::vector<std::uint64_t> fill(arc_offsets_.begin(), arc_offsets_.end() - 1);
-    for (std::uint64_t a = 0; a < from_.size(); ++a) arcs_[fill[from_[a]]++] = a;
-  }
-
-  bool build_levels(std::uint32_t source, std::uint32_t sink) {
-    level_.assign(node_count_, -1);
-    std::deque<std::uint32_t> queue{source};
-    level_[source] = 0;
-    while (!queue.empty()) {
-      const std::uint32_t v = queue.front();
-      queue.pop_front();
-      for (std::uint64_t k = arc_offsets_[v]; k < arc_offsets_[v + 1]; ++k) {
-        const std::uint64_t a = arcs_[k];
-        if (cap_[a] > 0 && level_[to_[a]] < 0) {
-          level_[to_[a]] = level_[v] + 1;
-          queue.push_back(to_[a]);
-        }
-      }
-    }
-    return level_[sink] >= 0;
-  }
-
-  // One augmenting path in the level graph (iterative DFS, so long band paths cannot overflow the stack).
-  std::int64_t augment_once(std::uint32_t source, std::uint32_t sink) {
-    path_.clear();
-    std::uint32_t v = source;
-    for (;;) {
-      if (v == sink) {
-        std::int64_t push = std::numeric_limits<std::int64_t>::max();
-        for (const std::uint64_t a : path_) push = std::min(push, cap_[a]);
-        for (const std::uint64_t a : path_) {
-          cap_[a] -= push;
-          cap_[a ^ 1] += push;
-        }
-        return push;
-      }
-      bool advanced = false;
-      for (; next_arc_[v] < arc_offsets_[v + 1]; ++next_arc_[v]) {
-        const std::uint64_t a = arcs_[next_arc_[v]];
-        if (cap_[a] > 0 && level_[to_[a]] == level_[v] + 1) {
-          path_.push_back(a);
-          v = to_[a];
-          advanced = true;
-          break;
-        }
-      }
-      if (advanced) continue;
-      level_[v] = -1;  // dead end: no augmenting path passes through v in this phase
-      if (path_.empty()) return 0;
-      v = from_[path_.back()];
-      path_.pop_back();
-      ++next_arc_[v];
-    }
-  }
-
+  struct Arc {
+    std::uint32_t from;
+    std::uint32_t to;
+    std::int64_t cap;
+  };
   std::size_t node_count_;
-  std::vector<std::uint32_t> from_;
-  std::vector<std::uint32_t> to_;
-  std::vector<std::int64_t> cap_;
-  std::vector<std::uint64_t> arc_offsets_;
-  std::vector<std::uint64_t> arcs_;
-  std::vector<std::uint64_t> next_arc_;
-  std::vector<std::int32_t> level_;
-  std::vector<std::uint64_t> path_;
+  std::vector<Arc> arcs_;
 };
 
 }  // namespace
@@ -230,8 +199,7 @@ Result<GraphCut> minimum_error_cut(const SeamGraph& graph, std::span<const std::
     if (forced[v] == 1) network.add_edge(source, v, kForced, 0);
     if (forced[v] == 2) network.add_edge(v, sink, kForced, 0);
   }
-  network.max_flow(source, sink);
-  const std::vector<std::uint8_t> old_side = network.source_side(source);
+  const std::vector<std::uint8_t> old_side = network.min_cut_source_side(source, sink);
 
   GraphCut cut;
   cut.is_new.resize(n);
