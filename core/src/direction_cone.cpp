@@ -210,7 +210,7 @@ std::vector<Vec3d> cone_support_candidates(std::span<const Vec3d> directions, Ve
   // Andrew's monotone chain; collinear points are dropped (they lie on a hull edge, inside any cone of its ends).
   std::vector<Projected> hull;
   if (points.size() <= 2) {
-    hull = points;
+    hull.swap(points);  // (not a copy: GCC 12 at -O3 warns falsely of a bad free in the copy)
   } else {
     hull.reserve(2 * points.size());
     for (int pass = 0; pass < 2; ++pass) {
