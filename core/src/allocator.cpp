@@ -38,8 +38,18 @@ bool kernel_gives_huge_pages_on_request() {
 }  // namespace
 #endif
 
+// A sanitizer's allocator replaces glibc's, so its tunable would change nothing and a restart only costs a second
+// start-up of the instrumented program.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define GRAIN_OWN_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define GRAIN_OWN_ALLOCATOR 1
+#endif
+#endif
+
 void restart_with_huge_pages(char** argv) {
-#if defined(__GLIBC__) && defined(__linux__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 35)
+#if defined(__GLIBC__) && defined(__linux__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 35) && !defined(GRAIN_OWN_ALLOCATOR)
   const char* opt_out = std::getenv("GRAIN_HUGE_PAGES");
   if (opt_out != nullptr && std::string(opt_out) == "0") return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");

@@ -18,8 +18,9 @@ void keep_freed_memory_for_reuse();
 /// tenth of its time in them). glibc reads tunables only when a program starts, so this starts the program again,
 /// once, with the tunable added to GLIBC_TUNABLES (the user's own tunables kept), through /proc/self/exe and the same
 /// arguments. Returns (doing nothing) when the tunable is already set, GRAIN_HUGE_PAGES=0 is set, the kernel's mode
-/// is not `madvise` (`always` already gives huge pages; `never` none), off Linux and glibc, or when the new start
-/// fails. Call first in main, before threads start or output is written.
+/// is not `madvise` (`always` already gives huge pages; `never` none), off Linux and glibc, in a sanitizer build
+/// (its allocator is not glibc's), or when the new start fails. Call first in main, before threads start or output
+/// is written.
 void restart_with_huge_pages(char** argv);
 
 /// Hands the free pages inside the heap back to the kernel (glibc's malloc_trim): for a stage that has just freed
