@@ -5,8 +5,7 @@
 #include "grain/core/allocator.hpp"
 
 int main(int argc, char** argv) {
-  grain::restart_with_huge_pages(argv);
-  grain::keep_freed_memory_for_reuse();
+  grain::set_up_process_allocator(argv);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

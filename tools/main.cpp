@@ -10,8 +10,7 @@
 
 int main(int argc, char** argv) {
   using namespace grain::tools;
-  grain::restart_with_huge_pages(argv);
-  grain::keep_freed_memory_for_reuse();
+  grain::set_up_process_allocator(argv);
   CLI::App app{"grain: puts grain (leather-like micro-relief) onto die surface meshes by 3D image quilting"};
   app.require_subcommand(1);
   // The version says whether the build checks its invariants, so a benchmark figure shows what it measured.

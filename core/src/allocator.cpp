@@ -5,7 +5,17 @@
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
-#if defined(__GLIBC__) && defined(__linux__)
+// The restart needs glibc 2.35's huge-page tunable on Linux, and glibc's allocator: a sanitizer's replaces it, so the
+// tunable would change nothing and a restart would only start the instrumented program twice.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define GRAIN_OWN_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define GRAIN_OWN_ALLOCATOR 1
+#endif
+#endif
+#if defined(__GLIBC__) && defined(__linux__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 35) && !defined(GRAIN_OWN_ALLOCATOR)
+#define GRAIN_HUGE_PAGE_RESTART 1
 #include <unistd.h>
 
 #include <fstream>
@@ -23,7 +33,7 @@ void keep_freed_memory_for_reuse() {
 #endif
 }
 
-#if defined(__GLIBC__) && defined(__linux__)
+#if defined(GRAIN_HUGE_PAGE_RESTART)
 namespace {
 
 constexpr const char* kHugeTunable = "glibc.malloc.hugetlb";
@@ -38,18 +48,16 @@ bool kernel_gives_huge_pages_on_request() {
 }  // namespace
 #endif
 
-// A sanitizer's allocator replaces glibc's, so its tunable would change nothing and a restart only costs a second
-// start-up of the instrumented program.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define GRAIN_OWN_ALLOCATOR 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define GRAIN_OWN_ALLOCATOR 1
+bool restarts_for_huge_pages() {
+#if defined(GRAIN_HUGE_PAGE_RESTART)
+  return true;
+#else
+  return false;
 #endif
-#endif
+}
 
 void restart_with_huge_pages(char** argv) {
-#if defined(__GLIBC__) && defined(__linux__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 35) && !defined(GRAIN_OWN_ALLOCATOR)
+#if defined(GRAIN_HUGE_PAGE_RESTART)
   const char* opt_out = std::getenv("GRAIN_HUGE_PAGES");
   if (opt_out != nullptr && std::string(opt_out) == "0") return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
@@ -67,6 +75,11 @@ void restart_with_huge_pages(char** argv) {
 #else
   (void)argv;
 #endif
+}
+
+void set_up_process_allocator(char** argv) {
+  restart_with_huge_pages(argv);
+  keep_freed_memory_for_reuse();
 }
 
 void release_freed_memory() {

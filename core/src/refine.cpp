@@ -45,21 +45,16 @@ std::uint64_t saturating(double x) {
 }  // namespace
 
 std::uint32_t edge_segment_count(Vec3f a, Vec3f b, double max_edge_length_mm) {
-  // Most edges of a fine input need no split: when |b - a|^2 is clearly below the target's square the rule below
-  // gives 1 (its length and ceil only round, and neither the ends' order nor the sign of zero changes the length),
-  // so the square root, division and ordering are skipped. Measured: a sixth of an already fine part's ingest.
-  if (max_edge_length_mm > 0) {
-    const double target = edge_target(max_edge_length_mm, std::max(max_abs_coordinate(a), max_abs_coordinate(b)));
-    const Vec3d d = vec_cast<double>(b) - vec_cast<double>(a);
-    if (target > 0.5 * max_edge_length_mm && dot(d, d) < 0.999999 * target * target) return 1;
-  }
-  a = canonical_zero(a);
-  b = canonical_zero(b);
-  if (less_point(b, a)) std::swap(a, b);
   if (!(max_edge_length_mm > 0)) return 0;
   const double target = edge_target(max_edge_length_mm, std::max(max_abs_coordinate(a), max_abs_coordinate(b)));
   if (!(target > 0.5 * max_edge_length_mm)) return 0;
-  const double n = std::ceil(length_between(a, b) / target);
+  // The length in double is the same whatever the ends' order or the sign of a zero coordinate.
+  const Vec3d d = vec_cast<double>(b) - vec_cast<double>(a);
+  const double squared = dot(d, d);
+  // Clearly shorter than the target, as most edges of a fine input are: one segment, without the root and division
+  // (they had been a sixth of an already fine part's ingest).
+  if (squared < 0.999999 * target * target) return 1;
+  const double n = std::ceil(std::sqrt(squared) / target);
   if (!(n < 4294967295.0)) return 0xFFFFFFFFu;
   return n <= 1 ? 1u : static_cast<std::uint32_t>(n);
 }
@@ -304,17 +299,12 @@ Status TriangleRefiner::split_into_pieces(const Triangle& t, std::uint64_t max_o
                                           std::vector<RefinePiece>& out) const {
   if (!is_finite(t)) return error_in(ErrorCode::InvalidArgument, "refine", "triangle corner not finite");
   const double e = options_.max_edge_length_mm;
-  if (is_unsplit(t, e)) {  // what the loop below makes of it, without its lengths and plan: a fine input's case
-    RefinePiece piece;
-    for (int s = 0; s < 3; ++s) {
-      piece.corner[s] = t.v[s];
-      piece.side[s] = RefineSide{t.v[s], t.v[(s + 1) % 3], 1, 0, 1};
-    }
-    out.push_back(piece);
-    return {};
-  }
   Result<RefinePiece> whole = detail::whole_piece(t, e);
   GRAIN_TRY(whole);
+  if (is_unsplit(whole.value())) {  // a fine input's case: what the loop below gives, without its lengths and plan
+    out.push_back(whole.value());
+    return {};
+  }
   std::vector<RefinePiece> stack{whole.value()};
   while (!stack.empty()) {
     const RefinePiece piece = stack.back();

@@ -51,17 +51,8 @@ TEST(HugePages, DISABLED_RestartedChildReportsItsTunables) {
 }
 
 TEST(HugePages, RestartAddsTheTunableAndKeepsTheUsersOwn) {
-#if !defined(__linux__) || !defined(__GLIBC__)
-  GTEST_SKIP() << "glibc on Linux only";
-#endif
+  if (!grain::restarts_for_huge_pages()) GTEST_SKIP() << "this build does not restart (not glibc, or a sanitizer's)";
   if (!kernel_mode_is_madvise()) GTEST_SKIP() << "the kernel's transparent huge pages are not in mode madvise";
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "a sanitizer build keeps its own allocator and does not restart";
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-  GTEST_SKIP() << "a sanitizer build keeps its own allocator and does not restart";
-#endif
-#endif
   GTEST_FLAG_SET(death_test_style, "fast");
   EXPECT_EXIT(restart_into_the_reporting_test(), testing::ExitedWithCode(0), "");
 }

@@ -130,20 +130,17 @@ Status label_tile(Context& ctx, TileId id, TileComponents& out, std::vector<Bord
   TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
   mark_creases(edges.interior, d, ctx.crease_cos);
   const std::uint32_t n = tile.triangle_count();
-  std::vector<std::uint64_t> bin(n), same(n, 0);
-  std::vector<std::uint32_t> bin_file(n);  // for the write phase's bin stream, so it bins no triangle again
-  for (std::uint32_t t = 0; t < n; ++t) {
-    bin_file[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
-    bin[t] = bin_file[t];
-  }
-  GRAIN_TRY(write_labels(labels_path(ctx.store.work_dir(), "bin", id), bin_file));
+  std::vector<std::uint32_t> bin(n);
+  for (std::uint32_t t = 0; t < n; ++t) bin[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
+  GRAIN_TRY(write_labels(labels_path(ctx.store.work_dir(), "bin", id), bin));  // the write phase's bin stream
+  const std::vector<std::uint64_t> bin_key(bin.begin(), bin.end()), same(n, 0);
   std::uint32_t count = 0, part_count = 0;
-  const std::vector<std::uint32_t> comp = local_components(bin, joining_edges(ctx, edges.interior), count);
+  const std::vector<std::uint32_t> comp = local_components(bin_key, joining_edges(ctx, edges.interior), count);
   const std::vector<std::uint32_t> part = local_components(same, edges.interior, part_count);
   out.components.assign(count, {});
   for (std::uint32_t t = 0; t < n; ++t) {
     Component& c = out.components[comp[t]];
-    c.bin = static_cast<std::uint32_t>(bin[t]);
+    c.bin = bin[t];
     c.local_part = part[t];
     c.measures.add(triangle_measures(d, tile, t));
   }

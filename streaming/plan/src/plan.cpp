@@ -299,7 +299,7 @@ class Window {
 // 170 MB), and at least an eighth.
 std::uint64_t view_budget(const Context& ctx) {
   const std::uint64_t share = ctx.options.memory_budget_bytes / 2;
-  const std::uint64_t tables = ctx.vertices.full_bytes();
+  const std::uint64_t tables = ctx.vertices.bytes();
   return std::max(ctx.options.memory_budget_bytes / 8, share > tables ? share - tables : 0);
 }
 

@@ -41,7 +41,7 @@ struct VertexTables {
   }
   void set_override(GlobalVertexId g, float h) { override_height[g.tile()][g.local()] = h; }
   /// What the tables take: 8 B per vertex and 8 B per ghost.
-  std::uint64_t full_bytes() const {
+  std::uint64_t bytes() const {
     std::uint64_t bytes = 0;
     for (std::size_t t = 0; t < home_rank.size(); ++t) {
       bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float)) +

@@ -22,6 +22,13 @@ void keep_freed_memory_for_reuse();
 /// (its allocator is not glibc's), or when the new start fails. Call first in main, before threads start or output
 /// is written.
 void restart_with_huge_pages(char** argv);
+/// Whether this build restarts at all (glibc 2.35 or later on Linux, not a sanitizer build); the environment and
+/// the kernel's mode decide the rest.
+bool restarts_for_huge_pages();
+
+/// What main of the tool and of the benchmarks calls first: restart_with_huge_pages(argv), then
+/// keep_freed_memory_for_reuse().
+void set_up_process_allocator(char** argv);
 
 /// Hands the free pages inside the heap back to the kernel (glibc's malloc_trim): for a stage that has just freed
 /// per-tile memory (a dropped tile cache) and goes on to tables of another shape, which would fragment around it.
