@@ -23,6 +23,7 @@ grain_add_test(grain_core_tests
     # stage
     normal_bins_test.cpp
     union_find_test.cpp
+    id_map_test.cpp
     pair_sort_test.cpp
     direction_cone_test.cpp
     chart_merge_test.cpp

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <numeric>
 #include <string>
-#include <unordered_map>
 #include <unordered_set>
 
+#include "grain/core/id_map.hpp"
 #include "grain/core/pair_sort.hpp"
 #include "grain/streaming/normals.hpp"
 #include "plan_internal.hpp"
@@ -24,7 +24,33 @@ std::optional<std::uint32_t> TileView::local_ref(GlobalVertexId g) const {
   return tile->owned_count() + static_cast<std::uint32_t>(it - tile->ghosts.begin());
 }
 
+std::pair<std::uint32_t, std::uint32_t> TileView::triangle_range(std::int32_t r) const {
+  const auto it = std::lower_bound(region_spans.begin(), region_spans.end(), r,
+                                   [](const RegionSpan& s, std::int32_t x) { return s.region < x; });
+  if (it == region_spans.end() || it->region != r) return {0, 0};
+  return {it->first, it->last + 1};
+}
+
 namespace {
+
+std::vector<TileView::RegionSpan> region_spans(std::span<const std::int32_t> region) {
+  std::vector<TileView::RegionSpan> spans;
+  for (std::uint32_t t = 0; t < region.size(); ++t) {
+    if (spans.empty() || spans.back().region != region[t]) spans.push_back({region[t], t, t});
+    spans.back().last = t;
+  }
+  std::sort(spans.begin(), spans.end(), [](const auto& a, const auto& b) { return a.region < b.region; });
+  std::vector<TileView::RegionSpan> merged;  // one span per region, from its first to its last triangle
+  for (const auto& s : spans) {
+    if (!merged.empty() && merged.back().region == s.region) {
+      merged.back().first = std::min(merged.back().first, s.first);
+      merged.back().last = std::max(merged.back().last, s.last);
+    } else {
+      merged.push_back(s);
+    }
+  }
+  return merged;
+}
 
 Result<TileView> make_view(TileStore& store, TileId id) {
   // The views are the cache (the store's would hold the same tiles again), of the streams the walk reads only.
@@ -61,7 +87,9 @@ Result<TileView> make_view(TileStore& store, TileId id) {
   for (std::uint32_t t = 0; t < tile.triangle_count(); ++t) {
     for (const std::uint32_t ref : tile.triangles[t]) view.incident[fill[ref]++] = t;
   }
-  view.bytes = tile.memory_bytes() + 4 * (view.incident_offsets.size() + view.incident.size());
+  view.region_spans = region_spans(view.region);
+  view.bytes = tile.memory_bytes() + 4 * (view.incident_offsets.size() + view.incident.size()) +
+               sizeof(TileView::RegionSpan) * view.region_spans.size();
   return view;
 }
 
@@ -103,23 +131,19 @@ class Walk {
 
   // The index of vertex g in the walk, added with its position on first sight.
   std::uint32_t vertex(GlobalVertexId g, Vec3f position) {
-    const auto [it, added] = index_.try_emplace(g.value, static_cast<std::uint32_t>(band_.id.size()));
+    const auto [index, added] = index_.try_emplace(g.value, static_cast<std::uint32_t>(band_.id.size()));
     if (added) {
       band_.id.push_back(g);
       band_.position.push_back(position);
       band_.ring.push_back(-1);
     }
-    return it->second;
+    return index;
   }
 
   // Every triangle using g, from its owner and its ghost holders; calls visit(view, triangle index).
   template <class Visit>
   Status for_each_triangle_at(GlobalVertexId g, Visit&& visit) {
-    const auto& holders = ctx_.vertices.holders[g.tile()];
-    const auto first = std::lower_bound(holders.begin(), holders.end(), std::pair<std::uint32_t, TileId>{g.local(), 0});
-    std::vector<TileId> tiles{g.tile()};
-    for (auto it = first; it != holders.end() && it->first == g.local(); ++it) tiles.push_back(it->second);
-    for (const TileId t : tiles) {
+    const auto in_tile = [&](TileId t) -> Status {
       auto v = view(t);
       GRAIN_TRY(v);
       const TileView& tv = *v.value();
@@ -128,27 +152,30 @@ class Walk {
         return error_in(ErrorCode::Malformed, ctx_.store.tile_path(t).string(),
                         "does not hold vertex " + std::to_string(g.value) + " that the ghost lists say it uses");
       }
-      for (const std::uint32_t tri : tv.triangles_at(*ref)) {
-        const Status visited = visit(tv, tri);
-        if (!visited.ok()) return visited;
-      }
-    }
+      for (const std::uint32_t tri : tv.triangles_at(*ref)) GRAIN_TRY(visit(tv, tri));
+      return {};
+    };
+    GRAIN_TRY(in_tile(g.tile()));  // the owner, then the ghost holders in their order
+    const auto& holders = ctx_.vertices.holders[g.tile()];
+    const auto first = std::lower_bound(holders.begin(), holders.end(), std::pair<std::uint32_t, TileId>{g.local(), 0});
+    for (auto it = first; it != holders.end() && it->first == g.local(); ++it) GRAIN_TRY(in_tile(it->second));
     return {};
   }
 
   // Collects the triangle once; returns its corners' walk indices.
   std::array<std::uint32_t, 3> triangle(const TileView& tv, std::uint32_t t) {
     const Tile& tile = *tv.tile;
+    const auto [index, added] =
+        triangle_index_.try_emplace((std::uint64_t{tile.id} << 32) | t, static_cast<std::uint32_t>(band_.triangles.size()));
+    if (!added) return band_.triangles[index];  // its corners are in the walk already
     std::array<std::uint32_t, 3> corners{};
     for (int i = 0; i < 3; ++i) {
       const std::uint32_t ref = tile.triangles[t][static_cast<std::size_t>(i)];
       corners[static_cast<std::size_t>(i)] = vertex(tile.global_id(ref), tile.position(ref));
     }
-    if (seen_triangles_.insert((std::uint64_t{tile.id} << 32) | t).second) {
-      const std::uint32_t r = ctx_.rank_of_region[static_cast<std::size_t>(tv.region[t])];
-      band_.triangles.push_back(corners);
-      band_.triangle_side.push_back(r == rank_ ? 0 : r < rank_ ? 1 : 2);
-    }
+    const std::uint32_t r = ctx_.rank_of_region[static_cast<std::size_t>(tv.region[t])];
+    band_.triangles.push_back(corners);
+    band_.triangle_side.push_back(r == rank_ ? 0 : r < rank_ ? 1 : 2);
     return corners;
   }
 
@@ -162,8 +189,8 @@ class Walk {
   ViewCache& views_;
   std::uint32_t rank_;
   Band band_;
-  std::unordered_map<std::uint64_t, std::uint32_t> index_;
-  std::unordered_set<std::uint64_t> seen_triangles_;
+  IdMap index_;           ///< global vertex id -> walk index
+  IdMap triangle_index_;  ///< (tile << 32 | triangle) -> index in the band's triangles
   std::unordered_set<TileId> touched_;
   std::array<std::shared_ptr<const TileView>, 4> recent_;
 };
@@ -178,7 +205,8 @@ Result<std::vector<std::uint32_t>> first_rings(Context& ctx, Walk& walk) {
     GRAIN_TRY(v);
     const TileView& tv = *v.value();
     const Tile& tile = *tv.tile;
-    for (std::uint32_t tri = 0; tri < tile.triangle_count(); ++tri) {
+    const auto [begin, end] = tv.triangle_range(static_cast<std::int32_t>(region));
+    for (std::uint32_t tri = begin; tri < end; ++tri) {
       if (tv.region[tri] != static_cast<std::int32_t>(region)) continue;
       bool touches = false;
       for (const std::uint32_t ref : tile.triangles[tri]) touches |= walk.vertices().rank_of(tile.global_id(ref)) < walk.rank();

@@ -58,8 +58,16 @@ struct TileView {
   std::span<const Vec3f> normal;         ///< geometric (area-weighted) normal per owned vertex
   std::vector<std::uint32_t> incident_offsets;  ///< vertex_count() + 1
   std::vector<std::uint32_t> incident;
+  /// Per region the tile holds, ascending: the range [first, last] of its triangles (Morton order keeps it short).
+  struct RegionSpan {
+    std::int32_t region;
+    std::uint32_t first, last;
+  };
+  std::vector<RegionSpan> region_spans;
   std::uint64_t bytes = 0;
 
+  /// The range of triangle indices [first, end) that holds every triangle of `region` (empty when it has none).
+  std::pair<std::uint32_t, std::uint32_t> triangle_range(std::int32_t region) const;
   std::span<const std::uint32_t> triangles_at(std::uint32_t ref) const {
     return {incident.data() + incident_offsets[ref], incident.data() + incident_offsets[ref + 1]};
   }
