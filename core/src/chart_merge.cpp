@@ -2,6 +2,9 @@
 // border first, then the dissolution of charts squeezed between others; the cone tests it shares.
 #include "grain/core/chart_merge.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -152,9 +155,10 @@ class ChartMerger {
   ChartMerger(std::span<const std::int64_t> area, std::span<const std::vector<Vec3d>> directions,
               std::span<const ChartBorder> borders, const ChartMergeOptions& options)
       : options_(options), area_(area.begin(), area.end()), charts_(directions.size()), members_(directions.size()) {
-    for (std::size_t i = 0; i < directions.size(); ++i) {
-      charts_[i].normals = cone_set(directions[i], options.max_half_angle_rad);
-    }
+    // Each atom's cone on its own: in parallel (the rest of the merge is one sequence of decisions).
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, directions.size()), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) charts_[i].normals = cone_set(directions[i], options.max_half_angle_rad);
+    });
     for (const ChartBorder& b : borders) {
       GRAIN_ASSERT(b.a < charts_.size() && b.b < charts_.size() && b.a != b.b);
       GRAIN_ASSERT(b.crease_length >= 0 && b.crease_length <= b.length);
@@ -315,17 +319,19 @@ class ChartDissolver {
       members_[chart_[a]].push_back(a);
       area_[chart_[a]] += area[a];
     }
-    for (std::uint32_t c = 0; c < members_.size(); ++c) {
-      if (members_[c].empty()) continue;
-      normals_[c] = grown.normals(c);
-      ConeSet& n = normals_[c];
-      if (n.cone && !n.exact) {  // the smallest cone again, for surely_apart()
-        n.directions = cone_support_candidates(n.directions, n.cone->axis);
-        n.cone = smallest_enclosing_cone(n.directions);
-        n.exact = true;
-        n.reduced_size = n.directions.size();
+    tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, static_cast<std::uint32_t>(members_.size())), [&](const auto& r) {
+      for (std::uint32_t c = r.begin(); c < r.end(); ++c) {
+        if (members_[c].empty()) continue;
+        normals_[c] = grown.normals(c);
+        ConeSet& n = normals_[c];
+        if (n.cone && !n.exact) {  // the smallest cone again, for surely_apart()
+          n.directions = cone_support_candidates(n.directions, n.cone->axis);
+          n.cone = smallest_enclosing_cone(n.directions);
+          n.exact = true;
+          n.reduced_size = n.directions.size();
+        }
       }
-    }
+    });
   }
 
   // Tries every chart once, smallest first; returns how many dissolved.

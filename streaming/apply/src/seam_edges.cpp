@@ -57,9 +57,11 @@ Status scan_tile(TileStore& store, TileId id, TileCreases& out) {
   auto loaded = store.tile(id);
   GRAIN_TRY(loaded);
   const Tile& tile = *loaded.value();
+  std::vector<Vec3d> normal(tile.triangle_count());  // each triangle's once, not once per edge
+  for (std::uint32_t t = 0; t < tile.triangle_count(); ++t) normal[t] = unit_normal(tile, t);
   for (const TileEdge& e : tile_edges(tile)) {
     if (e.count == 2) {
-      if (is_crease(unit_normal(tile, e.first), unit_normal(tile, e.second))) {
+      if (is_crease(normal[e.first], normal[e.second])) {
         out.seeds.push_back(e.lo);
         out.seeds.push_back(e.hi);
         ++out.crease_edges;
@@ -72,7 +74,7 @@ Status scan_tile(TileStore& store, TileId id, TileCreases& out) {
       std::swap(a, b);
       std::swap(lo, hi);
     }
-    out.open.push_back({a, b, id, lo, hi, e.count, e.count == 1 ? unit_normal(tile, e.first) : Vec3d{}});
+    out.open.push_back({a, b, id, lo, hi, e.count, e.count == 1 ? normal[e.first] : Vec3d{}});
   }
   for (const GhostVertex& g : tile.ghosts) out.ghost_owners.push_back(g.owner);
   std::sort(out.ghost_owners.begin(), out.ghost_owners.end());
@@ -127,31 +129,38 @@ struct Relaxed {
   std::vector<GhostUpdate> updates;  // ghosts this tile's triangles brought closer than their owners knew
 };
 
-// Neighbours of every local vertex over the tile's edges (CSR), with the edges' lengths.
+// Neighbours of every local vertex over the tile's triangle sides (CSR), with the sides' lengths. An edge of two
+// triangles is listed twice: the shortest paths are the same, and no sort of the sides into edges is needed.
 struct Adjacency {
   std::vector<std::uint32_t> start, neighbour;
   std::vector<double> length;
 };
 
 Adjacency adjacency(const Tile& tile) {
-  const std::vector<TileEdge> edges = tile_edges(tile);
   Adjacency adj;
   adj.start.assign(tile.vertex_count() + 1, 0);
-  for (const TileEdge& e : edges) {
-    ++adj.start[e.lo + 1];
-    ++adj.start[e.hi + 1];
-  }
+  const auto for_each_side = [&tile](auto&& visit) {
+    for (const auto& tri : tile.triangles) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        if (tri[i] != tri[(i + 1) % 3]) visit(tri[i], tri[(i + 1) % 3]);
+      }
+    }
+  };
+  for_each_side([&](std::uint32_t a, std::uint32_t b) {
+    ++adj.start[a + 1];
+    ++adj.start[b + 1];
+  });
   for (std::size_t v = 0; v < tile.vertex_count(); ++v) adj.start[v + 1] += adj.start[v];
-  adj.neighbour.resize(2 * edges.size());
-  adj.length.resize(2 * edges.size());
+  adj.neighbour.resize(adj.start.back());
+  adj.length.resize(adj.start.back());
   std::vector<std::uint32_t> fill(adj.start.begin(), adj.start.end() - 1);
-  for (const TileEdge& e : edges) {
-    const double length = edge_length_mm(tile.position(e.lo), tile.position(e.hi));
-    adj.neighbour[fill[e.lo]] = e.hi;
-    adj.length[fill[e.lo]++] = length;
-    adj.neighbour[fill[e.hi]] = e.lo;
-    adj.length[fill[e.hi]++] = length;
-  }
+  for_each_side([&](std::uint32_t a, std::uint32_t b) {
+    const double length = edge_length_mm(tile.position(a), tile.position(b));
+    adj.neighbour[fill[a]] = b;
+    adj.length[fill[a]++] = length;
+    adj.neighbour[fill[b]] = a;
+    adj.length[fill[b]++] = length;
+  });
   return adj;
 }
 
