@@ -347,7 +347,7 @@ template <int Lanes>
 }
 
 // Errors of `count` consecutive offsets of one row starting at offset (x, y). A remainder of fewer than 8 is
-// summed as a run of 8 moved left to fit the row (a lone accumulator would wait on every addition); the extra
+// summed as a run of 4 or 8 moved left to fit the row (a lone accumulator would wait on every addition); the extra
 // lanes' errors are dropped, the others are the same numbers either way.
 void errors_of_row_run(const Level& level, std::int32_t x, std::int32_t y, std::size_t count, double* out) {
   constexpr std::size_t kLanes = 8;
@@ -355,6 +355,14 @@ void errors_of_row_run(const Level& level, std::int32_t x, std::int32_t y, std::
   std::size_t done = 0;
   for (; done + kLanes <= count; done += kLanes) errors_of_lanes<kLanes>(level, at(done), y, out + done);
   if (done == count) return;
+  if (count - done <= 4 && to_size(level.offsets_x) >= 4) {  // (a refined candidate's children are rows of 4)
+    const std::size_t first = to_size(x) + done;
+    const std::size_t start = std::min(first, to_size(level.offsets_x) - 4);
+    double lanes[4];
+    errors_of_lanes<4>(level, static_cast<std::int32_t>(start), y, lanes);
+    std::copy_n(lanes + (first - start), count - done, out + done);
+    return;
+  }
   if (to_size(level.offsets_x) >= kLanes) {
     const std::size_t first = to_size(x) + done;
     const std::size_t start = std::min(first, to_size(level.offsets_x) - kLanes);
@@ -390,6 +398,31 @@ void errors_of_torus_row(const Level& level, std::int32_t y, double* out) {
     for (std::size_t c = 0; c < col; ++c) wrapped[c] += squared_difference(w, static_cast<double>(r[c]), v);
   }
   for (std::size_t x = 0; x < width; ++x) out[x] /= p.weight_sum;
+}
+
+// The offsets (0, y), (step, y), (2 step, y) ... of a row on the torus (`count` of them), pixel by pixel as
+// errors_of_torus_row: each template pixel reads its texture row at a stride, so the reads stream through the
+// texture where eight lattice offsets gathered at a time would each miss the cache. Each sum takes the pixels in
+// raster order from 0.0, so the errors are the ones errors_of_scattered gives.
+void errors_of_torus_lattice_row(const Level& level, std::int32_t y, std::size_t step, std::size_t count, double* out) {
+  const std::size_t width = to_size(level.texture.width);
+  const std::int32_t height = level.texture.height;
+  std::fill_n(out, count, 0.0);
+  const PixelList& p = level.pixels;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    std::int32_t row = p.row[k] + y;
+    row -= row >= height ? height : 0;
+    const float* r = level.texture.samples.data() + to_size(row) * width;
+    const std::size_t col = to_size(p.col[k]);
+    const double w = p.weight[k];
+    const double v = p.value[k];
+    // Offset i reads column col + i step, less the width once past the edge (i step < width: one wrap at most).
+    const std::size_t before_wrap = std::min(count, (width - col + step - 1) / step);
+    std::size_t i = 0;
+    for (; i < before_wrap; ++i) out[i] += squared_difference(w, static_cast<double>(r[col + i * step]), v);
+    for (; i < count; ++i) out[i] += squared_difference(w, static_cast<double>(r[col + i * step - width]), v);
+  }
+  for (std::size_t i = 0; i < count; ++i) out[i] /= p.weight_sum;
 }
 
 // Every offset of a level, raster order.
@@ -593,6 +626,20 @@ std::vector<std::size_t> lattice_offsets(const Level& level, std::int32_t step) 
   return out;
 }
 
+// The errors of lattice_offsets(level, step) on the torus, in its order, a row of the lattice at a time.
+std::vector<double> errors_of_torus_lattice(const Level& level, std::int32_t step) {
+  const std::size_t per_row = to_size((level.offsets_x + step - 1) / step);
+  const std::int32_t rows = (level.offsets_y + step - 1) / step;
+  std::vector<double> errors(per_row * to_size(rows));
+  using Rows = tbb::blocked_range<std::int32_t>;
+  tbb::parallel_for(Rows(0, rows), [&](const Rows& r) {
+    for (std::int32_t j = r.begin(); j < r.end(); ++j) {
+      errors_of_torus_lattice_row(level, j * step, to_size(step), per_row, errors.data() + to_size(j) * per_row);
+    }
+  });
+  return errors;
+}
+
 // The offsets c + (dx, dy) * step, dx and dy in {-1, 0, 1}, around every candidate c: the valid ones (all, wrapped,
 // on the torus); sorted, unique.
 std::vector<std::size_t> offsets_around(std::span<const std::size_t> candidates, const Level& level, std::int32_t step) {
@@ -614,7 +661,7 @@ Evaluated search_coarsest(const Level& level, const PlacementOptions& o, quiltin
     return e;
   }
   e.index = lattice_offsets(level, stride);
-  e.error = errors_of_list(level, e.index);
+  e.error = level.wrap ? errors_of_torus_lattice(level, stride) : errors_of_list(level, e.index);
   for (std::int32_t step = stride / 2; step >= 1; step /= 2) {
     const std::vector<std::size_t> kept = keep_candidates(e, o, rng);
     e.index = offsets_around(kept, level, step);

@@ -407,6 +407,25 @@ TEST(PlacementTorus, FindsACutOutThatStraddlesTheTexturesEdges) {
   }
 }
 
+// The lattice on the torus (its own row-by-row error sums): a small template cut out across the texture's corner is
+// found through a lattice whose offsets wrap, among the best offsets of the whole torus.
+TEST(PlacementTorus, ASmallTemplateSearchesAWrappingLatticeAndFindsAnOffsetAmongTheBest) {
+  const HeightMap texture = leather(256, 24);
+  const PlacementTemplate t = cut_out(texture, 247, 250, 16, 16, 1.0, 0.02, 34);
+  PlacementOptions o = on_torus(0.0, 1);  // the lattice on the texture itself
+  o.max_coarse_work = std::uint64_t{1} << 14;
+  const Placement p = place(texture, t, o, 4);
+  EXPECT_EQ(p.levels, 1);
+  EXPECT_LT(p.evaluated_offsets, 4000u);
+  std::vector<double> all;
+  for (std::int32_t y = 0; y < texture.height(); ++y) {
+    for (std::int32_t x = 0; x < texture.width(); ++x) all.push_back(placement_error(texture, t, x, y, true));
+  }
+  std::sort(all.begin(), all.end());
+  EXPECT_LE(p.error, all[all.size() / 200]) << "within the best 0.5 % of " << all.size() << " offsets";
+  EXPECT_EQ(p.error, placement_error(texture, t, p.offset_x, p.offset_y, true));
+}
+
 TEST(PlacementTorus, ATemplateLargerThanTheTextureAddsItsWrappedPixels) {
   const HeightMap texture = leather(64, 22);
   const PlacementTemplate t = cut_out(texture, 20, 50, 150, 90, 0.2, 0.02, 32);
