@@ -113,20 +113,21 @@ class Walk {
   Walk(Context& ctx, ViewCache& views, std::uint32_t rank) : ctx_(ctx), views_(views), rank_(rank) {}
 
   // The last few views used stay at hand: walks run in parallel, and one shared-cache lookup per vertex would make
-  // them queue for its lock. A few, so a walk pins little beyond the cache's budget.
-  Result<std::shared_ptr<const TileView>> view(TileId id) {
+  // them queue for its lock. A few, so a walk pins little beyond the cache's budget. The view is the walk's to use
+  // until its next view() call (no shared_ptr copy per call: both threads would bounce its count between them).
+  Result<const TileView*> view(TileId id) {
     for (std::size_t i = 0; i < recent_.size(); ++i) {
       if (recent_[i] && recent_[i]->tile->id == id) {
-        std::rotate(recent_.begin(), recent_.begin() + static_cast<std::ptrdiff_t>(i), recent_.begin() + static_cast<std::ptrdiff_t>(i) + 1);
-        return recent_[0];
+        if (i > 0) std::rotate(recent_.begin(), recent_.begin() + static_cast<std::ptrdiff_t>(i), recent_.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+        return recent_[0].get();
       }
     }
     touched_.insert(id);
     auto v = views_.get(id);
     GRAIN_TRY(v);
     std::rotate(recent_.begin(), recent_.end() - 1, recent_.end());
-    recent_[0] = v.value();
-    return v;
+    recent_[0] = std::move(v).value();
+    return recent_[0].get();
   }
 
   // The index of vertex g in the walk, added with its position on first sight.
