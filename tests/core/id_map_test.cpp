@@ -1,19 +1,24 @@
 // IdMap: the first value given for an id stays, later ones only report it; ids that collide in the table (the same
-// low or high bits) stay apart through growth; absent ids are not found.
+// low or high bits) stay apart through growth and erasure; absent and erased ids are not found.
 #include "grain/core/id_map.hpp"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <random>
+#include <vector>
 
 namespace grain {
 namespace {
 
 TEST(IdMap, KeepsTheFirstValueOfAnId) {
   IdMap map;
-  EXPECT_EQ(map.try_emplace(7, 1), (std::pair<std::uint32_t, bool>{1, true}));
-  EXPECT_EQ(map.try_emplace(7, 2), (std::pair<std::uint32_t, bool>{1, false}));
+  const auto [first, added] = map.try_emplace(7, 1);
+  EXPECT_EQ(first, 1u);
+  EXPECT_TRUE(added);
+  const auto [again, added_again] = map.try_emplace(7, 2);
+  EXPECT_EQ(again, 1u);
+  EXPECT_FALSE(added_again);
   ASSERT_NE(map.find(7), nullptr);
   EXPECT_EQ(*map.find(7), 1u);
   EXPECT_EQ(map.find(8), nullptr);
@@ -39,6 +44,28 @@ TEST(IdMap, AgreesWithAStdMapThroughGrowth) {
     ASSERT_NE(map.find(id), nullptr);
     EXPECT_EQ(*map.find(id), value);
   }
+  // Erase every other id, and some that are absent; the rest stay found, with their values.
+  std::size_t k = 0;
+  std::vector<std::uint64_t> erased;
+  for (auto it = reference.begin(); it != reference.end(); ++k) {
+    if (k % 2 == 0) {
+      erased.push_back(it->first);
+      map.erase(it->first);
+      map.erase(it->first ^ 0x5555);  // most likely absent; erased from both when present
+      reference.erase(it->first ^ 0x5555);
+      it = reference.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  EXPECT_EQ(map.size(), reference.size());
+  for (const auto& [id, value] : reference) {
+    ASSERT_NE(map.find(id), nullptr) << id;
+    EXPECT_EQ(*map.find(id), value);
+  }
+  for (const std::uint64_t id : erased) EXPECT_EQ(map.find(id), nullptr) << id;
+  map.try_emplace(3, 9).first = 11;  // the value is the caller's to change
+  EXPECT_EQ(*map.find(3), 11u);
 }
 
 }  // namespace

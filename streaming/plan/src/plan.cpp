@@ -14,6 +14,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "grain/core/id_map.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "plan_internal.hpp"
 #include "grain/streaming/stage_support.hpp"
@@ -248,8 +249,8 @@ class Window {
     std::vector<std::uint32_t> earlier;
     for (const std::uint64_t g : p.claims) {
       // Only the latest claimant: it waits for the earlier ones, so waiting for it is waiting for them all.
-      const auto [it, first] = last_claimant_.try_emplace(g, p.rank);
-      if (!first) earlier.push_back(std::exchange(it->second, p.rank));
+      const auto [claimant, first] = last_claimant_.try_emplace(g, p.rank);
+      if (!first) earlier.push_back(std::exchange(claimant, p.rank));
     }
     for (const std::uint32_t home : p.homes) {
       if (pending_.contains(home)) earlier.push_back(home);
@@ -275,8 +276,7 @@ class Window {
   std::vector<std::uint32_t> remove(std::uint32_t rank) {
     const auto it = pending_.find(rank);
     for (const std::uint64_t g : it->second.claims) {
-      const auto c = last_claimant_.find(g);
-      if (c->second == rank) last_claimant_.erase(c);  // else a later claimant, still waiting for this one, holds it
+      if (*last_claimant_.find(g) == rank) last_claimant_.erase(g);  // else a later claimant, waiting for this one, holds it
     }
     std::vector<std::uint32_t> released;
     for (const std::uint32_t later : it->second.blocks) {
@@ -289,7 +289,7 @@ class Window {
 
  private:
   std::map<std::uint32_t, Pending> pending_;
-  std::unordered_map<std::uint64_t, std::uint32_t> last_claimant_;          // band vertex -> latest rank claiming it
+  IdMap last_claimant_;  // band vertex -> latest rank claiming it
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> readers_;    // later home rank -> ranks reading it
   std::uint64_t band_bytes_ = 0;
 };
