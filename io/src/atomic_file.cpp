@@ -16,6 +16,7 @@ namespace grain::io {
 namespace {
 
 constexpr std::size_t kBufferBytes = std::size_t{1} << 20;
+constexpr std::uint64_t kWritebackBytes = std::uint64_t{16} << 20;
 
 Status write_all(int fd, const char* data, std::size_t size, std::uint64_t offset, const std::filesystem::path& path) {
   while (size > 0) {
@@ -77,7 +78,8 @@ AtomicFile::AtomicFile(AtomicFile&& other) noexcept
       fd_(std::exchange(other.fd_, -1)),
       buffer_(std::move(other.buffer_)),
       size_(other.size_),
-      flushed_(other.flushed_) {}
+      flushed_(other.flushed_),
+      writeback_started_(other.writeback_started_) {}
 
 AtomicFile& AtomicFile::operator=(AtomicFile&& other) noexcept {
   if (this != &other) {
@@ -88,6 +90,7 @@ AtomicFile& AtomicFile::operator=(AtomicFile&& other) noexcept {
     buffer_ = std::move(other.buffer_);
     size_ = other.size_;
     flushed_ = other.flushed_;
+    writeback_started_ = other.writeback_started_;
   }
   return *this;
 }
@@ -99,7 +102,19 @@ Status AtomicFile::flush_buffer() {
   Status status = write_all(fd_, buffer_.data(), buffer_.size(), flushed_, path_);
   flushed_ += buffer_.size();
   buffer_.clear();
+  if (status.ok()) start_writeback();
   return status;
+}
+
+void AtomicFile::start_writeback() {
+#ifdef __linux__
+  if (flushed_ - writeback_started_ < kWritebackBytes) return;
+  // Asynchronous: the kernel queues the range for writing and returns. A failure here is not an error of the file
+  // (the fsync in commit() reports those); the writes then simply all wait for commit().
+  (void)::sync_file_range(fd_, static_cast<off_t>(writeback_started_), static_cast<off_t>(flushed_ - writeback_started_),
+                          SYNC_FILE_RANGE_WRITE);
+  writeback_started_ = flushed_;
+#endif
 }
 
 Status AtomicFile::write(std::span<const std::byte> bytes) {
@@ -110,6 +125,7 @@ Status AtomicFile::write(std::span<const std::byte> bytes) {
       GRAIN_TRY(write_all(fd_, reinterpret_cast<const char*>(bytes.data()), bytes.size(), flushed_, path_));
       flushed_ += bytes.size();
       size_ += bytes.size();
+      start_writeback();
       return {};
     }
   }

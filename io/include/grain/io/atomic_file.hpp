@@ -14,7 +14,8 @@ namespace grain::io {
 /// Writes `path` atomically. Bytes go to a temporary file in the same folder; commit() flushes, fsyncs, renames it
 /// to `path` and fsyncs the folder. If commit() is not reached (an error, an exception, a destructor), the temporary
 /// is removed and nothing stands at `path` that was not there before. Errors name the path and the cause.
-/// Not thread-safe. Buffers up to 1 MiB in memory.
+/// Not thread-safe. Buffers up to 1 MiB in memory. On Linux the disk writes of a large file start while it is still
+/// being written (every 16 MiB), so that commit()'s fsync waits only for the last of them.
 class AtomicFile {
  public:
   static Result<AtomicFile> create(const std::filesystem::path& path);
@@ -42,6 +43,7 @@ class AtomicFile {
  private:
   AtomicFile(std::filesystem::path path, std::filesystem::path temp_path, int fd);
   Status flush_buffer();
+  void start_writeback();
 
   std::filesystem::path path_;
   std::filesystem::path temp_path_;
@@ -49,6 +51,7 @@ class AtomicFile {
   std::string buffer_;
   std::uint64_t size_ = 0;
   std::uint64_t flushed_ = 0;
+  std::uint64_t writeback_started_ = 0;  ///< bytes before this offset are on their way to the disk
 };
 
 }  // namespace grain::io
