@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <future>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,28 @@ namespace {
 
 constexpr std::size_t kStlChunk = std::size_t{1} << 14;
 
+// A source's tiles in id order, each read and decoded on a thread of its own while the one before it is written.
+// Two tiles are held at a time.
+class TilesInOrder {
+ public:
+  explicit TilesInOrder(const TileSource& source) : source_(source) {
+    if (source_.tile_count > 0) start(0);
+  }
+  /// Tile `id`; ids must come 0, 1, 2, ...
+  Result<std::shared_ptr<const Tile>> get(TileId id) {
+    Result<std::shared_ptr<const Tile>> tile = next_.get();
+    if (tile.ok() && id + 1 < source_.tile_count) start(id + 1);
+    return tile;
+  }
+
+ private:
+  void start(TileId id) {
+    next_ = std::async(std::launch::async, [&source = source_, id] { return source.load(id); });
+  }
+  const TileSource& source_;
+  std::future<Result<std::shared_ptr<const Tile>>> next_;
+};
+
 Status check_cancelled(const MeshWriteOptions& options) {
   if (options.is_cancelled && options.is_cancelled()) return Error{ErrorCode::Cancelled, "writing the mesh cancelled"};
   return {};
@@ -36,9 +59,10 @@ Result<ExportReport> write_stl(const TileSource& source, const MeshWriteOptions&
   std::vector<Triangle> chunk;
   chunk.reserve(kStlChunk);
   PhaseProgress progress(options.on_progress, "write", source.tile_count, "tiles");
+  TilesInOrder tiles(source);
   for (TileId id = 0; id < source.tile_count; ++id) {
     GRAIN_TRY(check_cancelled(options));
-    auto tile = source.load(id);
+    auto tile = tiles.get(id);
     GRAIN_TRY(tile);
     const Tile& t = *tile.value();
     for (const auto& refs : t.triangles) {
@@ -66,9 +90,10 @@ Error missing_stream(const TileSource& source, TileId id, const char* name, cons
 Status write_ply_vertices(const TileSource& source, const MeshWriteOptions& options, io::PlyWriter& writer) {
   std::vector<io::PlyValue> values;
   PhaseProgress progress(options.on_progress, "vertices", source.tile_count, "tiles");
+  TilesInOrder tiles(source);
   for (TileId id = 0; id < source.tile_count; ++id) {
     GRAIN_TRY(check_cancelled(options));
-    auto tile = source.load(id);
+    auto tile = tiles.get(id);
     GRAIN_TRY(tile);
     const Tile& t = *tile.value();
     std::optional<std::span<const Vec3f>> normals;
@@ -97,9 +122,10 @@ Status write_ply_vertices(const TileSource& source, const MeshWriteOptions& opti
 Status write_ply_faces(const TileSource& source, const MeshWriteOptions& options, io::PlyWriter& writer,
                        const std::vector<std::uint64_t>& first_index) {
   PhaseProgress progress(options.on_progress, "faces", source.tile_count, "tiles");
+  TilesInOrder tiles(source);
   for (TileId id = 0; id < source.tile_count; ++id) {
     GRAIN_TRY(check_cancelled(options));
-    auto tile = source.load(id);
+    auto tile = tiles.get(id);
     GRAIN_TRY(tile);
     const Tile& t = *tile.value();
     std::optional<std::span<const std::int32_t>> regions;

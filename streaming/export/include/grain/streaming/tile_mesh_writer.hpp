@@ -19,6 +19,7 @@ struct TileSource {
   std::uint32_t tile_count = 0;
   std::vector<std::uint64_t> owned_vertices;
   std::uint64_t triangles = 0;
+  /// Tile `id`; write_mesh calls it on a thread of its own (one call at a time), reading ahead of the writes.
   std::function<Result<std::shared_ptr<const Tile>>(TileId)> load;
   std::function<std::string(TileId)> describe;  ///< the tile's file, for messages
   std::string comment;                          ///< a PLY comment line
