@@ -157,6 +157,7 @@ class Walk {
       return {};
     };
     GRAIN_TRY(in_tile(g.tile()));  // the owner, then the ghost holders in their order
+    if (!ctx_.vertices.is_held(g)) return {};
     const auto& holders = ctx_.vertices.holders[g.tile()];
     const auto first = std::lower_bound(holders.begin(), holders.end(), std::pair<std::uint32_t, TileId>{g.local(), 0});
     for (auto it = first; it != holders.end() && it->first == g.local(); ++it) GRAIN_TRY(in_tile(it->second));

@@ -89,7 +89,12 @@ Status build_vertex_tables(Context& ctx) {
     }
     local[t] = {};
   }
-  for (auto& h : v.holders) std::sort(h.begin(), h.end());
+  v.held.assign(tiles, {});
+  for (TileId t = 0; t < tiles; ++t) {
+    std::sort(v.holders[t].begin(), v.holders[t].end());
+    v.held[t].assign((v.home_rank[t].size() + 63) / 64, 0);
+    for (const auto& [owned_local, holder] : v.holders[t]) v.held[t][owned_local / 64] |= std::uint64_t{1} << (owned_local % 64);
+  }
   return {};
 }
 

@@ -32,6 +32,9 @@ struct VertexTables {
   std::vector<std::vector<float>> override_height;
   /// holders[t]: (owned local index, tile holding it as a ghost), sorted.
   std::vector<std::vector<std::pair<std::uint32_t, TileId>>> holders;
+  /// held[t]: a bit per owned vertex, set when holders[t] lists it (most vertices are held by no other tile: the
+  /// walk then skips the search of the list).
+  std::vector<std::vector<std::uint64_t>> held;
 
   std::uint32_t rank_of(GlobalVertexId g) const { return home_rank[g.tile()][g.local()]; }
   std::optional<float> override_of(GlobalVertexId g) const {
@@ -40,12 +43,13 @@ struct VertexTables {
     return h;
   }
   void set_override(GlobalVertexId g, float h) { override_height[g.tile()][g.local()] = h; }
-  /// What the tables take: 8 B per vertex and 8 B per ghost.
+  bool is_held(GlobalVertexId g) const { return (held[g.tile()][g.local() / 64] >> (g.local() % 64)) & 1u; }
+  /// What the tables take: 8 B and a bit per vertex and 8 B per ghost.
   std::uint64_t bytes() const {
     std::uint64_t bytes = 0;
     for (std::size_t t = 0; t < home_rank.size(); ++t) {
       bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float)) +
-               holders[t].size() * sizeof(std::pair<std::uint32_t, TileId>);
+               holders[t].size() * sizeof(std::pair<std::uint32_t, TileId>) + held[t].size() * sizeof(std::uint64_t);
     }
     return bytes;
   }
