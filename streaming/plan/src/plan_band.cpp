@@ -272,27 +272,26 @@ Status fetch_normals(Walk& walk) {
   return {};
 }
 
-// Renumbers the walk by position key, then derives the edges between ring >= 0 vertices.
-void canonicalise(Band& band) {
-  const std::size_t n = band.id.size();
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::vector<PositionKey> keys(n);
-  for (std::size_t i = 0; i < n; ++i) keys[i] = position_key(band.position[i]);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return keys[a] != keys[b] ? position_key_less(keys[a], keys[b]) : band.id[a] < band.id[b];
-  });
-  std::vector<std::uint32_t> new_index(n);
-  for (std::uint32_t i = 0; i < n; ++i) new_index[order[i]] = i;
-  const auto permute = [&](auto& values) {
-    auto copy = values;
-    for (std::size_t i = 0; i < n; ++i) values[i] = copy[order[i]];
+// The walk's vertices in ascending (position key, global id): the sort order of canonicalise().
+std::vector<std::uint32_t> canonical_order(const Band& band) {
+  struct Key {
+    PositionKey position;
+    std::uint64_t id;
+    std::uint32_t index;
   };
-  permute(band.id);
-  permute(band.position);
-  permute(band.normal);
-  permute(band.ring);
-  // Triangles: corners renumbered, rotated so the smallest comes first (orientation kept), then sorted.
+  std::vector<Key> keys(band.id.size());
+  for (std::uint32_t i = 0; i < keys.size(); ++i) keys[i] = {position_key(band.position[i]), band.id[i].value, i};
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    return a.position != b.position ? position_key_less(a.position, b.position) : a.id < b.id;
+  });
+  std::vector<std::uint32_t> order(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) order[i] = keys[i].index;
+  return order;
+}
+
+// The band's triangles, corners renumbered and rotated so the smallest comes first (orientation kept), sorted by
+// (corners, side).
+void sort_triangles(Band& band, std::span<const std::uint32_t> new_index) {
   std::vector<std::pair<std::array<std::uint32_t, 3>, std::uint8_t>> tris(band.triangles.size());
   for (std::size_t t = 0; t < tris.size(); ++t) {
     std::array<std::uint32_t, 3> c{new_index[band.triangles[t][0]], new_index[band.triangles[t][1]],
@@ -305,6 +304,23 @@ void canonicalise(Band& band) {
     band.triangles[t] = tris[t].first;
     band.triangle_side[t] = tris[t].second;
   }
+}
+
+// Renumbers the walk by position key, then derives the edges between ring >= 0 vertices.
+void canonicalise(Band& band) {
+  const std::size_t n = band.id.size();
+  const std::vector<std::uint32_t> order = canonical_order(band);
+  std::vector<std::uint32_t> new_index(n);
+  for (std::uint32_t i = 0; i < n; ++i) new_index[order[i]] = i;
+  const auto permute = [&](auto& values) {
+    auto copy = values;
+    for (std::size_t i = 0; i < n; ++i) values[i] = copy[order[i]];
+  };
+  permute(band.id);
+  permute(band.position);
+  permute(band.normal);
+  permute(band.ring);
+  sort_triangles(band, new_index);
   derive_band_edges(band);
 }
 
