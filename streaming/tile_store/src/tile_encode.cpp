@@ -180,10 +180,20 @@ void write_header(const Tile& tile, std::uint32_t stream_count, std::uint32_t di
   put_u32(p + kHeaderCrcOffset, crc_of({p, kHeaderCrcOffset}));
 }
 
+// Whether stream `s` holds the same bytes as the stream of that name in `decoded`.
+bool same_as_decoded(const std::vector<StreamToWrite>& decoded, const StreamToWrite& s) {
+  for (const StreamToWrite& d : decoded) {
+    if (d.name != s.name) continue;
+    return d.domain == s.domain && d.type == s.type && d.count == s.count && d.native.size() == s.native.size() &&
+           std::memcmp(d.native.data(), s.native.data(), s.native.size()) == 0;
+  }
+  return false;
+}
+
 }  // namespace
 
 Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options,
-                                           std::span<const std::byte> previous) {
+                                           std::span<const std::byte> previous, const Tile* previous_decoded) {
   GRAIN_TRY(validate(tile));
   if (options.zstd_level < ZSTD_minCLevel() || options.zstd_level > ZSTD_maxCLevel()) {
     return Error{ErrorCode::InvalidArgument, "tile " + std::to_string(tile.id) + ": zstd level " +
@@ -203,6 +213,8 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
   for (const StreamToWrite& s : streams) capacity += s.native.empty() ? 0 : ZSTD_compressBound(s.native.size());
   std::byte* const blobs = compressor.blobs(capacity);
   const std::vector<StoredBlob> stored = previous.empty() ? std::vector<StoredBlob>() : stored_blobs(previous);
+  const std::vector<StreamToWrite> decoded =
+      previous_decoded != nullptr && !stored.empty() ? streams_of(*previous_decoded) : std::vector<StreamToWrite>();
   std::size_t cursor = 0;
   for (StreamToWrite& s : streams) {
     if (s.native.empty()) continue;  // an empty stream has no blob (compressed size 0)
@@ -210,7 +222,8 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
       return Error{e.code, "tile " + std::to_string(tile.id) + ": stream '" + std::string(s.name) + "': " + e.message};
     };
     const std::span<const std::byte> le = compressor.little_endian(s.native);
-    if (const StoredBlob* kept = same_stored(stored, s, options); kept && compressor.holds(*kept, le, type_words(s.type))) {
+    const StoredBlob* kept = same_stored(stored, s, options);
+    if (kept && (decoded.empty() ? compressor.holds(*kept, le, type_words(s.type)) : same_as_decoded(decoded, s))) {
       std::memcpy(blobs + cursor, kept->blob.data(), kept->blob.size());  // unchanged: the very blob
       s.filter = kept->filter;
       s.compressed_bytes = kept->blob.size();

@@ -6,7 +6,7 @@
 namespace grain::streaming {
 
 Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options,
-                       bool reuse_existing) {
+                       bool reuse_existing, const Tile* previous_decoded) {
   std::vector<std::byte> existing;
   if (reuse_existing) {
     std::error_code ec;
@@ -15,7 +15,8 @@ Status write_tile_file(const std::filesystem::path& path, const Tile& tile, cons
       if (read.ok()) existing = std::move(read).value();  // unreadable: compress everything
     }
   }
-  Result<std::vector<std::byte>> bytes = encode_tile(tile, options, existing);
+  Result<std::vector<std::byte>> bytes =
+      encode_tile(tile, options, existing, existing.empty() ? nullptr : previous_decoded);
   if (!bytes.ok()) return Error{bytes.error().code, path.string() + ": " + bytes.error().message};
   Result<io::AtomicFile> file = io::AtomicFile::create(path);
   if (!file.ok()) return file.error();

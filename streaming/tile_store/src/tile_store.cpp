@@ -85,7 +85,14 @@ Status TileStore::write_tile(const Tile& tile) {
                     "a stage may change a tile's attributes, not its geometry (counts or bounds differ)");
   }
   const std::filesystem::path path = tile_path(tile.id);
-  GRAIN_TRY(write_tile_file(path, tile, {}, /*reuse_existing=*/true));  // streams the stage left as they were
+  // The streams the stage left as they were keep their blobs; the cached copy, when there is one, is what the file
+  // decodes to (the store writes its tiles and updates its cache), so they are compared with it, not decompressed.
+  std::shared_ptr<const Tile> cached;
+  if (state_->cache->is_resident(tile.id)) {
+    auto got = state_->cache->get(tile.id);
+    if (got.ok()) cached = std::move(got).value();
+  }
+  GRAIN_TRY(write_tile_file(path, tile, {}, /*reuse_existing=*/true, cached.get()));
   std::error_code ec;
   const std::uint64_t bytes = std::filesystem::file_size(path, ec);
   if (ec) return io_error(path, "cannot stat tile file", ec.value());

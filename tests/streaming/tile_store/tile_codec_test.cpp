@@ -209,6 +209,26 @@ TEST(TileCodec, UnchangedStreamsKeepTheirEarlierBlobsAndChangedOnesAreCompressed
   EXPECT_EQ(blob_of(reused.value(), 0), blob_of(before, 0));
 }
 
+// With the tile `previous` decodes to, unchanged streams are recognised by comparing values: the same bytes as the
+// check by decompression, and a changed stream is still compressed again.
+TEST(TileCodec, ADecodedEarlierTileKeepsTheSameBlobsAsTheCheckByDecompression) {
+  const Tile tile = test::random_tile(7, 3000, 300, 6000, 33);
+  TileCodecOptions slow;
+  slow.zstd_level = 19;  // so that a kept blob differs from a fresh one
+  const std::vector<std::byte> before = encode(tile, slow);
+  const Result<Tile> decoded = decode_tile(before, "mem");
+  ASSERT_TRUE(decoded.ok()) << decoded.error().message;
+  const Tile after = restaged(tile);
+  const Result<std::vector<std::byte>> checked = encode_tile(after, {}, before);
+  const Result<std::vector<std::byte>> compared = encode_tile(after, {}, before, &decoded.value());
+  ASSERT_TRUE(checked.ok() && compared.ok());
+  EXPECT_EQ(compared.value(), checked.value());
+  EXPECT_NE(compared.value(), encode(after));  // blobs were kept
+  Result<Tile> back = decode_tile(compared.value(), "mem");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_TRUE(back.value() == after);
+}
+
 TEST(TileCodec, HeaderFollowsTheDocumentedLayout) {
   const Tile tile = test::tiny_tile();
   const std::vector<std::byte> b = encode(tile);

@@ -46,9 +46,12 @@ struct TileCodecOptions {
 /// whose blob there decompresses to exactly its values (same name, domain, type and count; checked, CRC and all)
 /// keeps that blob instead of being compressed again, which is what a stage that adds a stream to a tile costs
 /// otherwise for every stream it did not touch. With the same zstd version the bytes are those of a fresh encoding;
-/// bytes that are not a valid tile file are ignored.
+/// bytes that are not a valid tile file are ignored. `previous_decoded`, when given, is what `previous` decodes to (the
+/// store's cached copy of the file): a stream whose values equal its stream there keeps its blob on that comparison
+/// alone, without the blob being decompressed to check it.
 Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOptions& options = {},
-                                           std::span<const std::byte> previous = {});
+                                           std::span<const std::byte> previous = {},
+                                           const Tile* previous_decoded = nullptr);
 
 /// Decodes a tile encoded by encode_tile. Safe on hostile bytes: every count and size is checked in 64-bit arithmetic
 /// against the header, the bytes present and kMaxTileElements before anything is allocated, every stream's checksum
@@ -61,10 +64,11 @@ Result<std::vector<std::byte>> encode_tile(const Tile& tile, const TileCodecOpti
 Result<Tile> decode_tile(std::span<const std::byte> bytes, std::string_view source_name);
 
 /// Encodes `tile` and writes it to `path` through io::AtomicFile (nothing appears at `path` unless all of it was
-/// written). With `reuse_existing`, the file already at `path` (if any) is `previous` for encode_tile.
+/// written). With `reuse_existing`, the file already at `path` (if any) is `previous` for encode_tile, and
+/// `previous_decoded` (if given) what that file decodes to.
 /// Errors: those of encode_tile, Io naming the path.
 Status write_tile_file(const std::filesystem::path& path, const Tile& tile, const TileCodecOptions& options = {},
-                       bool reuse_existing = false);
+                       bool reuse_existing = false, const Tile* previous_decoded = nullptr);
 
 /// Reads the whole tile file at `path` and decodes it; messages name the path. Errors: Io (missing, unreadable, not a
 /// regular file, shrank while read), those of decode_tile. Memory: the file's bytes plus what decode_tile needs.
