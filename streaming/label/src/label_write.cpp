@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <utility>
 
 #include "label_internal.hpp"
 
@@ -112,7 +113,7 @@ Status write_tile(Context& ctx, const FinalRegions& fr, TileId id, TileResult& o
   ctx.border.set_labels(id, final_id);
   tile.set_triangle_attribute(std::string(kRegionStream), std::move(region_stream));
   tile.set_triangle_attribute(std::string(kBinStream), std::move(bin_stream));
-  return ctx.store.write_tile(tile);
+  return ctx.store.write_tile(std::move(tile));
 }
 
 std::optional<double> finite(double x) { return std::isfinite(x) ? std::optional(x) : std::nullopt; }

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include "normals_internal.hpp"
 #include "grain/streaming/stage_support.hpp"
@@ -104,7 +105,7 @@ Status write_streams(TileStore& store, TileId id, Buffer smoothed) {
   GRAIN_TRY(smooth);
   tile.set_vertex_attribute(std::string(kNormalStream), std::move(normal).value());
   tile.set_vertex_attribute(std::string(kSmoothedNormalStream), std::move(smooth).value());
-  return store.write_tile(tile);
+  return store.write_tile(std::move(tile));
 }
 
 Status remove_temporaries(const std::filesystem::path& work_dir) {

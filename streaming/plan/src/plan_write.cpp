@@ -1,6 +1,7 @@
 // Phase "write" of the plan stage: each tile gets its vertices' plan regions and height overrides.
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "plan_internal.hpp"
 #include "grain/streaming/stage_support.hpp"
@@ -28,7 +29,7 @@ Status write_plan_tiles(Context& ctx) {
     }
     tile.set_vertex_attribute(std::string(kPlanRegionStream), std::move(region));
     tile.set_sparse_vertex_attribute(std::string(kHeightOverrideStream), std::move(overrides));
-    return ctx.store.write_tile(tile);
+    return ctx.store.write_tile(std::move(tile));
   };
   return detail::for_each_tile(ctx.arena, ctx.store.tile_count(), write_tile, ctx.options.on_progress, "write");
 }

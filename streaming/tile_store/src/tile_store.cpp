@@ -76,7 +76,10 @@ Result<Tile> TileStore::read_tile(TileId id) const {
   return state_->load(id);
 }
 
-Status TileStore::write_tile(const Tile& tile) {
+Status TileStore::write_tile(const Tile& tile) { return write_tile(Tile(tile)); }
+
+Status TileStore::write_tile(Tile&& moved) {
+  const Tile& tile = moved;
   GRAIN_TRY(check_tile_id(*this, tile.id));
   const TileRecord& r = state_->manifest.tiles[tile.id];
   if (tile.owned_count() != r.owned_vertices || tile.ghost_count() != r.ghosts ||
@@ -100,7 +103,7 @@ Status TileStore::write_tile(const Tile& tile) {
     const std::lock_guard lock(state_->manifest_mutex);
     state_->manifest.tiles[tile.id].bytes = bytes;
   }
-  state_->cache->put(std::make_shared<const Tile>(tile));
+  state_->cache->put(std::make_shared<const Tile>(std::move(moved)));
   return {};
 }
 

@@ -56,6 +56,8 @@ class TileStore {
   /// otherwise). The manifest's byte count of the tile is updated in memory; mark_stage_done() persists it.
   /// Errors: InvalidArgument, those of write_tile_file() (Io naming the path).
   Status write_tile(const Tile& tile);
+  /// The same, the tile moved into the cache rather than copied.
+  Status write_tile(Tile&& tile);
 
   /// Records stage `name` ("normals", ...) as done with its figures and rewrites the manifest atomically.
   /// Errors: InvalidArgument ("ingest" or an empty name), Io naming DIR/manifest.json.
