@@ -99,7 +99,10 @@ void collect_cone_points(Context& ctx, const TriangleData& d, std::span<const st
                          std::vector<Component>& components) {
   std::vector<std::vector<Vec3d>> normals(components.size());
   for (std::uint32_t t = 0; t < comp.size(); ++t) {
-    if (d.has_normal[t]) normals[comp[t]].push_back(d.normal[t]);
+    if (!d.has_normal[t]) continue;
+    // A repeat of the last normal (neighbouring faces of a plane, in Morton order) adds no support candidate.
+    std::vector<Vec3d>& n = normals[comp[t]];
+    if (n.empty() || !(n.back() == d.normal[t])) n.push_back(d.normal[t]);
   }
   for (std::size_t c = 0; c < components.size(); ++c) {
     if (normals[c].empty()) continue;
