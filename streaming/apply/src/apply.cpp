@@ -252,12 +252,13 @@ std::array<double, 2> texture_displacement_px(const PlanRecord& plan, std::int32
 // The seam_excess counts of the edges this tile counts (SeamExcess in apply.hpp).
 SeamEdgeCounts count_seam_edges(const Context& ctx, const Tile& tile, const std::vector<VertexHeight>& heights) {
   SeamEdgeCounts c;
+  const std::vector<std::uint8_t> near = ctx.creases->near_flags(tile);
   for (const apply_detail::TileEdge& e : apply_detail::tile_edges(tile)) {
     if (!ctx.creases->counts(tile.id, e, tile.global_id(e.lo), tile.global_id(e.hi))) continue;
     const VertexHeight& p = heights[e.lo];
     const VertexHeight& q = heights[e.hi];
     if (p.region < 0 || q.region < 0) continue;  // not from a plan (a corrupt stream would be refused before)
-    if (ctx.creases->is_near(tile, e.lo) || ctx.creases->is_near(tile, e.hi)) {
+    if (near[e.lo] != 0 || near[e.hi] != 0) {
       ++c.excluded_crease_edges;
       continue;
     }

@@ -288,6 +288,13 @@ bool CreaseField::is_near(const Tile& tile, std::uint32_t ref) const {
   return is_near(g.owner, g.owner_local);
 }
 
+std::vector<std::uint8_t> CreaseField::near_flags(const Tile& tile) const {
+  std::vector<std::uint8_t> near(tile.vertex_count(), 0);
+  for (const auto& [local, distance] : distances[tile.id]) near[local] = distance <= kSeamCreaseDistanceMm ? 1 : 0;
+  for (std::uint32_t g = 0; g < tile.ghost_count(); ++g) near[tile.owned_count() + g] = is_near(tile, tile.owned_count() + g) ? 1 : 0;
+  return near;
+}
+
 bool CreaseField::counts(TileId tile, const TileEdge& edge, GlobalVertexId a, GlobalVertexId b) const {
   if (edge.count == 2) return true;
   if (b < a) std::swap(a, b);

@@ -45,6 +45,8 @@ class CreaseField {
   bool is_near(TileId tile, std::uint32_t local) const;
   /// Whether local vertex `ref` (owned or ghost) of `tile` is near a crease.
   bool is_near(const Tile& tile, std::uint32_t ref) const;
+  /// is_near(tile, ref) for every local vertex of `tile`, 1 or 0 (one search per vertex, not per edge end).
+  std::vector<std::uint8_t> near_flags(const Tile& tile) const;
   /// Whether `tile` counts edge (a, b): true for an edge held only by it (two triangles there), else whether it is
   /// the lowest tile holding the edge.
   bool counts(TileId tile, const TileEdge& edge, GlobalVertexId a, GlobalVertexId b) const;
