@@ -48,20 +48,51 @@ Status check_nodes(std::span<const std::uint32_t> nodes, std::size_t n, const ch
   return {};
 }
 
-// Each undirected edge once as (smaller, larger), checking that it is listed from both ends.
+std::span<const std::uint32_t> neighbours_of(const SeamGraph& graph, std::uint32_t v) {
+  return graph.adjacency.subspan(graph.adjacency_offsets[v], graph.adjacency_offsets[v + 1] - graph.adjacency_offsets[v]);
+}
+
+bool lists_ascend(const SeamGraph& graph) {
+  for (std::uint32_t v = 0; v < graph.node_count(); ++v) {
+    const auto list = neighbours_of(graph, v);
+    if (!std::is_sorted(list.begin(), list.end())) return false;
+  }
+  return true;
+}
+
+// Each undirected edge once as (smaller, larger), ascending, checking that it is listed from both ends as often.
+// With ascending neighbour lists (make_seam_adjacency's) the pairs come out sorted and each arc's reverse is found
+// by binary search; otherwise both directions are sorted and compared.
 Result<std::vector<std::pair<std::uint32_t, std::uint32_t>>> undirected_edges(const SeamGraph& graph) {
+  const Error one_sided = bad_graph("an edge is listed from one end only (the graph must be undirected)");
   std::vector<std::pair<std::uint32_t, std::uint32_t>> forward;
+  if (lists_ascend(graph)) {
+    for (std::uint32_t v = 0; v < graph.node_count(); ++v) {
+      const auto list = neighbours_of(graph, v);
+      for (std::size_t k = 0; k < list.size();) {
+        const std::uint32_t w = list[k];
+        std::size_t copies = 1;
+        while (k + copies < list.size() && list[k + copies] == w) ++copies;
+        k += copies;
+        if (w == v) continue;
+        const auto back = neighbours_of(graph, w);
+        const auto [first, last] = std::equal_range(back.begin(), back.end(), v);
+        if (static_cast<std::size_t>(last - first) != copies) return one_sided;
+        if (v < w) forward.emplace_back(v, w);
+      }
+    }
+    return forward;
+  }
   std::vector<std::pair<std::uint32_t, std::uint32_t>> backward;
   for (std::uint32_t v = 0; v < graph.node_count(); ++v) {
-    for (std::uint64_t k = graph.adjacency_offsets[v]; k < graph.adjacency_offsets[v + 1]; ++k) {
-      const std::uint32_t w = graph.adjacency[k];
+    for (const std::uint32_t w : neighbours_of(graph, v)) {
       if (v < w) forward.emplace_back(v, w);
       if (w < v) backward.emplace_back(w, v);
     }
   }
   sort_node_pairs(forward, graph.node_count());
   sort_node_pairs(backward, graph.node_count());
-  if (forward != backward) return bad_graph("an edge is listed from one end only (the graph must be undirected)");
+  if (forward != backward) return one_sided;
   forward.erase(std::unique(forward.begin(), forward.end()), forward.end());
   return forward;
 }

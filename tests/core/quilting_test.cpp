@@ -285,6 +285,22 @@ TEST(MinimumErrorCut, RejectsBadInput) {
   const std::vector<double> negative{-1.0, 1.0};
   const std::vector<std::uint64_t> no_edges{0, 0, 0};
   EXPECT_FALSE(minimum_error_cut({negative, no_edges, {}}, {}, {}).ok());
+  // An edge listed twice from one end and once from the other, with ascending lists and without.
+  const std::vector<double> three{1.0, 1.0, 1.0};
+  const std::vector<std::uint64_t> uneven_offsets{0, 3, 4, 5};
+  const std::vector<std::uint32_t> ascending{1, 1, 2, 0, 0};
+  EXPECT_FALSE(minimum_error_cut({three, uneven_offsets, ascending}, {}, {}).ok());
+  const std::vector<std::uint32_t> unordered{2, 1, 1, 0, 0};
+  EXPECT_FALSE(minimum_error_cut({three, uneven_offsets, unordered}, {}, {}).ok());
+  // The same edges listed evenly are a graph either way, and cut alike.
+  const std::vector<std::uint64_t> even_offsets{0, 2, 3, 4};
+  const std::vector<std::uint32_t> even_ascending{1, 2, 0, 0}, even_unordered{2, 1, 0, 0};
+  const std::vector<std::uint32_t> old_node{1}, new_node{2};
+  const auto a = minimum_error_cut({three, even_offsets, even_ascending}, old_node, new_node);
+  const auto b = minimum_error_cut({three, even_offsets, even_unordered}, old_node, new_node);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a.value().is_new, b.value().is_new);
+  EXPECT_EQ(a.value().cut_edge_count, b.value().cut_edge_count);
 }
 
 TEST(MinimumErrorPath, FindsTheCheapestRouteBetweenSets) {
