@@ -272,20 +272,17 @@ Status fetch_normals(Walk& walk) {
   return {};
 }
 
-// The walk's vertices in ascending (position key, global id): the sort order of canonicalise().
+// The walk's vertices in ascending (position key, global id): the sort order of canonicalise(). (An index sort:
+// keys held beside the indices doubled the memory of the largest bands' sorts for a few per cent of speed.)
 std::vector<std::uint32_t> canonical_order(const Band& band) {
-  struct Key {
-    PositionKey position;
-    std::uint64_t id;
-    std::uint32_t index;
-  };
-  std::vector<Key> keys(band.id.size());
-  for (std::uint32_t i = 0; i < keys.size(); ++i) keys[i] = {position_key(band.position[i]), band.id[i].value, i};
-  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return a.position != b.position ? position_key_less(a.position, b.position) : a.id < b.id;
+  const std::size_t n = band.id.size();
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::vector<PositionKey> keys(n);
+  for (std::size_t i = 0; i < n; ++i) keys[i] = position_key(band.position[i]);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return keys[a] != keys[b] ? position_key_less(keys[a], keys[b]) : band.id[a] < band.id[b];
   });
-  std::vector<std::uint32_t> order(keys.size());
-  for (std::size_t i = 0; i < keys.size(); ++i) order[i] = keys[i].index;
   return order;
 }
 
