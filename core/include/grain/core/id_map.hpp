@@ -11,8 +11,8 @@
 
 namespace grain {
 
-/// Ids are any uint64 but kEmpty. The load stays at most 1/2; erasing shifts the following entries back (no
-/// tombstones). Not thread-safe.
+/// Ids are any uint64 but kEmpty. The load stays at most 1/2 (12 B a slot: 24 to 48 B an entry, about what a node
+/// of std::unordered_map takes); erasing shifts the following entries back (no tombstones). Not thread-safe.
 class IdMap {
  public:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
@@ -25,45 +25,42 @@ class IdMap {
   /// lives until the next insertion or erasure.
   std::pair<std::uint32_t&, bool> try_emplace(std::uint64_t id, std::uint32_t value) {
     GRAIN_ASSERT(id != kEmpty);
-    if (2 * (size_ + 1) > slots_.size()) rehash(2 * slots_.size());
-    Slot& s = slots_[slot_of(id)];
-    if (s.id == id) return {s.value, false};
-    s = {id, value};
+    if (2 * (size_ + 1) > ids_.size()) rehash(2 * ids_.size());
+    const std::size_t i = slot_of(id);
+    if (ids_[i] == id) return {values_[i], false};
+    ids_[i] = id;
+    values_[i] = value;
     ++size_;
-    return {s.value, true};
+    return {values_[i], true};
   }
 
   /// The value of `id`, or nullptr.
   const std::uint32_t* find(std::uint64_t id) const {
     GRAIN_ASSERT(id != kEmpty);
-    const Slot& s = slots_[slot_of(id)];
-    return s.id == id ? &s.value : nullptr;
+    const std::size_t i = slot_of(id);
+    return ids_[i] == id ? &values_[i] : nullptr;
   }
 
   /// Removes `id` if present.
   void erase(std::uint64_t id) {
     GRAIN_ASSERT(id != kEmpty);
-    const std::size_t mask = slots_.size() - 1;
+    const std::size_t mask = ids_.size() - 1;
     std::size_t hole = slot_of(id);
-    if (slots_[hole].id != id) return;
+    if (ids_[hole] != id) return;
     // Later entries of the probe run move into the hole when their home slot does not lie after it (cyclically).
-    for (std::size_t i = (hole + 1) & mask; slots_[i].id != kEmpty; i = (i + 1) & mask) {
-      const std::size_t home = home_of(slots_[i].id);
+    for (std::size_t i = (hole + 1) & mask; ids_[i] != kEmpty; i = (i + 1) & mask) {
+      const std::size_t home = home_of(ids_[i]);
       if (((i - home) & mask) >= ((i - hole) & mask)) {
-        slots_[hole] = slots_[i];
+        ids_[hole] = ids_[i];
+        values_[hole] = values_[i];
         hole = i;
       }
     }
-    slots_[hole] = Slot{};
+    ids_[hole] = kEmpty;
     --size_;
   }
 
  private:
-  struct Slot {
-    std::uint64_t id = kEmpty;
-    std::uint32_t value = 0;
-  };
-
   static std::size_t capacity_for(std::size_t n) {
     std::size_t c = 16;
     while (c < 2 * n) c *= 2;
@@ -72,27 +69,32 @@ class IdMap {
 
   // Fibonacci hashing spreads ids that differ in a few low or high bits (tile and local index) over the table.
   std::size_t home_of(std::uint64_t id) const {
-    return static_cast<std::size_t>((id * 0x9E3779B97F4A7C15ull) >> shift_) & (slots_.size() - 1);
+    return static_cast<std::size_t>((id * 0x9E3779B97F4A7C15ull) >> shift_) & (ids_.size() - 1);
   }
 
   // The slot holding id, or the empty slot where it would go.
   std::size_t slot_of(std::uint64_t id) const {
-    const std::size_t mask = slots_.size() - 1;
+    const std::size_t mask = ids_.size() - 1;
     std::size_t i = home_of(id);
-    while (slots_[i].id != id && slots_[i].id != kEmpty) i = (i + 1) & mask;
+    while (ids_[i] != id && ids_[i] != kEmpty) i = (i + 1) & mask;
     return i;
   }
 
   void rehash(std::size_t capacity) {
-    std::vector<Slot> old = std::exchange(slots_, std::vector<Slot>(capacity));
+    std::vector<std::uint64_t> old_ids = std::exchange(ids_, std::vector<std::uint64_t>(capacity, kEmpty));
+    std::vector<std::uint32_t> old_values = std::exchange(values_, std::vector<std::uint32_t>(capacity, 0));
     shift_ = 64;
     for (std::size_t c = capacity; c > 1; c /= 2) --shift_;
-    for (const Slot& s : old) {
-      if (s.id != kEmpty) slots_[slot_of(s.id)] = s;
+    for (std::size_t k = 0; k < old_ids.size(); ++k) {
+      if (old_ids[k] == kEmpty) continue;
+      const std::size_t i = slot_of(old_ids[k]);
+      ids_[i] = old_ids[k];
+      values_[i] = old_values[k];
     }
   }
 
-  std::vector<Slot> slots_;
+  std::vector<std::uint64_t> ids_;
+  std::vector<std::uint32_t> values_;
   std::size_t size_ = 0;
   int shift_ = 64;
 };
