@@ -336,7 +336,10 @@ void derive_band_edges(Band& band) {
   sort_unique_node_pairs(band.edges, band.id.size());
 }
 
-Result<Band> gather_band(Context& ctx, ViewCache& views, std::uint32_t rank) {
+namespace {
+
+// The walk: the band as met, its index tables and views freed on return.
+Result<Band> walk_band(Context& ctx, ViewCache& views, std::uint32_t rank) {
   Walk walk(ctx, views, rank);
   auto ring1 = first_rings(ctx, walk);
   GRAIN_TRY(ring1);
@@ -344,7 +347,15 @@ Result<Band> gather_band(Context& ctx, ViewCache& views, std::uint32_t rank) {
   GRAIN_TRY(fetch_normals(walk));
   Band band = std::move(walk.band());
   band.tiles_touched = walk.tiles_touched();
-  canonicalise(band);
+  return band;
+}
+
+}  // namespace
+
+Result<Band> gather_band(Context& ctx, ViewCache& views, std::uint32_t rank) {
+  auto band = walk_band(ctx, views, rank);  // the walk's tables go before the renumbering's copies are made
+  GRAIN_TRY(band);
+  canonicalise(band.value());
   return band;
 }
 
