@@ -167,17 +167,19 @@ class Walk {
   // Collects the triangle once; returns its corners' walk indices.
   std::array<std::uint32_t, 3> triangle(const TileView& tv, std::uint32_t t) {
     const Tile& tile = *tv.tile;
-    const auto [index, added] =
-        triangle_index_.try_emplace((std::uint64_t{tile.id} << 32) | t, static_cast<std::uint32_t>(band_.triangles.size()));
-    if (!added) return band_.triangles[index];  // its corners are in the walk already
     std::array<std::uint32_t, 3> corners{};
     for (int i = 0; i < 3; ++i) {
       const std::uint32_t ref = tile.triangles[t][static_cast<std::size_t>(i)];
       corners[static_cast<std::size_t>(i)] = vertex(tile.global_id(ref), tile.position(ref));
     }
-    const std::uint32_t r = ctx_.rank_of_region[static_cast<std::size_t>(tv.region[t])];
-    band_.triangles.push_back(corners);
-    band_.triangle_side.push_back(r == rank_ ? 0 : r < rank_ ? 1 : 2);
+    std::uint64_t& word = seen_bits(tile)[t / 64];
+    const std::uint64_t bit = std::uint64_t{1} << (t % 64);
+    if ((word & bit) == 0) {
+      word |= bit;
+      const std::uint32_t r = ctx_.rank_of_region[static_cast<std::size_t>(tv.region[t])];
+      band_.triangles.push_back(corners);
+      band_.triangle_side.push_back(r == rank_ ? 0 : r < rank_ ? 1 : 2);
+    }
     return corners;
   }
 
@@ -192,7 +194,22 @@ class Walk {
   std::uint32_t rank_;
   Band band_;
   IdMap index_;           ///< global vertex id -> walk index
-  IdMap triangle_index_;  ///< (tile << 32 | triangle) -> index in the band's triangles
+  // The triangles collected so far: a bit per triangle of each tile met (a map from triangle to index took a
+  // hundred MB and more on the largest bands, where a tile's bits take 16 KB).
+  std::uint64_t* seen_bits(const Tile& tile) {
+    if (tile.id == last_seen_tile_) return last_seen_bits_;
+    const auto [slot, added] = seen_slot_.try_emplace(tile.id, static_cast<std::uint32_t>(seen_.size()));
+    const std::uint32_t index = slot;
+    if (added) seen_.emplace_back((tile.triangle_count() + 63) / 64, 0);
+    last_seen_tile_ = tile.id;
+    last_seen_bits_ = seen_[index].data();  // stays valid as seen_ grows: the inner buffers move, not copy
+    return last_seen_bits_;
+  }
+
+  IdMap seen_slot_;  ///< tile id -> its bits in seen_
+  std::vector<std::vector<std::uint64_t>> seen_;
+  TileId last_seen_tile_ = ~TileId{0};
+  std::uint64_t* last_seen_bits_ = nullptr;
   std::unordered_set<TileId> touched_;
   std::array<std::shared_ptr<const TileView>, 4> recent_;
 };
