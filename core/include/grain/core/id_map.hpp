@@ -11,8 +11,9 @@
 
 namespace grain {
 
-/// Ids are any uint64 but kEmpty. The load stays at most 1/2 (12 B a slot: 24 to 48 B an entry, about what a node
-/// of std::unordered_map takes); erasing shifts the following entries back (no tombstones). Not thread-safe.
+/// Ids are any uint64 but kEmpty. The load stays at most 3/4 (12 B a slot: 16 to 32 B an entry, less than a node of
+/// std::unordered_map takes, which matters on bands of millions of vertices); erasing shifts the following entries
+/// back (no tombstones). Not thread-safe.
 class IdMap {
  public:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
@@ -25,7 +26,7 @@ class IdMap {
   /// lives until the next insertion or erasure.
   std::pair<std::uint32_t&, bool> try_emplace(std::uint64_t id, std::uint32_t value) {
     GRAIN_ASSERT(id != kEmpty);
-    if (2 * (size_ + 1) > ids_.size()) rehash(2 * ids_.size());
+    if (4 * (size_ + 1) > 3 * ids_.size()) rehash(2 * ids_.size());
     const std::size_t i = slot_of(id);
     if (ids_[i] == id) return {values_[i], false};
     ids_[i] = id;
@@ -63,7 +64,7 @@ class IdMap {
  private:
   static std::size_t capacity_for(std::size_t n) {
     std::size_t c = 16;
-    while (c < 2 * n) c *= 2;
+    while (3 * c < 4 * n) c *= 2;
     return c;
   }
 
