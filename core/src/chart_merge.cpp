@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <queue>
+#include <set>
 #include <tuple>
 #include <utility>
 
@@ -119,18 +120,14 @@ bool join(ConeSet& x, const ConeSet& y, double max_half_angle_rad) {
 struct Rank {
   double weight = 0;
   std::uint32_t a = 0, b = 0;  ///< the pair, a < b
-  bool operator<(const Rank& o) const { return std::tie(o.weight, a, b) < std::tie(weight, o.a, o.b); }
-};
-
-struct Neighbour {
   std::uint32_t other = 0;
-  SharedBorder border;
+  bool operator<(const Rank& o) const { return std::tie(o.weight, a, b) < std::tie(weight, o.a, o.b); }
 };
 
 struct Chart {
   ConeSet normals;
-  /// Ascending by `other`: a flat map, as charts have few neighbours but are looked up and changed on every merge.
-  std::vector<Neighbour> neighbours;
+  std::map<std::uint32_t, SharedBorder> neighbours;
+  std::set<Rank> ranked;  ///< the neighbours not refused, best first
 };
 
 // A merge of charts a < b, ranked by the larger chart's area, then the weighted border, then the lower pair.
@@ -166,22 +163,13 @@ class ChartMerger {
       GRAIN_ASSERT(b.a < charts_.size() && b.b < charts_.size() && b.a != b.b);
       GRAIN_ASSERT(b.crease_length >= 0 && b.crease_length <= b.length);
       for (const auto& [from, to] : {std::pair(b.a, b.b), std::pair(b.b, b.a)}) {
-        charts_[from].neighbours.push_back({to, {b.length, b.crease_length, false}});
+        SharedBorder& s = charts_[from].neighbours[to];
+        s.length += b.length;
+        s.crease_length += b.crease_length;
       }
     }
-    for (Chart& c : charts_) {  // one entry per neighbour, its borders' lengths summed
-      auto& n = c.neighbours;
-      std::sort(n.begin(), n.end(), [](const Neighbour& x, const Neighbour& y) { return x.other < y.other; });
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < n.size(); ++i) {
-        if (kept > 0 && n[kept - 1].other == n[i].other) {
-          n[kept - 1].border.length += n[i].border.length;
-          n[kept - 1].border.crease_length += n[i].border.crease_length;
-        } else {
-          n[kept++] = n[i];
-        }
-      }
-      n.resize(kept);
+    for (std::uint32_t i = 0; i < charts_.size(); ++i) {
+      for (const auto& [other, border] : charts_[i].neighbours) charts_[i].ranked.insert(rank(i, other, border));
     }
     for (std::uint32_t i = 0; i < charts_.size(); ++i) push_best(i);
   }
@@ -216,45 +204,36 @@ class ChartMerger {
  private:
   double weight(const SharedBorder& s) const { return border_weight(s.length, s.crease_length, options_.crease_weight); }
 
-  static std::vector<Neighbour>::iterator position(std::vector<Neighbour>& n, std::uint32_t other) {
-    return std::lower_bound(n.begin(), n.end(), other, [](const Neighbour& x, std::uint32_t o) { return x.other < o; });
-  }
-
-  // x's border with `other`, which must exist.
-  SharedBorder& border(std::uint32_t x, std::uint32_t other) {
-    const auto it = position(charts_[x].neighbours, other);
-    GRAIN_ASSERT(it != charts_[x].neighbours.end() && it->other == other);
-    return it->border;
+  Rank rank(std::uint32_t x, std::uint32_t other, const SharedBorder& s) const {
+    return {weight(s), std::min(x, other), std::max(x, other), other};
   }
 
   // x's border with `other` becomes s (a new one, or a longer or refused one).
   void set_border(std::uint32_t x, std::uint32_t other, const SharedBorder& s) {
-    auto& n = charts_[x].neighbours;
-    const auto it = position(n, other);
-    if (it != n.end() && it->other == other) {
-      it->border = s;
-    } else {
-      n.insert(it, {other, s});
+    Chart& c = charts_[x];
+    const auto [it, added] = c.neighbours.try_emplace(other, s);
+    if (!added) {
+      if (!it->second.refused) c.ranked.erase(rank(x, other, it->second));
+      it->second = s;
     }
+    if (!s.refused) c.ranked.insert(rank(x, other, s));
   }
 
   void erase_border(std::uint32_t x, std::uint32_t other) {
-    auto& n = charts_[x].neighbours;
-    const auto it = position(n, other);
-    if (it != n.end() && it->other == other) n.erase(it);
+    Chart& c = charts_[x];
+    const auto it = c.neighbours.find(other);
+    if (it == c.neighbours.end()) return;
+    if (!it->second.refused) c.ranked.erase(rank(x, other, it->second));
+    c.neighbours.erase(it);
   }
 
   // Region growing, largest chart first: a merge is ranked under the larger of its charts (under both when they
-  // are equal), so chart x's best is the best-ranked of its neighbours no larger than it, not refused.
+  // are equal), so chart x's best is among its neighbours no larger than it, not refused.
   std::optional<Candidate> best_of(std::uint32_t x) const {
-    std::optional<Rank> best;
-    for (const Neighbour& n : charts_[x].neighbours) {
-      if (n.border.refused || area_[n.other] > area_[x]) continue;
-      const Rank r{weight(n.border), std::min(x, n.other), std::max(x, n.other)};
-      if (!best || r < *best) best = r;
+    for (const Rank& r : charts_[x].ranked) {
+      if (area_[r.other] <= area_[x]) return Candidate{area_[x], r.weight, r.a, r.b};
     }
-    if (!best) return std::nullopt;
-    return Candidate{area_[x], best->weight, best->a, best->b};
+    return std::nullopt;
   }
 
   void push_best(std::uint32_t x) {
@@ -266,20 +245,22 @@ class ChartMerger {
 
   bool try_merge(std::uint32_t keep, std::uint32_t gone) {
     if (!join(charts_[keep].normals, charts_[gone].normals, options_.max_half_angle_rad)) {
-      border(keep, gone).refused = true;
-      border(gone, keep).refused = true;
+      for (const auto& [x, other] : {std::pair(keep, gone), std::pair(gone, keep)}) {
+        SharedBorder s = charts_[x].neighbours.at(other);
+        s.refused = true;
+        set_border(x, other, s);
+      }
       return false;
     }
     area_[keep] += area_[gone];
     erase_border(keep, gone);
     erase_border(gone, keep);
-    for (const auto& [other, b] : charts_[gone].neighbours) {
-      auto& mine = charts_[keep].neighbours;
-      const auto it = position(mine, other);
-      SharedBorder s = it != mine.end() && it->other == other ? it->border : SharedBorder{};
-      s.length += b.length;
-      s.crease_length += b.crease_length;
-      s.refused = s.refused || b.refused;  // a part of the union refused: so does the union
+    for (const auto& [other, border] : charts_[gone].neighbours) {
+      const auto mine = charts_[keep].neighbours.find(other);
+      SharedBorder s = mine == charts_[keep].neighbours.end() ? SharedBorder{} : mine->second;
+      s.length += border.length;
+      s.crease_length += border.crease_length;
+      s.refused = s.refused || border.refused;  // a part of the union refused: so does the union
       set_border(keep, other, s);
       erase_border(other, gone);
       set_border(other, keep, s);
@@ -288,7 +269,7 @@ class ChartMerger {
     // The merged chart's best may have grown, and so may those of gone's neighbours (a longer or a new border with
     // keep); the bests of keep's other neighbours can only have fallen (keep grew past them), left to the check.
     std::vector<std::uint32_t> touched;
-    for (const Neighbour& n : g.neighbours) touched.push_back(n.other);
+    for (const auto& [other, border] : g.neighbours) touched.push_back(other);
     g = Chart{};
     members_.unite(keep, gone);
     push_best(keep);
