@@ -12,7 +12,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # Eigen (libeigen3-dev): its unsupported FFT module computes the quilting search's correlations.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-# Boost's headers (libboost-dev, BSL-1.0): Boost.Sort's spreadsort orders a tile's triangles by Morton code.
+# Boost's headers (libboost-dev, BSL-1.0): Boost.Sort's spreadsort orders a tile's triangles by Morton code, and
+# Boost.Graph's Boykov-Kolmogorov max flow cuts the seams.
 find_package(Boost 1.74 REQUIRED)
 
 # Only the tests need OpenMesh (an independent reader of our outputs) and GoogleTest.

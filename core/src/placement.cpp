@@ -16,6 +16,7 @@
 #include <numeric>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "pyramid_search.hpp"
@@ -346,68 +347,50 @@ template <int Lanes>
   for (int j = 0; j < Lanes; ++j) out[j] = acc[j] / p.weight_sum;
 }
 
+// The `count` (< Lanes) offsets of one row from offset (first, y) as a run of Lanes moved left to fit the row; the
+// extra lanes' errors are dropped, the others are the same numbers either way.
+template <int Lanes>
+void errors_of_shifted_run(const Level& level, std::size_t first, std::int32_t y, std::size_t count, double* out) {
+  const std::size_t start = std::min(first, to_size(level.offsets_x) - Lanes);
+  double lanes[Lanes];
+  errors_of_lanes<Lanes>(level, static_cast<std::int32_t>(start), y, lanes);
+  std::copy_n(lanes + (first - start), count, out);
+}
+
 // Errors of `count` consecutive offsets of one row starting at offset (x, y). A remainder of fewer than 8 is
-// summed as a run of 4 or 8 moved left to fit the row (a lone accumulator would wait on every addition); the extra
-// lanes' errors are dropped, the others are the same numbers either way.
+// summed as a run of 4 or 8 moved left to fit the row (a lone accumulator would wait on every addition; a refined
+// candidate's children are rows of 4).
 void errors_of_row_run(const Level& level, std::int32_t x, std::int32_t y, std::size_t count, double* out) {
   constexpr std::size_t kLanes = 8;
   const auto at = [x](std::size_t done) { return static_cast<std::int32_t>(to_size(x) + done); };
   std::size_t done = 0;
   for (; done + kLanes <= count; done += kLanes) errors_of_lanes<kLanes>(level, at(done), y, out + done);
   if (done == count) return;
-  if (count - done <= 4 && to_size(level.offsets_x) >= 4) {  // (a refined candidate's children are rows of 4)
-    const std::size_t first = to_size(x) + done;
-    const std::size_t start = std::min(first, to_size(level.offsets_x) - 4);
-    double lanes[4];
-    errors_of_lanes<4>(level, static_cast<std::int32_t>(start), y, lanes);
-    std::copy_n(lanes + (first - start), count - done, out + done);
+  const std::size_t rest = count - done;
+  if (rest <= 4 && to_size(level.offsets_x) >= 4) {
+    errors_of_shifted_run<4>(level, to_size(x) + done, y, rest, out + done);
     return;
   }
   if (to_size(level.offsets_x) >= kLanes) {
-    const std::size_t first = to_size(x) + done;
-    const std::size_t start = std::min(first, to_size(level.offsets_x) - kLanes);
-    double lanes[kLanes];
-    errors_of_lanes<kLanes>(level, static_cast<std::int32_t>(start), y, lanes);
-    std::copy_n(lanes + (first - start), count - done, out + done);
+    errors_of_shifted_run<kLanes>(level, to_size(x) + done, y, rest, out + done);
     return;
   }
   for (; done + 4 <= count; done += 4) errors_of_lanes<4>(level, at(done), y, out + done);
   for (; done < count; ++done) errors_of_lanes<1>(level, at(done), y, out + done);
 }
 
-// A whole row y of offsets on the torus, pixel by pixel: each template pixel reads one texture row, in two
-// contiguous pieces either side of the wrap, and adds its term to every offset's sum. Each sum still takes the
-// pixels in raster order from 0.0, so every error is the one placement_error computes; but the row and wrap are
-// worked out once per pixel and row rather than once per run of 8 offsets, and the inner loops are plain streams.
-void errors_of_torus_row(const Level& level, std::int32_t y, double* out) {
+// Offsets (0, y), (step, y), (2 step, y) ... of a row on the torus (`count` of them, count · step <= width + step - 1),
+// pixel by pixel: each template pixel reads its texture row, at the stride, in two pieces either side of the wrap,
+// and adds its term to every offset's sum. Each sum still takes the pixels in raster order from 0.0, so every error
+// is the one placement_error computes; but the row and wrap are worked out once per pixel and row rather than once
+// per run of 8 offsets, and the reads stream through the texture (a whole row, step 1: plain streams; a lattice's
+// row: where eight lattice offsets gathered at a time had each missed the cache). `Step` is a compile-time 1 for
+// whole rows, so those loops stay contiguous.
+template <class Step>
+void errors_of_torus_row(const Level& level, std::int32_t y, Step step, std::size_t count, double* out) {
   const std::size_t width = to_size(level.texture.width);
   const std::int32_t height = level.texture.height;
-  std::fill_n(out, width, 0.0);  // (each sum starts at 0.0, as placement_error's)
-  const PixelList& p = level.pixels;
-  for (std::size_t k = 0; k < p.size(); ++k) {
-    std::int32_t row = p.row[k] + y;
-    row -= row >= height ? height : 0;
-    const float* r = level.texture.samples.data() + to_size(row) * width;
-    const std::size_t col = to_size(p.col[k]);
-    const double w = p.weight[k];
-    const double v = p.value[k];
-    const std::size_t before_wrap = width - col;  // offsets x < this read column col + x
-    const float* right = r + col;
-    for (std::size_t x = 0; x < before_wrap; ++x) out[x] += squared_difference(w, static_cast<double>(right[x]), v);
-    double* wrapped = out + before_wrap;  // offset before_wrap + c reads column c
-    for (std::size_t c = 0; c < col; ++c) wrapped[c] += squared_difference(w, static_cast<double>(r[c]), v);
-  }
-  for (std::size_t x = 0; x < width; ++x) out[x] /= p.weight_sum;
-}
-
-// The offsets (0, y), (step, y), (2 step, y) ... of a row on the torus (`count` of them), pixel by pixel as
-// errors_of_torus_row: each template pixel reads its texture row at a stride, so the reads stream through the
-// texture where eight lattice offsets gathered at a time would each miss the cache. Each sum takes the pixels in
-// raster order from 0.0, so the errors are the ones errors_of_scattered gives.
-void errors_of_torus_lattice_row(const Level& level, std::int32_t y, std::size_t step, std::size_t count, double* out) {
-  const std::size_t width = to_size(level.texture.width);
-  const std::int32_t height = level.texture.height;
-  std::fill_n(out, count, 0.0);
+  std::fill_n(out, count, 0.0);  // (each sum starts at 0.0, as placement_error's)
   const PixelList& p = level.pixels;
   for (std::size_t k = 0; k < p.size(); ++k) {
     std::int32_t row = p.row[k] + y;
@@ -425,6 +408,8 @@ void errors_of_torus_lattice_row(const Level& level, std::int32_t y, std::size_t
   for (std::size_t i = 0; i < count; ++i) out[i] /= p.weight_sum;
 }
 
+using WholeRow = std::integral_constant<std::size_t, 1>;
+
 // Every offset of a level, raster order.
 std::vector<double> errors_of_all(const Level& level) {
   std::vector<double> errors(level.offset_count());
@@ -433,7 +418,7 @@ std::vector<double> errors_of_all(const Level& level) {
     for (std::int32_t y = rows.begin(); y < rows.end(); ++y) {
       double* row = errors.data() + to_size(y) * to_size(level.offsets_x);
       if (level.wrap) {
-        errors_of_torus_row(level, y, row);
+        errors_of_torus_row(level, y, WholeRow{}, to_size(level.offsets_x), row);
       } else {
         errors_of_row_run(level, 0, y, to_size(level.offsets_x), row);
       }
@@ -634,7 +619,7 @@ std::vector<double> errors_of_torus_lattice(const Level& level, std::int32_t ste
   using Rows = tbb::blocked_range<std::int32_t>;
   tbb::parallel_for(Rows(0, rows), [&](const Rows& r) {
     for (std::int32_t j = r.begin(); j < r.end(); ++j) {
-      errors_of_torus_lattice_row(level, j * step, to_size(step), per_row, errors.data() + to_size(j) * per_row);
+      errors_of_torus_row(level, j * step, to_size(step), per_row, errors.data() + to_size(j) * per_row);
     }
   });
   return errors;

@@ -189,23 +189,22 @@ class Walk {
   std::uint32_t tiles_touched() const { return static_cast<std::uint32_t>(touched_.size()); }
 
  private:
-  Context& ctx_;
-  ViewCache& views_;
-  std::uint32_t rank_;
-  Band band_;
-  IdMap index_;           ///< global vertex id -> walk index
   // The triangles collected so far: a bit per triangle of each tile met (a map from triangle to index took a
   // hundred MB and more on the largest bands, where a tile's bits take 16 KB).
   std::uint64_t* seen_bits(const Tile& tile) {
     if (tile.id == last_seen_tile_) return last_seen_bits_;
     const auto [slot, added] = seen_slot_.try_emplace(tile.id, static_cast<std::uint32_t>(seen_.size()));
-    const std::uint32_t index = slot;
     if (added) seen_.emplace_back((tile.triangle_count() + 63) / 64, 0);
     last_seen_tile_ = tile.id;
-    last_seen_bits_ = seen_[index].data();  // stays valid as seen_ grows: the inner buffers move, not copy
+    last_seen_bits_ = seen_[slot].data();  // stays valid as seen_ grows: the inner buffers move, not copy
     return last_seen_bits_;
   }
 
+  Context& ctx_;
+  ViewCache& views_;
+  std::uint32_t rank_;
+  Band band_;
+  IdMap index_;           ///< global vertex id -> walk index
   IdMap seen_slot_;  ///< tile id -> its bits in seen_
   std::vector<std::vector<std::uint64_t>> seen_;
   TileId last_seen_tile_ = ~TileId{0};
