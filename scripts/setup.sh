@@ -11,6 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libeigen3-dev libboost-graph-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   time ccache jq
+  slurmctld slurmd slurm-client munge
 )
 
 missing=()

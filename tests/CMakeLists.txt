@@ -24,3 +24,13 @@ add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(streaming)
 add_subdirectory(tools)
+
+# grain slurm against a real one-node Slurm cluster started by the test (skipped, code 77, without root or Slurm).
+# Release tree only: it runs about ten jobs through the scheduler, and the sanitizer tree checks the same code paths
+# in the run command's tests.
+if(NOT GRAIN_SANITIZE)
+  add_test(NAME SlurmCluster.TheJobGraphGivesTheSameBytesAndResumesAfterACancelledTask
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_test.sh $<TARGET_FILE:grain>)
+  set_tests_properties(SlurmCluster.TheJobGraphGivesTheSameBytesAndResumesAfterACancelledTask
+    PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS slurm)
+endif()

@@ -26,6 +26,7 @@ add_executable(grain
   preview_output.cpp
   run_command.cpp
   seam_report.cpp
+  slurm_command.cpp
   synth_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)

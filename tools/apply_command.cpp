@@ -1,4 +1,4 @@
-// `grain apply --work DIR [--tiles A-B] --depth D ...`: the grain's displacement of a planned work folder, tile by
+// `grain apply --work DIR [--tiles A-B|K/N] --depth D ...`: the grain's displacement of a planned work folder, tile by
 // tile, into displaced tiles that `grain merge` assembles (streaming/apply.hpp).
 #include <cstdio>
 #include <memory>
@@ -50,11 +50,7 @@ int run_apply(const ApplyCommandArgs& args) {
   options.texture = args.texture;
   options.rule = rule.value();
   options.memory_budget_bytes = memory.value();
-  if (!args.tiles.empty()) {
-    auto range = streaming::parse_tile_range(args.tiles);
-    if (!range.ok()) return report_error(range.error());
-    options.tiles = range.value();
-  }
+  if (Status s = set_tile_selection(args.tiles, options); !s.ok()) return report_error(s.error());
   ProgressDisplay display("apply", progress_mode(args.quiet));
   options.on_progress = display.callback();
   options.on_phase_done = display.phase_done_callback();
@@ -74,7 +70,7 @@ void register_apply(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand(
       "apply", "Displace a planned work folder's vertices by the grain, tile by tile (then: grain merge)");
   cmd->add_option("--work", args->work, "The work folder (planned: grain plan)")->required();
-  cmd->add_option("--tiles", args->tiles, "Only these tiles, A-B (inclusive) or one id: for splitting a job");
+  cmd->add_option("--tiles", args->tiles, kTilesHelp);
   cmd->add_option("--texture", args->texture,
                   "The plan's tiled texture (default: the one the plan stored in the work folder, "
                   "tiles/plan_texture.f32; another file must hold the same samples)");

@@ -37,6 +37,7 @@ void register_plan(CLI::App& app, Action& action);
 void register_apply(CLI::App& app, Action& action);
 void register_merge(CLI::App& app, Action& action);
 void register_run(CLI::App& app, Action& action);
+void register_slurm(CLI::App& app, Action& action);
 void register_synth(CLI::App& app, Action& action);
 
 /// A byte size as users write it for --memory: "1G", "512M", "64k", "2048" (binary units, K = 1024; an optional

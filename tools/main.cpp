@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   register_apply(app, action);
   register_merge(app, action);
   register_run(app, action);
+  register_slurm(app, action);
   register_synth(app, action);
   try {
     app.parse(argc, argv);

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <filesystem>
@@ -18,11 +19,13 @@
 #include "grain/streaming/apply.hpp"
 #include "grain/streaming/merge.hpp"
 #include "grain/streaming/ingest.hpp"
+#include "grain/streaming/manifest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
 #include "mesh_check.hpp"
 #include "preview_output.hpp"
 #include "progress.hpp"
+#include "run_args.hpp"
 #include "seam_report.hpp"
 #include "stage_meter.hpp"
 #include "stage_options.hpp"
@@ -40,17 +43,28 @@ constexpr std::int32_t kDefaultTexturePx = 2048;
 /// displaced surface carries the grain rather than a few samples of it on a coarse CAD triangulation.
 constexpr double kDefaultEdgePixels = 2.0;
 
-struct RunArgs {
-  std::string input, output, work, report, memory = "1G";
-  IngestArgs ingest;
-  std::uint32_t smoothing_passes = streaming::kDefaultSmoothingPasses;
-  PlanArgs plan;
-  ApplyArgs apply;
-  std::vector<std::string> attributes;
-  PreviewArgs preview;
-  bool keep_work = false, check = false, quiet = false;
-  int threads = 0;
-};
+/// The job's stages in order, as --stage names them; the texture step goes with the plan.
+enum class JobStage { Ingest, Normals, Label, Plan, Apply, Merge };
+constexpr std::array<const char*, 6> kJobStageNames{"ingest", "normals", "label", "plan", "apply", "merge"};
+
+Result<std::optional<JobStage>> parse_job_stage(const std::string& name) {
+  if (name.empty()) return std::optional<JobStage>{};
+  for (std::size_t i = 0; i < kJobStageNames.size(); ++i) {
+    if (name == kJobStageNames[i]) return std::optional(static_cast<JobStage>(i));
+  }
+  return error_in(ErrorCode::InvalidArgument, "--stage",
+                  "'" + name + "' is not one of ingest, normals, label, plan, apply, merge");
+}
+
+// --stage S needs the stage before S recorded as done in the work folder: the stages of a split job run in order.
+Status require_previous_stage(const std::filesystem::path& work, JobStage stage) {
+  const char* previous = kJobStageNames[static_cast<std::size_t>(stage) - 1];
+  auto manifest = streaming::read_manifest(work);
+  if (manifest.ok() && manifest.value().is_stage_done(previous)) return {};
+  return error_in(ErrorCode::InvalidArgument, work.string(),
+                  std::string("--stage ") + kJobStageNames[static_cast<std::size_t>(stage)] + " needs the " +
+                      previous + " stage finished first (run the stages in order: --stage " + previous + ")");
+}
 
 /// One stage as the report gives it.
 struct StageResult {
@@ -179,6 +193,7 @@ Status run_apply(const RunArgs& args, std::uint64_t memory, const DisplacementRu
     streaming::ApplyOptions o;
     set_run_context(o, record, memory, display);
     o.rule = rule;
+    GRAIN_TRY(set_tile_selection(args.tiles, o));
     auto r = streaming::apply_displacement(o);
     GRAIN_TRY(r);
     record.seam = r.value().seam_excess;
@@ -302,6 +317,12 @@ void print_summary(const RunArgs& args, const RunRecord& record) {
     wall += s.figures.wall_seconds;
     peak = std::max(peak, s.figures.peak_rss_bytes);
   }
+  if (!record.merged) {  // --stage before merge
+    std::printf("stage %s of %s -> %s done: %.1f s, peak RSS %.1f MB; work folder %s\n", args.stage.c_str(),
+                args.input.c_str(), args.output.c_str(), wall, static_cast<double>(peak) / 1e6,
+                record.work.string().c_str());
+    return;
+  }
   const streaming::MergeReport& m = *record.merged;
   const streaming::ApplyFigures& f = m.figures;
   std::printf("grained %s -> %s: %llu triangles, %llu vertices, displacement %.4f to %.4f mm (mean %.4f)\n",
@@ -343,28 +364,36 @@ Result<streaming::ExportFormat> check_outputs(const RunArgs& args) {
 }
 
 Status run_all(const RunArgs& args, RunRecord& record) {
+  auto only = parse_job_stage(args.stage);
+  GRAIN_TRY(only);
+  if (!args.tiles.empty() && only.value() != JobStage::Apply) {
+    return error_in(ErrorCode::InvalidArgument, "--tiles", "goes with --stage apply");
+  }
+  const auto runs = [&](JobStage stage) { return !only.value() || *only.value() == stage; };
+  GRAIN_TRY(check_run_args(args));
   auto format = check_outputs(args);
   GRAIN_TRY(format);
   auto memory = parse_byte_size(args.memory);
   GRAIN_TRY(memory);
   auto rule = displacement_rule(args.apply);
   GRAIN_TRY(rule);
-  GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
-  record.work = args.work.empty() ? default_work_dir(args.output) : std::filesystem::path(args.work);
+  record.work = run_work_dir(args);
   record.default_texture = args.plan.texture.empty();
   record.texture = record.default_texture ? record.work / "inputs" / "default-leather.exr"
                                           : std::filesystem::path(args.plan.texture);
   record.pixel_size_mm = record.default_texture ? kDefaultPixelMm : args.plan.pixel_size_mm;
   record.edge_mm = args.ingest.edge_mm.value_or(kDefaultEdgePixels * record.pixel_size_mm);
-  GRAIN_TRY(run_ingest(args, memory.value(), record));
-  if (record.default_texture) {
+  if (only.value() && *only.value() != JobStage::Ingest) GRAIN_TRY(require_previous_stage(record.work, *only.value()));
+  if (runs(JobStage::Ingest)) GRAIN_TRY(run_ingest(args, memory.value(), record));
+  if (runs(JobStage::Plan) && record.default_texture) {
     GRAIN_TRY(run_stage(args, record, "texture",
                         [&](ProgressDisplay&) { return make_default_texture(record.texture); }));
   }
-  GRAIN_TRY(run_normals(args, memory.value(), record));
-  GRAIN_TRY(run_label(args, memory.value(), record));
-  GRAIN_TRY(run_plan(args, memory.value(), record));
-  GRAIN_TRY(run_apply(args, memory.value(), rule.value(), record));
+  if (runs(JobStage::Normals)) GRAIN_TRY(run_normals(args, memory.value(), record));
+  if (runs(JobStage::Label)) GRAIN_TRY(run_label(args, memory.value(), record));
+  if (runs(JobStage::Plan)) GRAIN_TRY(run_plan(args, memory.value(), record));
+  if (runs(JobStage::Apply)) GRAIN_TRY(run_apply(args, memory.value(), rule.value(), record));
+  if (!runs(JobStage::Merge)) return {};
   GRAIN_TRY(run_merge(args, format.value(), record));
   if (args.check) GRAIN_TRY(run_check(args, record));
   if (!args.report.empty()) GRAIN_TRY(write_report(args, record));
@@ -382,7 +411,7 @@ int run_job(const RunArgs& args) {
     return report_error(s.error());
   }
   print_summary(args, record);
-  if (!args.keep_work) {
+  if (record.merged && !args.keep_work) {
     std::error_code ec;
     std::filesystem::remove_all(record.work, ec);
     if (ec) std::fprintf(stderr, "grain: could not remove the work folder %s\n", record.work.string().c_str());
@@ -392,37 +421,58 @@ int run_job(const RunArgs& args) {
 
 }  // namespace
 
+Status check_run_args(const RunArgs& args) {
+  GRAIN_TRY(check_outputs(args));
+  GRAIN_TRY(parse_byte_size(args.memory));
+  GRAIN_TRY(displacement_rule(args.apply));
+  GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
+  return {};
+}
+
+std::filesystem::path run_work_dir(const RunArgs& args) {
+  return args.work.empty() ? default_work_dir(args.output) : std::filesystem::path(args.work);
+}
+
+void add_run_options(CLI::App* cmd, RunArgs& args) {
+  cmd->add_option("input", args.input, "The part's surface mesh (STL, PLY, OBJ)")->required();
+  cmd->add_option("-o,--output", args.output, "The grained mesh: .stl (binary) or .ply (binary, indexed)")
+      ->required();
+  add_ingest_options(cmd, args.ingest);
+  cmd->get_option("--edge")->description(
+      "Refine to triangle edges of at most this many mm (default: two texture pixels, 0.1 mm for the built-in "
+      "leather, so the mesh can carry the grain)");
+  cmd->add_option("--smoothing-passes", args.smoothing_passes, "Laplacian smoothing passes of the normal field")
+      ->check(CLI::Range(0u, streaming::kMaxSmoothingPasses))
+      ->capture_default_str();
+  add_plan_options(cmd, args.plan, false);
+  cmd->get_option("--texture")
+      ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
+  add_apply_options(cmd, args.apply);
+  add_attributes_option(cmd, args.attributes);
+  add_preview_options(cmd, args.preview);
+  cmd->add_option("--report", args.report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
+                                           "output's counts, displacement and seam_excess; the check");
+  cmd->add_flag("--check", args.check,
+                "Read the output back, weld it and count boundary and non-manifold edges (in memory, about 40 B a "
+                "triangle, beyond --memory)");
+  cmd->add_option("--work", args.work, "Work folder (default: OUTPUT.grain-work beside the output); a killed run "
+                                       "resumes from it");
+  cmd->add_flag("--keep-work", args.keep_work, "Keep the work folder after success (it is removed by default)");
+  cmd->add_option("--memory", args.memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
+  cmd->add_option("--threads", args.threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--stage", args.stage,
+                  "Only this stage of the job (ingest, normals, label, plan, apply, merge), the one before it "
+                  "finished in the work folder: what `grain slurm`'s jobs run. --report, --preview and --check go "
+                  "with merge, which also removes the work folder unless --keep-work");
+  cmd->add_option("--tiles", args.tiles, std::string(kTilesHelp) + "; with --stage apply");
+  add_quiet_option(cmd, args.quiet);
+}
+
 void register_run(CLI::App& app, Action& action) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(
       "run", "The whole job: ingest, normals, label, plan, apply and merge a part into a grained STL or PLY");
-  cmd->add_option("input", args->input, "The part's surface mesh (STL, PLY, OBJ)")->required();
-  cmd->add_option("-o,--output", args->output, "The grained mesh: .stl (binary) or .ply (binary, indexed)")
-      ->required();
-  add_ingest_options(cmd, args->ingest);
-  cmd->get_option("--edge")->description(
-      "Refine to triangle edges of at most this many mm (default: two texture pixels, 0.1 mm for the built-in "
-      "leather, so the mesh can carry the grain)");
-  cmd->add_option("--smoothing-passes", args->smoothing_passes, "Laplacian smoothing passes of the normal field")
-      ->check(CLI::Range(0u, streaming::kMaxSmoothingPasses))
-      ->capture_default_str();
-  add_plan_options(cmd, args->plan, false);
-  cmd->get_option("--texture")
-      ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
-  add_apply_options(cmd, args->apply);
-  add_attributes_option(cmd, args->attributes);
-  add_preview_options(cmd, args->preview);
-  cmd->add_option("--report", args->report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
-                                            "output's counts, displacement and seam_excess; the check");
-  cmd->add_flag("--check", args->check,
-                "Read the output back, weld it and count boundary and non-manifold edges (in memory, about 40 B a "
-                "triangle, beyond --memory)");
-  cmd->add_option("--work", args->work, "Work folder (default: OUTPUT.grain-work beside the output); a killed run "
-                                        "resumes from it");
-  cmd->add_flag("--keep-work", args->keep_work, "Keep the work folder after success (it is removed by default)");
-  cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
-  cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
-  add_quiet_option(cmd, args->quiet);
+  add_run_options(cmd, *args);
   cmd->callback([args, &action] { action = [args] { return run_job(*args); }; });
 }
 

@@ -182,4 +182,18 @@ Status parse_attributes(const std::vector<std::string>& names, streaming::MergeO
   return {};
 }
 
+Status set_tile_selection(const std::string& text, streaming::ApplyOptions& options) {
+  if (text.empty()) return {};
+  if (text.find('/') != std::string::npos) {
+    auto part = streaming::parse_tile_part(text);
+    if (!part.ok()) return part.error();
+    options.part = part.value();
+    return {};
+  }
+  auto range = streaming::parse_tile_range(text);
+  if (!range.ok()) return range.error();
+  options.tiles = range.value();
+  return {};
+}
+
 }  // namespace grain::tools

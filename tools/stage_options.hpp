@@ -61,6 +61,14 @@ void add_apply_options(CLI::App* cmd, ApplyArgs& args);
 /// The displacement rule (its ejection direction is the plan's). Errors: InvalidArgument naming the option.
 Result<DisplacementRule> displacement_rule(const ApplyArgs& args);
 
+/// --tiles TEXT of apply and run: "A-B", "A" or a part "K/N" (streaming::parse_tile_part) into options.tiles or
+/// options.part; empty text leaves all tiles. Errors: InvalidArgument naming `tiles`.
+Status set_tile_selection(const std::string& text, streaming::ApplyOptions& options);
+/// The help of --tiles.
+inline constexpr const char* kTilesHelp =
+    "Only these tiles: A-B (inclusive), one id, or K/N, part K (from 0) of N equal runs of ids (a job array "
+    "task's share)";
+
 /// --attributes NAME,...: the PLY output's extra properties, height and region.
 void add_attributes_option(CLI::App* cmd, std::vector<std::string>& names);
 /// Sets options.height_attribute and region_attribute from the names. Errors: InvalidArgument naming --attributes.

@@ -224,5 +224,82 @@ TEST(ApplyMergeCommands, ApplyTileRangesThenMergeOnceAllAreDone) {
   EXPECT_FALSE(std::filesystem::exists(dir / "o.stl"));
 }
 
+std::string read_file_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// What grain slurm's jobs do, one process per stage and apply in parts, gives grain run's bytes; a stage whose
+// predecessor has not finished is refused, naming it.
+TEST(RunCommand, StagesRunOneByOneInPartsGiveTheWholeRunsBytes) {
+  ScratchDir dir;
+  make_box(dir);
+  const std::string input = quoted(dir / "box.stl");
+  const auto whole = run_grain("run " + input + " -o " + quoted(dir / "whole.stl") + kSmallBuiltIn + " --threads 1");
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  const std::string job = "run " + input + " -o " + quoted(dir / "staged.stl") + " --work " + quoted(dir / "w") +
+                          kSmallBuiltIn;
+  const auto early = run_grain(job + " --stage plan");
+  EXPECT_EQ(early.exit_code, 2) << early.output;
+  EXPECT_NE(early.output.find("--stage plan needs the label stage finished first"), std::string::npos) << early.output;
+  const auto stray = run_grain(job + " --stage label --tiles 0/2");
+  EXPECT_EQ(stray.exit_code, 2) << stray.output;
+  EXPECT_NE(stray.output.find("--tiles: goes with --stage apply"), std::string::npos) << stray.output;
+  for (const char* stage : {"ingest", "normals", "label", "plan"}) {
+    const auto out = run_grain(job + " --stage " + stage);
+    ASSERT_EQ(out.exit_code, 0) << stage << ": " << out.output;
+    EXPECT_NE(out.output.find(std::string("stage ") + stage), std::string::npos) << out.output;
+  }
+  // Three parts of the tiles, out of order; merge refuses until every part is applied.
+  for (const char* part : {"2/3", "0/3"}) {
+    const auto out = run_grain(job + " --stage apply --tiles " + part);
+    ASSERT_EQ(out.exit_code, 0) << part << ": " << out.output;
+  }
+  const auto too_early = run_grain(job + " --stage merge");
+  EXPECT_EQ(too_early.exit_code, 2) << too_early.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "staged.stl"));
+  const auto last = run_grain(job + " --stage apply --tiles 1/3");
+  ASSERT_EQ(last.exit_code, 0) << last.output;
+  const auto merged = run_grain(job + " --stage merge");
+  ASSERT_EQ(merged.exit_code, 0) << merged.output;
+  EXPECT_EQ(read_file_text(dir / "staged.stl"), read_file_text(dir / "whole.stl"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "w")) << "the merge stage removes the work folder without --keep-work";
+}
+
+// grain slurm --dry-run writes the job scripts (the same options, --stage, the array's part) and submits nothing,
+// so no Slurm is needed here; tests/slurm/slurm_test.sh runs the graph on a real one-node cluster.
+TEST(SlurmCommand, ADryRunWritesOneScriptPerStageWithTheRunsOptions) {
+  ScratchDir dir;
+  make_box(dir);
+  const auto out = run_grain("slurm " + quoted(dir / "box.stl") + " -o " + quoted(dir / "o.stl") + " --work " +
+                             quoted(dir / "w") + kSmall + " --tasks 5 --max-running 2 --partition short --time 1:00:00" +
+                             " --threads 3 --sbatch-arg=--qos=low --dry-run");
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+  const auto scripts = dir / "w.slurm";
+  for (const char* stage : {"ingest", "normals", "label", "plan", "apply", "merge"}) {
+    const std::string script = read_file_text(scripts / (std::string(stage) + ".sh"));
+    EXPECT_NE(script.find(std::string("--stage ") + stage), std::string::npos) << script;
+    EXPECT_NE(script.find("'--bins=latlong:4x8'"), std::string::npos) << script;
+    EXPECT_NE(script.find("'--memory=64M'"), std::string::npos) << script;
+    EXPECT_NE(script.find("#SBATCH --mem=336M"), std::string::npos) << "64M x 5/4 + 256M: " << script;
+    EXPECT_NE(script.find("#SBATCH --partition=short"), std::string::npos) << script;
+    EXPECT_NE(script.find("#SBATCH --time=1:00:00"), std::string::npos) << script;
+    EXPECT_NE(script.find("#SBATCH --cpus-per-task=3"), std::string::npos) << script;
+    EXPECT_NE(script.find("#SBATCH --requeue"), std::string::npos) << script;
+    EXPECT_EQ(script.find("--tasks"), std::string::npos) << "grain slurm's own options stay out: " << script;
+    EXPECT_EQ(script.find("--dry-run"), std::string::npos) << script;
+  }
+  const std::string apply = read_file_text(scripts / "apply.sh");
+  EXPECT_NE(apply.find("#SBATCH --array=0-4%2"), std::string::npos) << apply;
+  EXPECT_NE(apply.find("--tiles \"$SLURM_ARRAY_TASK_ID/5\""), std::string::npos) << apply;
+  EXPECT_NE(out.output.find("sbatch --parsable --dependency=afterok:$plan --kill-on-invalid-dep=yes --qos=low"),
+            std::string::npos)
+      << out.output;
+  EXPECT_FALSE(std::filesystem::exists(scripts / "jobs.txt")) << "nothing was submitted";
+  EXPECT_FALSE(std::filesystem::exists(dir / "w"));
+  const auto bad = run_grain("slurm " + quoted(dir / "box.stl") + " -o " + quoted(dir / "o.xyz") + " --dry-run");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+}
+
 }  // namespace
 }  // namespace grain::test

@@ -42,6 +42,33 @@ Result<TileRange> parse_tile_range(std::string_view text) {
   return TileRange{*first, *last};
 }
 
+Result<TilePart> parse_tile_part(std::string_view text) {
+  const auto number = [](std::string_view digits) -> std::optional<std::uint32_t> {
+    std::uint32_t value = 0;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) return std::nullopt;
+    return value;
+  };
+  const std::size_t slash = text.find('/');
+  const auto index = slash == std::string_view::npos ? std::nullopt : number(text.substr(0, slash));
+  const auto count = slash == std::string_view::npos ? std::nullopt : number(text.substr(slash + 1));
+  if (!index || !count || *index >= *count) {
+    std::string message(1, '\'');
+    message.append(text).append("' is not a part K/N of the tiles (decimal, K from 0 to N - 1)");
+    return error_in(ErrorCode::InvalidArgument, "`tiles`", message);
+  }
+  return TilePart{*index, *count};
+}
+
+std::optional<TileRange> tiles_of_part(TilePart part, std::uint32_t tile_count) {
+  const auto bound = [&](std::uint64_t k) {
+    return static_cast<TileId>(k * tile_count / part.count);  // 64-bit: K T may pass 2^32
+  };
+  const TileId first = bound(part.index), end = bound(std::uint64_t{part.index} + 1);
+  if (first == end) return std::nullopt;
+  return TileRange{first, end - 1};
+}
+
 void SeamEdgeCounts::add(const SeamEdgeCounts& other) {
   border_edges += other.border_edges;
   border_exceeding += other.border_exceeding;
@@ -96,6 +123,10 @@ struct Context {
 
 Status check_options(const ApplyOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
+  if (o.tiles && o.part) return error_in(ErrorCode::InvalidArgument, "`tiles`", "and `part` exclude each other");
+  if (o.part && o.part->index >= o.part->count) {
+    return error_in(ErrorCode::InvalidArgument, "`part`", "needs an index below its count");
+  }
   if (o.memory_budget_bytes < kMinApplyMemoryBytes) {
     return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64M");
   }
@@ -368,15 +399,17 @@ bool all_tiles_applied(const TileStore& store, const ApplyParameters& parameters
   return true;
 }
 
-Result<TileRange> chosen_range(const ApplyOptions& o, const TileStore& store) {
+// The tiles of the call; nullopt: an empty part.
+Result<std::optional<TileRange>> chosen_range(const ApplyOptions& o, const TileStore& store) {
   const TileRange all{0, store.tile_count() - 1};
-  if (!o.tiles) return all;
+  if (o.part) return tiles_of_part(*o.part, store.tile_count());
+  if (!o.tiles) return std::optional(all);
   if (o.tiles->last > all.last) {
     return error_in(ErrorCode::InvalidArgument, "`tiles`",
                     std::to_string(o.tiles->first) + "-" + std::to_string(o.tiles->last) + " goes beyond the " +
                         std::to_string(store.tile_count()) + " tiles (ids 0-" + std::to_string(all.last) + ")");
   }
-  return *o.tiles;
+  return o.tiles;
 }
 
 Status run_tiles(Context& ctx, TileRange range, ApplyReport& report) {
@@ -453,7 +486,7 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   ctx.rule.eject = parameters.value().eject;
   ApplyReport report;
   report.parameters = parameters.value();
-  GRAIN_TRY(run_tiles(ctx, range.value(), report));
+  if (range.value()) GRAIN_TRY(run_tiles(ctx, *range.value(), report));
   report.seconds = detail::seconds_since(start);
   report.peak_rss_bytes = detail::peak_rss_bytes();
   if (all_tiles_applied(store.value(), parameters.value())) {

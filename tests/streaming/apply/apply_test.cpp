@@ -466,6 +466,33 @@ TEST(TileRangeText, ParsesRangesAndSingleIdsAndRefusesTheRest) {
   }
 }
 
+TEST(TilePartText, PartsCoverEveryTileOnceInOrderAndSomeAreEmptyWhenTheyOutnumberTheTiles) {
+  auto part = parse_tile_part("2/5");
+  ASSERT_TRUE(part.ok());
+  EXPECT_EQ(part.value().index, 2u);
+  EXPECT_EQ(part.value().count, 5u);
+  for (const char* bad : {"", "/", "3/3", "4/2", "1/", "/4", "a/b", "1/2/3", "-1/4", "1-2"}) {
+    EXPECT_FALSE(parse_tile_part(bad).ok()) << bad;
+  }
+  for (std::uint32_t tiles : {1u, 3u, 7u, 64u, 4000000000u}) {
+    for (std::uint32_t count : {1u, 2u, 5u, 9u}) {
+      std::uint64_t next = 0, empty = 0;
+      for (std::uint32_t k = 0; k < count; ++k) {
+        const auto range = tiles_of_part({k, count}, tiles);
+        if (!range) {
+          ++empty;
+          continue;
+        }
+        EXPECT_EQ(range->first, next) << k << "/" << count << " of " << tiles;
+        EXPECT_LE(range->last - range->first, tiles / count) << "as equal as can be";
+        next = std::uint64_t{range->last} + 1;
+      }
+      EXPECT_EQ(next, tiles) << count << " parts of " << tiles;
+      EXPECT_EQ(empty, count > tiles ? count - tiles : 0u);
+    }
+  }
+}
+
 // Real closed parts from ../shared/data: the grained output welds closed and manifold, as the input does.
 TEST_F(ApplyParts, RealClosedPartsStayClosed) {
   for (const char* name : {"bwb_ascii.stl", "fandisk.obj"}) {

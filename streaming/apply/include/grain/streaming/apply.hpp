@@ -34,6 +34,17 @@ struct TileRange {
 /// Parses "A-B" or "A" (decimal, A <= B). Errors: InvalidArgument naming `tiles`.
 Result<TileRange> parse_tile_range(std::string_view text);
 
+/// Part `index` (from 0) of `count` runs of consecutive tile ids as equal as can be, "K/N" as text: a job array
+/// task's share of the tiles, whatever their number turns out to be after ingest.
+struct TilePart {
+  std::uint32_t index = 0, count = 1;
+};
+/// Parses "K/N" (decimal, K < N). Errors: InvalidArgument naming `tiles`.
+Result<TilePart> parse_tile_part(std::string_view text);
+/// The ids of `part` among `tile_count` tiles: [floor(K T / N), floor((K + 1) T / N)); nullopt when that is empty
+/// (more parts than tiles).
+std::optional<TileRange> tiles_of_part(TilePart part, std::uint32_t tile_count);
+
 struct ApplyOptions {
   std::filesystem::path work_dir;  ///< a folder whose plan stage has finished
   /// The plan's tiled texture; empty: the one the plan stored (DIR/tiles/plan_texture.f32, read_plan_texture()).
@@ -43,6 +54,8 @@ struct ApplyOptions {
   DisplacementRule rule;
   /// The tiles to apply; nullopt: all. A cluster job gives each task its own range; merge needs them all.
   std::optional<TileRange> tiles;
+  /// Instead of `tiles`: a part of the tiles (tiles_of_part); an empty part applies nothing.
+  std::optional<TilePart> part;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
   /// Phase "displace" in "tiles" of the range (progress.hpp).
