@@ -25,12 +25,16 @@ add_subdirectory(io)
 add_subdirectory(streaming)
 add_subdirectory(tools)
 
-# grain slurm against a real one-node Slurm cluster started by the test (skipped, code 77, without root or Slurm).
-# Release tree only: it runs about ten jobs through the scheduler, and the sanitizer tree checks the same code paths
-# in the run command's tests.
+# Whole-program tests in shell, on the Release tree only (each runs grain many times; the sanitizer tree checks the
+# same code paths in the GoogleTest suite): grain slurm against a real one-node Slurm cluster the test starts
+# (skipped, code 77, without root or Slurm); SIGTERM and SIGKILL at 12 points of a run, each resumed; a full disk
+# in every stage (a tmpfs, skipped without root).
 if(NOT GRAIN_SANITIZE)
-  add_test(NAME SlurmCluster.TheJobGraphGivesTheSameBytesAndResumesAfterACancelledTask
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_test.sh $<TARGET_FILE:grain>)
-  set_tests_properties(SlurmCluster.TheJobGraphGivesTheSameBytesAndResumesAfterACancelledTask
-    PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS slurm)
+  function(grain_add_script_test name script)
+    add_test(NAME ${name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${script} $<TARGET_FILE:grain>)
+    set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS whole_program)
+  endfunction()
+  grain_add_script_test(SlurmCluster.TheJobGraphGivesTheSameBytesAndResumesAfterACancelledTask slurm/slurm_test.sh)
+  grain_add_script_test(Signals.TermAndKillInEveryStageResumeToTheSameBytes resilience/kill_resume_test.sh)
+  grain_add_script_test(DiskFull.EveryStageExitsFourAndResumesOnceThereIsRoom resilience/disk_full_test.sh)
 endif()

@@ -53,6 +53,7 @@ int run_apply(const ApplyCommandArgs& args) {
   if (Status s = set_tile_selection(args.tiles, options); !s.ok()) return report_error(s.error());
   ProgressDisplay display("apply", progress_mode(args.quiet));
   options.on_progress = display.callback();
+  options.is_cancelled = stop_requested;
   options.on_phase_done = display.phase_done_callback();
   const auto threads = limit_threads(args.threads);
   const StageMeter meter("apply");

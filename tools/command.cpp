@@ -1,5 +1,8 @@
-// What the subcommands share: error codes mapped to exit codes, the parsing of --memory sizes, --threads, --quiet.
+// What the subcommands share: error codes mapped to exit codes, the stop signals, the parsing of --memory sizes,
+// --threads, --quiet.
+#include <atomic>
 #include <cctype>
+#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -8,7 +11,35 @@
 
 namespace grain::tools {
 
+namespace {
+
+// The signal that asked to stop, 0 before any; lock-free, so the handler may set it.
+std::atomic<int> g_stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+
+extern "C" void on_stop_signal(int number) {
+  int none = 0;
+  if (g_stop_signal.compare_exchange_strong(none, number)) return;
+  // The second signal: at once, as if no handler were there.
+  std::signal(number, SIG_DFL);
+  std::raise(number);
+}
+
+}  // namespace
+
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;  // reads and writes in flight finish; the stage stops at its next unit
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+bool stop_requested() { return g_stop_signal.load(std::memory_order_relaxed) != 0; }
+
 int exit_code_for(const Error& error) {
+  if (error.code == ErrorCode::Cancelled && g_stop_signal.load() != 0) return exit_code_for_signal(g_stop_signal.load());
   switch (error.code) {
     case ErrorCode::InvalidArgument: return kExitUsage;
     case ErrorCode::Malformed:
@@ -23,6 +54,10 @@ int exit_code_for(const Error& error) {
 
 int report_error(const Error& error) {
   std::fprintf(stderr, "grain: %s\n", command_line_message(error).c_str());
+  if (error.code == ErrorCode::Cancelled && stop_requested()) {
+    std::fprintf(stderr, "grain: stopped by %s; what was finished is recorded, and the same command resumes\n",
+                 g_stop_signal.load() == SIGINT ? "SIGINT" : "SIGTERM");
+  }
   return exit_code_for(error);
 }
 

@@ -51,6 +51,15 @@ std::unique_ptr<tbb::global_control> limit_threads(int threads);
 /// summary on stdout stays). With progress_mode(quiet) (progress.hpp) it picks how the progress is shown.
 void add_quiet_option(CLI::App* cmd, bool& quiet);
 
+/// Makes SIGINT and SIGTERM (what Slurm sends at a time limit or on preemption) ask the running stage to stop at
+/// its next unit of work, through the stages' is_cancelled hooks (stop_requested); a second such signal ends the
+/// process at once, as the signal's default action would.
+void install_stop_handlers();
+/// Whether SIGINT or SIGTERM has asked to stop: the stages' is_cancelled.
+bool stop_requested();
+/// The exit code of a run stopped by signal `number`: 128 + number, as a shell gives it (130 SIGINT, 143 SIGTERM).
+constexpr int exit_code_for_signal(int number) { return 128 + number; }
+
 /// Exit code for an error's code.
 int exit_code_for(const Error& error);
 /// Prints "grain: MESSAGE" on stderr, the message in flags (command_line_message), and returns exit_code_for(error).

@@ -34,7 +34,8 @@ int run_export(const ExportArgs& args) {
   auto report = streaming::export_mesh(store.value(), {.output = args.output,
                                                        .format = format.value(),
                                                        .normals = args.normals,
-                                                       .on_progress = display.callback()});
+                                                       .on_progress = display.callback(),
+                                                       .is_cancelled = stop_requested});
   const StageFigures figures = meter.stop();
   display.close();
   if (!report.ok()) return report_error(report.error());

@@ -35,6 +35,7 @@ int run_ingest(const IngestCommandArgs& args) {
   options.memory_budget_bytes = memory.value();
   ProgressDisplay display("ingest", progress_mode(args.quiet));
   options.on_progress = display.callback();
+  options.is_cancelled = stop_requested;
   options.on_pass_done = display.phase_done_callback();
   const StageMeter meter("ingest");
   auto report = streaming::ingest_mesh(options);

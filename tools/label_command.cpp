@@ -68,6 +68,7 @@ int run_label(const LabelCommandArgs& args) {
   options.memory_budget_bytes = memory.value();
   ProgressDisplay display("label", progress_mode(args.quiet));
   options.on_progress = display.callback();
+  options.is_cancelled = stop_requested;
   options.on_phase_done = display.phase_done_callback();
   const StageMeter meter("label");
   auto report = streaming::label_regions(options);

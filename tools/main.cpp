@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
     // CLI11 prints the message (or the help) and has its own codes; README promises 2 for any bad command line.
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
+  install_stop_handlers();
   try {
     return action ? action() : kExitUsage;
   } catch (const std::exception& e) {

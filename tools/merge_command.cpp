@@ -41,6 +41,7 @@ int run_merge(const MergeArgs& args) {
   }
   ProgressDisplay display("merge", progress_mode(args.quiet));
   options.on_progress = display.callback();
+  options.is_cancelled = stop_requested;
   auto report = streaming::merge_applied(options);
   display.close();
   if (!report.ok()) return report_error(report.error());

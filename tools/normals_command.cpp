@@ -34,6 +34,7 @@ int run_normals(const NormalsArgs& args) {
   options.memory_budget_bytes = memory.value();
   ProgressDisplay display("normals", progress_mode(args.quiet));
   options.on_progress = display.callback();
+  options.is_cancelled = stop_requested;
   options.on_phase_done = display.phase_done_callback();
   const StageMeter meter("normals");
   auto report = streaming::compute_normals(options);

@@ -71,10 +71,12 @@ int run_plan(const PlanCommandArgs& args) {
   options.work_dir = args.work;
   ProgressDisplay label_display("label", progress_mode(args.quiet));
   options.label.on_progress = label_display.callback();
+  options.label.is_cancelled = stop_requested;
   options.label.on_phase_done = label_display.phase_done_callback();
   options.memory_budget_bytes = memory.value();
   ProgressDisplay display("plan", progress_mode(args.quiet));
   options.on_progress = display.callback();
+  options.is_cancelled = stop_requested;
   options.on_phase_done = display.phase_done_callback();
   const StageMeter meter("plan");  // the label stage it runs first included
   auto report = streaming::plan_quilting(options);

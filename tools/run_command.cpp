@@ -128,6 +128,7 @@ void set_run_context(Options& o, const RunRecord& record, std::uint64_t memory, 
   o.work_dir = record.work;
   o.memory_budget_bytes = memory;
   o.on_progress = display.callback();
+  o.is_cancelled = stop_requested;
   o.on_phase_done = display.phase_done_callback();
 }
 
@@ -139,6 +140,7 @@ Status run_ingest(const RunArgs& args, std::uint64_t memory, RunRecord& record) 
     o.work_dir = record.work;
     o.memory_budget_bytes = memory;
     o.on_progress = display.callback();
+    o.is_cancelled = stop_requested;
     o.on_pass_done = display.phase_done_callback();
     auto r = streaming::ingest_mesh(o);
     GRAIN_TRY(r);
@@ -209,6 +211,7 @@ Status run_merge(const RunArgs& args, streaming::ExportFormat format, RunRecord&
     o.format = format;
     GRAIN_TRY(parse_attributes(args.attributes, o));
     o.on_progress = display.callback();
+    o.is_cancelled = stop_requested;
     std::optional<PreviewOutput> preview;
     if (!args.preview.path.empty()) {
       auto made = make_preview(args.preview, record.work);

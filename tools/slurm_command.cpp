@@ -263,6 +263,9 @@ Result<bool> wait_for_jobs(const std::vector<StageJob>& jobs) {
     auto still = queued_jobs(ids);
     GRAIN_TRY(still);
     if (still.value().empty()) break;
+    if (stop_requested()) {
+      return error_in(ErrorCode::Cancelled, "--wait", "stopped waiting; the jobs go on (squeue shows them)");
+    }
     std::this_thread::sleep_for(std::chrono::seconds(2));
   }
   bool all_completed = true;

@@ -102,7 +102,7 @@ inline std::vector<Triangle> exported_triangles(const std::filesystem::path& wor
   EXPECT_TRUE(store.ok()) << (store.ok() ? "" : store.error().message);
   if (!store.ok()) return {};
   auto report = export_mesh(store.value(), {.output = out, .format = ExportFormat::Stl,
-                                            .normals = false, .on_progress = {}});
+                                            .normals = false, .on_progress = {}, .is_cancelled = {}});
   EXPECT_TRUE(report.ok()) << (report.ok() ? "" : report.error().message);
   auto triangles = test::read_all_triangles(out);
   EXPECT_TRUE(triangles.ok());

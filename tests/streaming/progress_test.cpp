@@ -239,13 +239,14 @@ TEST(StageProgress, ExportReportsEachPassAndWritesTheSameFile) {
   auto store = TileStore::open(dir / "w", 16 << 20);
   ASSERT_TRUE(store.ok());
   ASSERT_TRUE(export_mesh(store.value(), {.output = dir / "plain.ply", .format = ExportFormat::Ply, .normals = false,
-                                          .on_progress = {}})
+                                          .on_progress = {}, .is_cancelled = {}})
                   .ok());
   Recorder recorder;
   ASSERT_TRUE(export_mesh(store.value(), {.output = dir / "reported.ply",
                                           .format = ExportFormat::Ply,
                                           .normals = false,
-                                          .on_progress = recorder.callback()})
+                                          .on_progress = recorder.callback(),
+                                          .is_cancelled = {}})
                   .ok());
   const std::vector<Phase> phases = phases_of(recorder);
   ASSERT_EQ(names(phases), (std::vector<std::string>{"vertices", "faces"}));

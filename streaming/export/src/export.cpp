@@ -235,6 +235,7 @@ Result<ExportReport> export_mesh(TileStore& store, const ExportOptions& options)
   write.output = options.output;
   write.format = options.format;
   write.on_progress = options.on_progress;
+  write.is_cancelled = options.is_cancelled;
   if (options.normals) {
     if (options.format == ExportFormat::Stl) {
       return error_in(ErrorCode::InvalidArgument, options.output.string(),

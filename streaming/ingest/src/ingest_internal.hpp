@@ -81,6 +81,11 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
 /// The progress of a pass over the input: `phase` in "bytes" of the input file.
 std::unique_ptr<PhaseProgress> input_progress(const IngestOptions& options, std::string_view phase);
 
+/// The error of an ingest stopped by options.is_cancelled.
+inline Error cancelled_ingest(const IngestOptions& options) {
+  return error_in(ErrorCode::Cancelled, options.work_dir.string(), "ingest stage cancelled");
+}
+
 /// Pass 1: counts, bounding box of the welded positions, and a bounded deterministic sample of centroids. With
 /// edge_length_mm the input is not refined here: the box is the input's (refinement stays inside its triangles), the
 /// count is the refiner's estimate and the samples are spread over each input triangle in proportion to its

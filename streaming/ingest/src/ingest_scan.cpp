@@ -266,7 +266,9 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
                   return;
                 }
                 counts.triangles += batch->out.size();
-                Status status = batch->out.empty() ? Status{} : sink(batch->out);
+                Status status = options.is_cancelled && options.is_cancelled() ? cancelled_ingest(options)
+                                : batch->out.empty()                            ? Status{}
+                                                                                : sink(batch->out);
                 if (!status.ok()) {
                   failure = status.error();
                   input_done = true;

@@ -242,7 +242,13 @@ Result<TileRecord> build_tile(const IngestOptions& options, const KdPartition& p
 Status for_each_tile(const IngestOptions& options, std::string_view phase, std::uint32_t tiles, int concurrency,
                      const std::function<Status(TileId)>& body) {
   tbb::task_arena arena(concurrency);
-  return detail::for_each_tile(arena, tiles, body, options.on_progress, phase);
+  return detail::for_each_tile(
+      arena, tiles,
+      [&](TileId id) -> Status {
+        if (options.is_cancelled && options.is_cancelled()) return cancelled_ingest(options);
+        return body(id);
+      },
+      options.on_progress, phase);
 }
 
 using detail::seconds_since;

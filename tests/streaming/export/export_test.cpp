@@ -37,10 +37,26 @@ class ExportTest : public ::testing::Test {
   std::filesystem::path input_;
 };
 
+// A stop asked between tiles leaves nothing at the output path, nor a temporary beside it, in either format.
+TEST_F(ExportTest, ACancelledExportLeavesNoFile) {
+  TileStore store = open_store();
+  for (const ExportFormat format : {ExportFormat::Stl, ExportFormat::Ply}) {
+    int asked = 0;
+    auto stopped = export_mesh(store, {.output = dir_ / "stopped.out", .format = format, .normals = false,
+                                       .on_progress = {}, .is_cancelled = [&] { return ++asked > 1; }});
+    ASSERT_FALSE(stopped.ok());
+    EXPECT_EQ(stopped.error().code, ErrorCode::Cancelled) << stopped.error().message;
+    EXPECT_GT(asked, 1);
+    for (const auto& entry : std::filesystem::directory_iterator(dir_.path())) {
+      EXPECT_EQ(entry.path().filename().string().find("stopped"), std::string::npos) << entry.path();
+    }
+  }
+}
+
 TEST_F(ExportTest, PlyHoldsTheSameTrianglesAsStlWithEveryVertexOnce) {
   TileStore store = open_store();
   auto ply = export_mesh(store, {.output = dir_ / "out.ply", .format = ExportFormat::Ply,
-                                 .normals = false, .on_progress = {}});
+                                 .normals = false, .on_progress = {}, .is_cancelled = {}});
   ASSERT_TRUE(ply.ok()) << ply.error().message;
   EXPECT_EQ(ply.value().vertices, store.manifest().counts.vertices);
   auto from_ply = test::read_all_triangles(dir_ / "out.ply");
@@ -77,7 +93,7 @@ TEST_F(ExportTest, PlyCarriesTheTilesNormalsWrittenBackThroughTheStore) {
   EXPECT_EQ(reopened.value().manifest().tiles, store.manifest().tiles) << "tile byte counts persisted";
 
   auto ply = export_mesh(reopened.value(), {.output = dir_ / "n.ply", .format = ExportFormat::Ply,
-                                            .normals = true, .on_progress = {}});
+                                            .normals = true, .on_progress = {}, .is_cancelled = {}});
   ASSERT_TRUE(ply.ok()) << ply.error().message;
   EXPECT_STREQ(ply.value().normal_stream, "normal");
   const std::string bytes = test::read_bytes(dir_ / "n.ply");
@@ -93,11 +109,11 @@ TEST_F(ExportTest, PlyCarriesTheTilesNormalsWrittenBackThroughTheStore) {
 TEST_F(ExportTest, NormalsNeedAPlyOutputAndANormalStream) {
   TileStore store = open_store();
   auto stl = export_mesh(store, {.output = dir_ / "n.stl", .format = ExportFormat::Stl,
-                                 .normals = true, .on_progress = {}});
+                                 .normals = true, .on_progress = {}, .is_cancelled = {}});
   ASSERT_FALSE(stl.ok());
   EXPECT_EQ(stl.error().code, ErrorCode::InvalidArgument);
   auto ply = export_mesh(store, {.output = dir_ / "n.ply", .format = ExportFormat::Ply,
-                                 .normals = true, .on_progress = {}});
+                                 .normals = true, .on_progress = {}, .is_cancelled = {}});
   ASSERT_FALSE(ply.ok());
   EXPECT_NE(ply.error().message.find("made by the normals stage"), std::string::npos) << ply.error().message;
   EXPECT_EQ(ply.error().missing_stage, kNormalsStage);

@@ -58,6 +58,29 @@ TEST(Ingest, RoundTripsADemoPartAtTheSmallestAndALargeTileSize) {
   EXPECT_EQ(one.value().tiles[0].ghosts, 0u);
 }
 
+// A stop asked in any pass (scan, distribute, weld, encode) ends the stage with Cancelled and no manifest; the next
+// call ingests anew, with the bytes of an uninterrupted one.
+TEST(Ingest, StopsWhenCancelledAtAnyPassAndTheNextCallStartsOver) {
+  ScratchDir dir;
+  const auto input = dir / "octant.stl";
+  write_demo_part(input, DemoShape::Octant, 0.5);
+  auto reference = ingest(small_options(input, dir / "reference", kMinTileTriangles));
+  ASSERT_TRUE(reference.ok()) << reference.error().message;
+  for (int after : {0, 1, 3, 9, 16}) {
+    const auto work = dir / ("cancelled_" + std::to_string(after));
+    IngestOptions o = small_options(input, work, kMinTileTriangles);
+    int asked = 0;
+    o.is_cancelled = [&] { return asked++ >= after; };
+    auto stopped = ingest(o);
+    ASSERT_FALSE(stopped.ok()) << "asked " << asked << " times";
+    EXPECT_EQ(stopped.error().code, ErrorCode::Cancelled) << stopped.error().message;
+    EXPECT_FALSE(std::filesystem::exists(work / "manifest.json"));
+    auto again = ingest(small_options(input, work, kMinTileTriangles));
+    ASSERT_TRUE(again.ok()) << again.error().message;
+    EXPECT_EQ(again.value().manifest.tiles, reference.value().manifest.tiles);
+  }
+}
+
 TEST(Ingest, RoundTripsTheSharedMeshes) {
   bool any = false;
   for (const char* name : {"meshes/bwb_ascii.stl", "meshes/counter_mm.stl", "meshes/cube_ascii_leading_space_crlf.stl",

@@ -22,6 +22,8 @@ struct ExportOptions {
   /// Progress in "tiles": phase "write" (STL), or "vertices" and "faces" (PLY); the last phase ends when the file
   /// is complete (progress.hpp).
   ProgressCallback on_progress;
+  /// Asked once per tile: true stops with Cancelled and leaves nothing at the output path.
+  std::function<bool()> is_cancelled;
 };
 
 struct ExportReport {

@@ -39,6 +39,9 @@ struct IngestOptions {
   /// Progress of the passes: "scan" and "distribute" in "bytes" of the input file read (and handed on), "weld"
   /// and "encode" in "tiles"; "partition" (in memory, short) reports none (progress.hpp).
   ProgressCallback on_progress;
+  /// Asked once per batch of triangles read and once per tile: true stops the stage with Cancelled (a killed
+  /// ingest starts over, so nothing of it is kept).
+  std::function<bool()> is_cancelled;
 };
 
 struct IngestReport {
