@@ -22,7 +22,6 @@
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
-#include "mesh_check.hpp"
 #include "preview_output.hpp"
 #include "progress.hpp"
 #include "run_args.hpp"
@@ -81,7 +80,7 @@ struct RunRecord {
   std::vector<StageResult> stages;
   std::optional<streaming::MergeReport> merged;
   std::optional<streaming::SeamExcess> seam;  ///< from apply
-  std::optional<MeshFileReport> check;
+  std::optional<MeshStatistics> check;
 };
 
 // OUT.stl -> OUT.stl.grain-work beside it: the same arguments find the same folder, so a killed run resumes.
@@ -227,9 +226,16 @@ Status run_merge(const RunArgs& args, streaming::ExportFormat format, RunRecord&
   });
 }
 
-Status run_check(const RunArgs& args, RunRecord& record) {
-  return run_stage(args, record, "check", [&](ProgressDisplay&) -> Result<bool> {
-    auto r = analyze_mesh_file(args.output, {});
+// The output read back beside the tiles it was merged from, in the budget (streaming::check_merged_output).
+Status run_check(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+  return run_stage(args, record, "check", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::CheckOptions o;
+    o.work_dir = record.work;
+    o.output = args.output;
+    o.memory_budget_bytes = memory;
+    o.on_progress = display.callback();
+    o.is_cancelled = stop_requested;
+    auto r = streaming::check_merged_output(o);
     GRAIN_TRY(r);
     record.check = r.value();
     return false;
@@ -271,9 +277,9 @@ ordered_json output_json(const RunArgs& args, const streaming::MergeReport& m,
           {"seam_excess", seam ? seam_excess_json(*seam) : ordered_json(nullptr)}};
 }
 
-ordered_json check_json(const std::optional<MeshFileReport>& check) {
+ordered_json check_json(const std::optional<MeshStatistics>& check) {
   if (!check) return nullptr;
-  const MeshStatistics& s = check->stats;
+  const MeshStatistics& s = *check;
   return {{"triangles", s.triangle_count},
           {"vertices", s.vertex_count},
           {"boundary_edges", s.boundary_edge_count},
@@ -337,7 +343,7 @@ void print_summary(const RunArgs& args, const RunRecord& record) {
   }
   if (record.seam) print_seam_excess(*record.seam);
   if (record.check) {
-    const MeshStatistics& s = record.check->stats;
+    const MeshStatistics& s = *record.check;
     std::printf("  check: %llu boundary edges, %llu non-manifold edges (%s)\n", u(s.boundary_edge_count),
                 u(s.non_manifold_edge_count), s.is_closed_manifold() ? "closed manifold" : "not closed");
   }
@@ -398,7 +404,7 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   if (runs(JobStage::Apply)) GRAIN_TRY(run_apply(args, memory.value(), rule.value(), record));
   if (!runs(JobStage::Merge)) return {};
   GRAIN_TRY(run_merge(args, format.value(), record));
-  if (args.check) GRAIN_TRY(run_check(args, record));
+  if (args.check) GRAIN_TRY(run_check(args, memory.value(), record));
   if (!args.report.empty()) GRAIN_TRY(write_report(args, record));
   return {};
 }
@@ -456,8 +462,9 @@ void add_run_options(CLI::App* cmd, RunArgs& args) {
   cmd->add_option("--report", args.report, "Write a JSON report: per stage time, memory and bytes; the plan; the "
                                            "output's counts, displacement and seam_excess; the check");
   cmd->add_flag("--check", args.check,
-                "Read the output back, weld it and count boundary and non-manifold edges (in memory, about 40 B a "
-                "triangle, beyond --memory)");
+                "Read the output back beside the tiles it came from and count what welding it would give: vertices, "
+                "boundary, non-manifold and inconsistent edges, loops, components (within --memory: 8 B a vertex "
+                "and a spill to the work folder)");
   cmd->add_option("--work", args.work, "Work folder (default: OUTPUT.grain-work beside the output); a killed run "
                                        "resumes from it");
   cmd->add_flag("--keep-work", args.keep_work, "Keep the work folder after success (it is removed by default)");

@@ -4,6 +4,7 @@ grain_add_streaming_library(apply
     src/apply.cpp
     src/apply_record.cpp
     src/merge.cpp
+    src/merge_check.cpp
     src/seam_edges.cpp
   PUBLIC_LIBS grain::export
   PRIVATE_LIBS grain::plan grain::label grain::normals grain::io TBB::tbb)

@@ -12,10 +12,12 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 #include <cmath>
 #include <numbers>
 
 #include "grain/core/mesh_analysis.hpp"
+#include "grain/core/mesh_welder.hpp"
 #include "grain/core/procedural_grain.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/streaming/plan.hpp"
@@ -491,6 +493,91 @@ TEST(TilePartText, PartsCoverEveryTileOnceInOrderAndSomeAreEmptyWhenTheyOutnumbe
       EXPECT_EQ(empty, count > tiles ? count - tiles : 0u);
     }
   }
+}
+
+// What analyze_mesh gives of `output` welded by exact position, beside check_merged_output's figures.
+void expect_check_matches_the_weld(const std::filesystem::path& work, const std::filesystem::path& output) {
+  auto checked = check_merged_output({.work_dir = work, .output = output, .memory_budget_bytes = kMinApplyMemoryBytes,
+                                      .on_progress = {}, .is_cancelled = {}});
+  ASSERT_TRUE(checked.ok()) << checked.error().message;
+  auto soup = test::read_all_triangles(output);
+  ASSERT_TRUE(soup.ok());
+  auto welder = MeshWelder::create({});
+  ASSERT_TRUE(welder.ok());
+  ASSERT_TRUE(welder.value().add(soup.value()).ok());
+  const WeldedMesh mesh = welder.value().release();
+  auto weld = analyze_mesh(mesh.positions, mesh.triangles);
+  ASSERT_TRUE(weld.ok());
+  const MeshStatistics& c = checked.value();
+  const MeshStatistics& w = weld.value();
+  EXPECT_EQ(c.triangle_count, w.triangle_count);
+  EXPECT_EQ(c.vertex_count, w.vertex_count);
+  EXPECT_EQ(c.edge_count, w.edge_count);
+  EXPECT_EQ(c.boundary_edge_count, w.boundary_edge_count);
+  EXPECT_EQ(c.non_manifold_edge_count, w.non_manifold_edge_count);
+  EXPECT_EQ(c.orientation_inconsistent_edge_count, w.orientation_inconsistent_edge_count);
+  EXPECT_EQ(c.boundary_loop_count, w.boundary_loop_count);
+  EXPECT_EQ(c.component_count, w.component_count);
+  EXPECT_EQ(c.collapsed_triangle_count, w.collapsed_triangle_count);
+}
+
+// run --check's out-of-core check measures the merged file as its in-memory weld does: on an open panel, on the
+// closed box, and once two vertices of different tiles are moved onto one position (a weld the tiles' numbers do not
+// know); a ghost away from its owner, a truncated file and a changed triangle are refused.
+TEST_F(ApplyParts, TheOutOfCoreCheckMeasuresTheMergedFileAsItsWeldDoes) {
+  write_demo_part(path("check_panel.stl"), DemoShape::Panel, 1.0);
+  write_demo_part(path("check_box.stl"), DemoShape::Box, 2.0);
+  for (const char* name : {"check_panel", "check_box"}) {
+    const std::filesystem::path work = path(name);
+    prepare(path(std::string(name) + ".stl"), work, texture_);
+    apply(apply_options(work, 0.1, std::nullopt));
+    merge(work, path(std::string(name) + "_out.stl"));
+    expect_check_matches_the_weld(work, path(std::string(name) + "_out.stl"));
+  }
+  // The panel's vertex 0 of the last tile onto tile 0's vertex 0, with every ghost copy of it.
+  const std::filesystem::path work = path("check_panel");
+  auto store = TileStore::open(work, 16 << 20);
+  ASSERT_TRUE(store.ok());
+  const TileId last = store.value().tile_count() - 1;
+  ASSERT_GT(last, 0u);
+  const Vec3f target = read_applied(work, 0).owned_positions[0];
+  for (TileId id = 0; id <= last; ++id) {
+    Tile t = read_applied(work, id);
+    if (id == last) t.owned_positions[0] = target;
+    for (std::uint32_t g = 0; g < t.ghost_count(); ++g) {
+      if (t.ghosts[g].owner == last && t.ghosts[g].owner_local == 0) t.ghost_positions[g] = target;
+    }
+    ASSERT_TRUE(write_tile_file(applied_tile_path(work, id), t).ok());
+  }
+  merge(work, path("moved.stl"));
+  expect_check_matches_the_weld(work, path("moved.stl"));
+  auto moved = check_merged_output({.work_dir = work, .output = path("moved.stl"),
+                                    .memory_budget_bytes = kMinApplyMemoryBytes, .on_progress = {},
+                                    .is_cancelled = {}});
+  ASSERT_TRUE(moved.ok());
+  EXPECT_EQ(moved.value().vertex_count + 1, store.value().manifest().counts.vertices);
+
+  const auto refused = [&](const std::filesystem::path& output, const std::string& says) {
+    auto r = check_merged_output({.work_dir = work, .output = output, .memory_budget_bytes = kMinApplyMemoryBytes,
+                                  .on_progress = {}, .is_cancelled = {}});
+    ASSERT_FALSE(r.ok()) << says;
+    EXPECT_EQ(r.error().code, ErrorCode::Malformed);
+    EXPECT_NE(r.error().message.find(says), std::string::npos) << r.error().message;
+  };
+  std::string bytes = test::read_bytes(path("moved.stl"));
+  std::string shorter = bytes.substr(0, bytes.size() - 50);
+  const std::uint32_t fewer = static_cast<std::uint32_t>((shorter.size() - 84) / 50);
+  std::memcpy(shorter.data() + 80, &fewer, 4);
+  test::write_bytes(path("short.stl"), shorter);
+  refused(path("short.stl"), "ends after");
+  bytes[84 + 12 + 3] ^= 0x40;  // the first triangle's first corner's x
+  test::write_bytes(path("changed.stl"), bytes);
+  refused(path("changed.stl"), "triangle 0 is not tile 0's triangle 0");
+  Tile t = read_applied(work, 1);
+  ASSERT_GT(t.ghost_count(), 0u);
+  t.ghost_positions[0].z += 1.0f;
+  ASSERT_TRUE(write_tile_file(applied_tile_path(work, 1), t).ok());
+  refused(path("moved.stl"), "is not at its owner's position");
 }
 
 // Real closed parts from ../shared/data: the grained output welds closed and manifold, as the input does.
