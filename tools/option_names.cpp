@@ -42,6 +42,7 @@ constexpr OptionFlag kOptionFlags[] = {
     {"crease_angle_deg", "--crease-angle"},
     // ApplyOptions and core's DisplacementRule
     {"tiles", "--tiles"},
+    {"part", "--tiles"},  // a part K/N is given as --tiles K/N
     {"depth_mm", "--depth"},
     {"base", "--base"},
     {"draft_deg_per_mm", "--draft-rule"},

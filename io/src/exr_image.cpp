@@ -71,7 +71,10 @@ Result<ExrHeaderFacts> scan_header(const DecodeInput& in) {
   if (b.size() < 8) return malformed_at_byte(in.name, b.size(), "truncated OpenEXR version field");
   const std::uint32_t version = load_u32(b, 4);
   if ((version & 0xffU) != 2) {
-    return error_in(ErrorCode::Unsupported, in.name, "OpenEXR file version " + std::to_string(version & 0xffU));
+    // Only version 2 exists: any other number is more likely damage than a future format.
+    return malformed_at_byte(in.name, 4,
+                             "OpenEXR version field says " + std::to_string(version & 0xffU) +
+                                 ", not 2 (the only OpenEXR file version): a damaged file, or not OpenEXR");
   }
   if ((version & 0x800U) != 0) {
     return error_in(ErrorCode::Unsupported, in.name, "deep OpenEXR data is not a height map");

@@ -115,8 +115,13 @@ Result<LoadedHeightMap> decode_jpeg(const DecodeInput& in) {
   const auto* data = reinterpret_cast<const unsigned char*>(in.bytes.data());
   const auto size = static_cast<unsigned long>(in.bytes.size());
   // No byte offset: libjpeg-turbo reads ahead into its own buffers, so its source position is not where it stopped.
+  // Where is said instead as the part of the file: its markers, or the scanline the pixels stopped at.
   const auto failure = [&] {
-    return error_in(ErrorCode::Malformed, in.name, std::string("JPEG: ") + d.error.message);
+    const std::string where =
+        d.cinfo.output_height == 0
+            ? std::string("in its header markers")
+            : "at scanline " + std::to_string(d.cinfo.output_scanline) + " of " + std::to_string(d.cinfo.output_height);
+    return error_in(ErrorCode::Malformed, in.name, std::string("JPEG ") + where + ": " + d.error.message);
   };
   if (!jpeg_read_markers(&d, data, size)) return failure();
   GRAIN_TRY(check_image_size(in.name, d.cinfo.image_width, d.cinfo.image_height, in.options));

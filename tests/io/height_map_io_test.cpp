@@ -655,6 +655,19 @@ TEST(HeightMapIoExr, RejectsEveryTruncation) {
   }
 }
 
+// A file with the OpenEXR magic but another version number: damage, said with the byte and both numbers.
+TEST(HeightMapIoExr, AnotherVersionNumberIsMalformedAtByteFour) {
+  test::ScratchDir dir;
+  write_exr(dir / "v.exr", 4, 4, {{"Y"}}, false, exr_value);
+  Bytes exr = read_file(dir / "v.exr");
+  exr[4] = std::byte{54};
+  const Result<LoadedHeightMap> r = read_bytes(exr, "v54.exr");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::Malformed);
+  EXPECT_NE(r.error().message.find("v54.exr: byte 4: OpenEXR version field says 54, not 2"), std::string::npos)
+      << r.error().message;
+}
+
 TEST(HeightMapIoExr, RejectsHugeDataWindowBeforeDecoding) {
   test::ScratchDir dir;
   const fs::path path = dir / "w.exr";
@@ -772,6 +785,20 @@ TEST(HeightMapIoJpeg, RejectsEveryTruncation) {
     expect_rejected(read_bytes(prefix, "cut.jpg"), "cut.jpg", n);
   }
   EXPECT_TRUE(read_bytes(jpeg, "whole.jpg").ok());
+}
+
+// Where a JPEG stops is said as the part of the file: its header markers, or the scanline the pixels stopped at.
+TEST(HeightMapIoJpeg, SaysWhereTheFileStopped) {
+  const Bytes jpeg = encode_jpeg(16, 64, false, false, [](int x, int y, int) { return (x * y) % 256; });
+  const Result<LoadedHeightMap> header = read_bytes(Bytes(jpeg.begin(), jpeg.begin() + 30), "h.jpg");
+  ASSERT_FALSE(header.ok());
+  EXPECT_NE(header.error().message.find("h.jpg: JPEG in its header markers: "), std::string::npos)
+      << header.error().message;
+  const Result<LoadedHeightMap> pixels =
+      read_bytes(Bytes(jpeg.begin(), jpeg.begin() + static_cast<std::ptrdiff_t>(jpeg.size() * 3 / 4)), "p.jpg");
+  ASSERT_FALSE(pixels.ok());
+  EXPECT_NE(pixels.error().message.find("p.jpg: JPEG at scanline "), std::string::npos) << pixels.error().message;
+  EXPECT_NE(pixels.error().message.find(" of 64: "), std::string::npos) << pixels.error().message;
 }
 
 TEST(HeightMapIoJpeg, RejectsHugeDimensions) {
