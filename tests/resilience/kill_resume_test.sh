@@ -46,6 +46,7 @@ for point in "${points[@]}"; do
   fi
   if [[ $rc -eq 143 ]]; then
     grep -q "the same command resumes" run.log || { echo "FAIL: $point: no resume hint" >&2; cat run.log >&2; exit 1; }
+    [[ ! -d w/tmp ]] || { echo "FAIL: $point: SIGTERM left the stage's temporaries: $(ls -R w/tmp | head)" >&2; exit 1; }
     if ls -a | grep -q '^\.out\.stl\.tmp'; then
       echo "FAIL: $point: SIGTERM left a temporary of the output" >&2
       exit 1

@@ -235,10 +235,11 @@ TEST(RunCommand, StagesRunOneByOneInPartsGiveTheWholeRunsBytes) {
   ScratchDir dir;
   make_box(dir);
   const std::string input = quoted(dir / "box.stl");
-  const auto whole = run_grain("run " + input + " -o " + quoted(dir / "whole.stl") + kSmallBuiltIn + " --threads 1");
+  const auto whole = run_grain("run " + input + " -o " + quoted(dir / "whole.stl") + kSmallBuiltIn +
+                               " --threads 1 --keep-work --work " + quoted(dir / "whole"));
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
   const std::string job = "run " + input + " -o " + quoted(dir / "staged.stl") + " --work " + quoted(dir / "w") +
-                          kSmallBuiltIn;
+                          kSmallBuiltIn + " --keep-work";
   const auto early = run_grain(job + " --stage plan");
   EXPECT_EQ(early.exit_code, 2) << early.output;
   EXPECT_NE(early.output.find("--stage plan needs the label stage finished first"), std::string::npos) << early.output;
@@ -263,6 +264,20 @@ TEST(RunCommand, StagesRunOneByOneInPartsGiveTheWholeRunsBytes) {
   const auto merged = run_grain(job + " --stage merge");
   ASSERT_EQ(merged.exit_code, 0) << merged.output;
   EXPECT_EQ(read_file_text(dir / "staged.stl"), read_file_text(dir / "whole.stl"));
+  // The tiles too: every tile file, displaced tile and the plan's texture (the JSON records beside them carry
+  // timings, and the displaced tiles' records the hash of plan.json, timings and all).
+  std::size_t compared = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir / "whole" / "tiles")) {
+    const std::filesystem::path relative = std::filesystem::relative(entry.path(), dir / "whole");
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".tile" && ext != ".f32") continue;
+    EXPECT_EQ(read_file_text(dir / "w" / relative), read_file_text(entry.path())) << relative;
+    ++compared;
+  }
+  EXPECT_GT(compared, 6u);
+  const std::string without_keep = job.substr(0, job.size() - std::string(" --keep-work").size());
+  const auto cleaned = run_grain(without_keep + " --stage merge --quiet");
+  ASSERT_EQ(cleaned.exit_code, 0) << cleaned.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "w")) << "the merge stage removes the work folder without --keep-work";
 }
 

@@ -228,6 +228,10 @@ Result<IngestReport> ingest_mesh(const IngestOptions& options) {
   }
   Result<IngestReport> report = run_passes(options, hash, start);
   if (hash.valid()) hash.wait();  // a pass failed before the scan finished
+  if (!report.ok()) {
+    // A stopped or failed ingest starts over: its bucket files are of no use, and may hold the disk's room.
+    std::filesystem::remove_all(detail::tmp_dir(options.work_dir), ec);
+  }
   return report;
 }
 

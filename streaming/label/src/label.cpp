@@ -236,7 +236,10 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   std::filesystem::remove(plan_path(options.work_dir), ec);
   if (ec) return io_error(plan_path(options.work_dir), "cannot remove the plan of the old regions", ec.value());
   GRAIN_TRY(make_fresh_tmp_dir(options.work_dir));
-  return run_stage(store.value(), options, bins.value(), parameters, start);
+  auto report = run_stage(store.value(), options, bins.value(), parameters, start);
+  // A stopped or failed stage starts over next time: its temporaries are of no use, and may hold the disk's room.
+  if (!report.ok()) (void)remove_temporaries(options.work_dir);
+  return report;
 }
 
 }  // namespace grain::streaming

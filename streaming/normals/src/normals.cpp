@@ -184,7 +184,10 @@ Result<NormalsReport> compute_normals(const NormalsOptions& options) {
   std::filesystem::remove(normals_record_path(options.work_dir), ec);
   if (ec) return io_error(normals_record_path(options.work_dir), "cannot remove the old normals record", ec.value());
   GRAIN_TRY(make_fresh_tmp_dirs(options.work_dir));
-  return run_stage(store.value(), options, start);
+  auto report = run_stage(store.value(), options, start);
+  // A stopped or failed stage starts over next time: its temporaries are of no use, and may hold the disk's room.
+  if (!report.ok()) (void)remove_temporaries(options.work_dir);
+  return report;
 }
 
 }  // namespace grain::streaming
