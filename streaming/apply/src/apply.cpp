@@ -431,7 +431,7 @@ Status run_tiles(Context& ctx, TileRange range, ApplyReport& report) {
   apply_detail::CreaseField creases;
   if (std::find(todo.begin(), todo.end(), 1) != todo.end()) {
     const auto crease_start = Clock::now();
-    auto found = apply_detail::find_crease_field(
+    auto found = apply_detail::kept_crease_field(
         ctx.store, arena, {.on_progress = ctx.options.on_progress, .is_cancelled = ctx.options.is_cancelled});
     GRAIN_TRY(found);
     creases = std::move(found).value();

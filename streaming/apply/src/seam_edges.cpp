@@ -3,13 +3,20 @@
 #include "seam_edges.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <optional>
+#include <span>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <queue>
 #include <tuple>
 
+#include "grain/io/atomic_file.hpp"
+#include "grain/streaming/manifest.hpp"
 #include "grain/streaming/stage_support.hpp"
+#include "grain/streaming/whole_file.hpp"
+#include "grain/streaming/work_folder.hpp"
 #include "grain/streaming/tile_edges.hpp"
 
 namespace grain::streaming::apply_detail {
@@ -335,6 +342,125 @@ Result<CreaseField> find_crease_field(TileStore& store, tbb::task_arena& arena, 
     ++field.passes;
   }
   return field;
+}
+
+namespace {
+
+// creases.bin: "GRCF", version, tile count, crease edges, passes, then per tile its distances (count, then
+// (local u32, mm f64) each), the shared edges (count, then (a u64, b u64, counting tile u32) each), and last the
+// hash_bytes() of everything before it. Little-endian, as the machines grain runs on.
+constexpr char kCreaseMagic[4] = {'G', 'R', 'C', 'F'};
+constexpr std::uint32_t kCreaseVersion = 1;
+
+template <class T>
+void put(std::vector<std::byte>& out, const T& value) {
+  const auto* b = reinterpret_cast<const std::byte*>(&value);
+  out.insert(out.end(), b, b + sizeof value);
+}
+
+/// Reads values off the front of the bytes; any overrun makes the reader fail and every later read return zeros.
+class ByteReader {
+ public:
+  explicit ByteReader(std::span<const std::byte> bytes) : bytes_(bytes) {}
+  template <class T>
+  T get() {
+    T value{};
+    if (at_ + sizeof value > bytes_.size()) {
+      failed_ = true;
+      return value;
+    }
+    std::memcpy(&value, bytes_.data() + at_, sizeof value);
+    at_ += sizeof value;
+    return value;
+  }
+  /// Whether `count` elements of `size` bytes can still be read.
+  bool holds(std::uint64_t count, std::size_t size) const { return count <= (bytes_.size() - at_) / size; }
+  bool ok() const { return !failed_ && at_ == bytes_.size(); }
+  bool failed() const { return failed_; }
+
+ private:
+  std::span<const std::byte> bytes_;
+  std::size_t at_ = 0;
+  bool failed_ = false;
+};
+
+std::vector<std::byte> encode_crease_field(const CreaseField& field) {
+  std::vector<std::byte> out;
+  out.insert(out.end(), reinterpret_cast<const std::byte*>(kCreaseMagic),
+             reinterpret_cast<const std::byte*>(kCreaseMagic) + 4);
+  put(out, kCreaseVersion);
+  put(out, static_cast<std::uint32_t>(field.distances.size()));
+  put(out, field.crease_edges);
+  put(out, field.passes);
+  for (const CreaseField::Distances& d : field.distances) {
+    put(out, static_cast<std::uint64_t>(d.size()));
+    for (const auto& [local, mm] : d) {
+      put(out, local);
+      put(out, mm);
+    }
+  }
+  put(out, static_cast<std::uint64_t>(field.shared.size()));
+  for (const SharedEdge& e : field.shared) {
+    put(out, e.a.value);
+    put(out, e.b.value);
+    put(out, e.counting_tile);
+  }
+  put(out, hash_bytes(out));
+  return out;
+}
+
+// The field the bytes hold for `tiles` tiles; nullopt for anything else (another tiling, damage, an old version).
+std::optional<CreaseField> decode_crease_field(std::span<const std::byte> bytes, std::uint32_t tiles) {
+  if (bytes.size() < 8 + sizeof(std::uint64_t) || std::memcmp(bytes.data(), kCreaseMagic, 4) != 0) return std::nullopt;
+  const auto body = bytes.first(bytes.size() - sizeof(std::uint64_t));
+  std::uint64_t stored = 0;
+  std::memcpy(&stored, bytes.data() + body.size(), sizeof stored);
+  if (stored != hash_bytes(body)) return std::nullopt;
+  ByteReader in(body.subspan(4));
+  CreaseField field;
+  if (in.get<std::uint32_t>() != kCreaseVersion || in.get<std::uint32_t>() != tiles) return std::nullopt;
+  field.crease_edges = in.get<std::uint64_t>();
+  field.passes = in.get<std::uint32_t>();
+  field.distances.resize(tiles);
+  for (CreaseField::Distances& d : field.distances) {
+    const auto count = in.get<std::uint64_t>();
+    if (in.failed() || !in.holds(count, 12)) return std::nullopt;
+    d.resize(count);
+    for (auto& [local, mm] : d) {
+      local = in.get<std::uint32_t>();
+      mm = in.get<double>();
+    }
+  }
+  const auto shared = in.get<std::uint64_t>();
+  if (in.failed() || !in.holds(shared, 20)) return std::nullopt;
+  field.shared.resize(shared);
+  for (SharedEdge& e : field.shared) {
+    e.a.value = in.get<std::uint64_t>();
+    e.b.value = in.get<std::uint64_t>();
+    e.counting_tile = in.get<std::uint32_t>();
+  }
+  if (!in.ok()) return std::nullopt;
+  return field;
+}
+
+}  // namespace
+
+Result<CreaseField> kept_crease_field(TileStore& store, tbb::task_arena& arena, const CreaseFieldOptions& options) {
+  const std::filesystem::path path = crease_field_path(store.work_dir());
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) {
+    auto bytes = detail::read_whole_file(path);
+    if (bytes.ok()) {
+      if (auto kept = decode_crease_field(bytes.value(), store.tile_count())) return std::move(*kept);
+    }
+  }
+  auto found = find_crease_field(store, arena, options);
+  GRAIN_TRY(found);
+  auto file = io::AtomicFile::create(path);
+  GRAIN_TRY(file);
+  GRAIN_TRY(file.value().write(encode_crease_field(found.value())));
+  GRAIN_TRY(file.value().commit());
+  return found;
 }
 
 }  // namespace grain::streaming::apply_detail

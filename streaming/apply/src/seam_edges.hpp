@@ -75,4 +75,10 @@ struct CreaseFieldOptions {
 /// Errors: those of the store (naming the tile), Cancelled.
 Result<CreaseField> find_crease_field(TileStore& store, tbb::task_arena& arena, const CreaseFieldOptions& options);
 
+/// The folder's crease field from crease_field_path() when it holds one of this store's tiles that reads cleanly
+/// (magic, version, tile count, sizes and a hash of the bytes); else find_crease_field(), then written there
+/// atomically (tasks that find it at once write the same bytes). Errors: those of find_crease_field() and of
+/// writing the file.
+Result<CreaseField> kept_crease_field(TileStore& store, tbb::task_arena& arena, const CreaseFieldOptions& options);
+
 }  // namespace grain::streaming::apply_detail

@@ -23,6 +23,9 @@ std::filesystem::path normals_record_path(const std::filesystem::path& work_dir)
 std::filesystem::path regions_path(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "regions.json"; }
 std::filesystem::path plan_path(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "plan.json"; }
 std::filesystem::path applied_dir(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "applied"; }
+std::filesystem::path crease_field_path(const std::filesystem::path& work_dir) {
+  return tiles_dir(work_dir) / "creases.bin";
+}
 std::filesystem::path applied_tile_path(const std::filesystem::path& work_dir, TileId id) {
   return applied_dir(work_dir) / (tile_number(id) + ".tile");
 }

@@ -22,6 +22,7 @@
 #include "grain/io/height_map_io.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/tile_codec.hpp"
+#include "grain/streaming/work_folder.hpp"
 #include "streaming/stage_test_util.hpp"
 #include "support/mesh_files.hpp"
 #include "support/test_paths.hpp"
@@ -492,6 +493,39 @@ TEST(TilePartText, PartsCoverEveryTileOnceInOrderAndSomeAreEmptyWhenTheyOutnumbe
       EXPECT_EQ(next, tiles) << count << " parts of " << tiles;
       EXPECT_EQ(empty, count > tiles ? count - tiles : 0u);
     }
+  }
+}
+
+// The crease field is found once and kept in the folder (so each task of a split apply reads it, not the whole mesh);
+// a damaged, truncated or foreign file is found anew: the displaced tiles and their records stay the same bytes.
+TEST_F(ApplyParts, AKeptCreaseFieldGivesTheSameTilesAndADamagedOneIsFoundAnew) {
+  write_demo_part(path("kept.stl"), DemoShape::Box, 2.0);
+  const std::filesystem::path work = path("kept");
+  prepare(path("kept.stl"), work, texture_);
+  apply(apply_options(work, 0.1, std::nullopt));
+  const std::filesystem::path kept = crease_field_path(work);
+  ASSERT_TRUE(std::filesystem::exists(kept));
+  const std::string field = test::read_bytes(kept);
+  std::vector<std::string> reference;
+  auto store = TileStore::open(work, 16 << 20);
+  ASSERT_TRUE(store.ok());
+  const auto applied_files = [&] {
+    std::vector<std::string> files;
+    for (TileId id = 0; id < store.value().tile_count(); ++id) {
+      files.push_back(test::read_bytes(applied_tile_path(work, id)));
+      files.push_back(test::read_bytes(applied_dir(work) / (tile_number(id) + ".json")));
+    }
+    return files;
+  };
+  reference = applied_files();
+  std::string damaged = field;
+  damaged[damaged.size() / 2] ^= 0x10;
+  for (const std::string& bytes : {field, damaged, field.substr(0, field.size() - 9), std::string("GRCF")}) {
+    std::filesystem::remove_all(applied_dir(work));
+    test::write_bytes(kept, bytes);
+    apply(apply_options(work, 0.1, std::nullopt));
+    EXPECT_EQ(applied_files(), reference) << bytes.size() << " bytes of crease field";
+    EXPECT_EQ(test::read_bytes(kept), field) << "found anew and written back";
   }
 }
 

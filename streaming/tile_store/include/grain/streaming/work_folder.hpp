@@ -26,6 +26,9 @@ std::filesystem::path plan_path(const std::filesystem::path& work_dir);
 /// DIR/tiles/applied: the displaced tiles (NNNNNN.tile, the tile codec) and their records (NNNNNN.json). Inside
 /// DIR/tiles, so a new ingest drops them; a new plan makes them stale (the plan's hash is in every record).
 std::filesystem::path applied_dir(const std::filesystem::path& work_dir);
+/// DIR/tiles/creases.bin: the input's crease field that apply's seam measure uses, found once per folder (it
+/// depends on the geometry alone, which ingest fixes), so each apply task of a split run reads it instead.
+std::filesystem::path crease_field_path(const std::filesystem::path& work_dir);
 /// DIR/tiles/applied/NNNNNN.tile: displaced tile `id` (read it with read_tile_file()).
 std::filesystem::path applied_tile_path(const std::filesystem::path& work_dir, TileId id);
 
