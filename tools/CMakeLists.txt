@@ -1,16 +1,17 @@
 # The grain command: one file per subcommand, thin over the libraries.
-# What the commands share that the tests use too: the progress display, the stage meter, the flags of the options.
+# What the commands share that the tests use too: exit codes and stop signals, the progress display, the stage
+# meter, the flags of the options.
 add_library(grain_tools_support STATIC
+  command.cpp
   option_names.cpp
   progress.cpp
   stage_meter.cpp
 )
 target_include_directories(grain_tools_support PUBLIC ${PROJECT_SOURCE_DIR})  # as "tools/progress.hpp" in tests
-target_link_libraries(grain_tools_support PUBLIC grain::streaming PRIVATE grain_options)
+target_link_libraries(grain_tools_support PUBLIC grain::streaming CLI11::CLI11 TBB::tbb PRIVATE grain_options)
 
 add_executable(grain
   main.cpp
-  command.cpp
   gen_command.cpp
   inspect_command.cpp
   ingest_command.cpp

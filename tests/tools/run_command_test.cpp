@@ -234,12 +234,17 @@ std::string read_file_text(const std::filesystem::path& path) {
 TEST(RunCommand, StagesRunOneByOneInPartsGiveTheWholeRunsBytes) {
   ScratchDir dir;
   make_box(dir);
+  const auto texture = run_grain("gen texture --size 256 --pitch 0.2 --cell 2 -o " + quoted(dir / "grain.png"));
+  ASSERT_EQ(texture.exit_code, 0) << texture.output;
+  // A small texture of the user's: each of the eleven processes would otherwise make or load the 2048 px leather.
+  const std::string options =
+      std::string(kSmall) + " --texture " + quoted(dir / "grain.png") + " --pixel-size 0.2 --texture-tiles";
   const std::string input = quoted(dir / "box.stl");
-  const auto whole = run_grain("run " + input + " -o " + quoted(dir / "whole.stl") + kSmallBuiltIn +
+  const auto whole = run_grain("run " + input + " -o " + quoted(dir / "whole.stl") + options +
                                " --threads 1 --keep-work --work " + quoted(dir / "whole"));
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
   const std::string job = "run " + input + " -o " + quoted(dir / "staged.stl") + " --work " + quoted(dir / "w") +
-                          kSmallBuiltIn + " --keep-work";
+                          options + " --keep-work";
   const auto early = run_grain(job + " --stage plan");
   EXPECT_EQ(early.exit_code, 2) << early.output;
   EXPECT_NE(early.output.find("--stage plan needs the label stage finished first"), std::string::npos) << early.output;
