@@ -559,7 +559,7 @@ void expect_check_matches_the_weld(const std::filesystem::path& work, const std:
 // closed box, and once two vertices of different tiles are moved onto one position (a weld the tiles' numbers do not
 // know); a ghost away from its owner, a truncated file and a changed triangle are refused.
 TEST_F(ApplyParts, TheOutOfCoreCheckMeasuresTheMergedFileAsItsWeldDoes) {
-  write_demo_part(path("check_panel.stl"), DemoShape::Panel, 1.0);
+  write_demo_part(path("check_panel.stl"), DemoShape::Panel, 2.0);
   write_demo_part(path("check_box.stl"), DemoShape::Box, 2.0);
   for (const char* name : {"check_panel", "check_box"}) {
     const std::filesystem::path work = path(name);
