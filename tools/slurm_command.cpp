@@ -241,6 +241,19 @@ std::string job_id_of(const std::string& printed) {
   return id;
 }
 
+// scancel of the jobs submitted so far, when a later sbatch failed: no longer queued, they let the same command
+// submit the graph again once the cause is fixed.
+void cancel_jobs(const std::vector<StageJob>& jobs) {
+  if (jobs.empty()) return;
+  std::vector<std::string> argv{"scancel"};
+  for (const StageJob& j : jobs) argv.push_back(j.id);
+  if (captured_output(argv).ok()) {
+    std::fprintf(stderr, "grain: cancelled the %zu jobs submitted before the failure\n", jobs.size());
+  } else {
+    std::fprintf(stderr, "grain: could not cancel the jobs submitted before the failure; scancel them by hand\n");
+  }
+}
+
 // JobState=... of every job (array tasks each) that scontrol still knows of `id`.
 std::vector<std::string> job_states(const std::string& id) {
   auto shown = captured_output({"scontrol", "--oneliner", "show", "job", id});
@@ -330,7 +343,10 @@ int submit_graph(const SlurmArgs& a, const std::vector<std::string>& run_words) 
       job.value().id = "$" + stage;
     } else {
       auto printed = captured_output(argv);
-      if (!printed.ok()) return report_error(printed.error());
+      if (!printed.ok()) {
+        cancel_jobs(jobs);  // half a graph would only wait; the same command submits it whole again
+        return report_error(printed.error());
+      }
       job.value().id = job_id_of(printed.value());
     }
     after = job.value().id;

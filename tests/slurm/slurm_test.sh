@@ -3,7 +3,8 @@
 #   1. the job graph on a small demo panel gives the same bytes as grain run;
 #   2. a second submission is refused while the first one's jobs are queued;
 #   3. an apply array task cancelled before it ran: the merge never runs and nothing stands at the output path;
-#      the same command then submits only apply and merge, and finishes with the same bytes.
+#      the same command then submits only apply and merge, and finishes with the same bytes;
+#   4. an sbatch that fails midway cancels the jobs submitted before it.
 # Usage: slurm_test.sh GRAIN_EXECUTABLE. Exit 77 (skipped) without root or without Slurm's and munge's programs.
 set -euo pipefail
 grain=$(realpath "$1")
@@ -47,6 +48,19 @@ echo "graph of $(wc -l < w1.slurm/jobs.txt) jobs in $((SECONDS - start)) s"
 cmp cluster.stl reference.stl || fail "the cluster's output differs from grain run's"
 [[ ! -e w1 ]] || fail "the merge job left the work folder (no --keep-work)"
 [[ $(ls w1.slurm/logs | grep -c '^apply_') -eq 4 ]] || fail "expected 4 apply task logs: $(ls w1.slurm/logs)"
+
+# An sbatch that fails midway (an array beyond Slurm's MaxArraySize, 1001 by default): an error naming sbatch, and
+# the four jobs submitted before it cancelled, so nothing is left queued.
+if "$grain" slurm part.stl -o bad.stl "${options[@]}" --work w0 --tasks 5000 > bad.txt 2>&1; then
+  fail "a submission of a 5000-task array succeeded"
+fi
+grep -q "grain: sbatch: failed" bad.txt || fail "no sbatch error: $(cat bad.txt)"
+grep -q "cancelled the 4 jobs submitted before the failure" bad.txt || fail "no cancellation: $(cat bad.txt)"
+for _ in $(seq 1 100); do
+  [[ -z $(squeue --noheader 2> /dev/null) ]] && break
+  sleep 0.1
+done
+[[ -z $(squeue --noheader 2> /dev/null) ]] || fail "jobs are left after a failed submission: $(squeue)"
 
 # 2 and 3. Apply's last task cancelled while pending (one task at a time, so it cannot have started).
 "$grain" slurm part.stl -o failed.stl "${options[@]}" --work w2 --tasks 4 --max-running 1 > submit2.txt
