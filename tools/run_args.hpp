@@ -2,6 +2,7 @@
 // --stage (run_command.cpp holds the parsing and the job).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -25,11 +26,24 @@ struct RunArgs {
   int threads = 0;
 };
 
+/// The job's stages in order, as --stage names them and the work folder's manifest records them (the texture step
+/// goes with the plan).
+enum class JobStage { Ingest, Normals, Label, Plan, Apply, Merge };
+inline constexpr std::array<const char*, 6> kJobStageNames{"ingest", "normals", "label", "plan", "apply", "merge"};
+constexpr const char* job_stage_name(JobStage stage) { return kJobStageNames[static_cast<std::size_t>(stage)]; }
+
 /// Every option of `grain run` on `cmd`, --stage and --tiles included.
 void add_run_options(CLI::App* cmd, RunArgs& args);
-/// What `grain run` refuses before any work: the output's format and folder, PLY attributes, the preview's view,
-/// --memory, the apply and plan options. Errors: InvalidArgument or Io naming the option or file.
-Status check_run_args(const RunArgs& args);
+
+/// What the options decide before any work, each checked: the output's format, the budget and the displacement rule.
+struct RunSettings {
+  streaming::ExportFormat format = streaming::ExportFormat::Stl;
+  std::uint64_t memory_bytes = 0;
+  DisplacementRule rule;
+};
+/// The settings, after what `grain run` refuses before any work: the output's format and folder, PLY attributes,
+/// the preview's view, --memory, the apply and plan options. Errors: InvalidArgument or Io naming the option or file.
+Result<RunSettings> run_settings(const RunArgs& args);
 /// The work folder: --work, or OUTPUT.grain-work beside the output.
 std::filesystem::path run_work_dir(const RunArgs& args);
 

@@ -3,7 +3,6 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <array>
 #include <cstdio>
 #include <fstream>
 #include <filesystem>
@@ -22,6 +21,7 @@
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
+#include "grain/streaming/stage_support.hpp"
 #include "preview_output.hpp"
 #include "progress.hpp"
 #include "run_args.hpp"
@@ -42,17 +42,14 @@ constexpr std::int32_t kDefaultTexturePx = 2048;
 /// displaced surface carries the grain rather than a few samples of it on a coarse CAD triangulation.
 constexpr double kDefaultEdgePixels = 2.0;
 
-/// The job's stages in order, as --stage names them; the texture step goes with the plan.
-enum class JobStage { Ingest, Normals, Label, Plan, Apply, Merge };
-constexpr std::array<const char*, 6> kJobStageNames{"ingest", "normals", "label", "plan", "apply", "merge"};
-
 Result<std::optional<JobStage>> parse_job_stage(const std::string& name) {
   if (name.empty()) return std::optional<JobStage>{};
-  for (std::size_t i = 0; i < kJobStageNames.size(); ++i) {
-    if (name == kJobStageNames[i]) return std::optional(static_cast<JobStage>(i));
-  }
-  return error_in(ErrorCode::InvalidArgument, "--stage",
-                  "'" + name + "' is not one of ingest, normals, label, plan, apply, merge");
+  auto stage = streaming::detail::parse_named(name, "--stage",
+                                              {JobStage::Ingest, JobStage::Normals, JobStage::Label, JobStage::Plan,
+                                               JobStage::Apply, JobStage::Merge},
+                                              job_stage_name);
+  GRAIN_TRY(stage);
+  return std::optional(stage.value());
 }
 
 // --stage S needs the stage before S recorded as done in the work folder: the stages of a split job run in order.
@@ -61,8 +58,8 @@ Status require_previous_stage(const std::filesystem::path& work, JobStage stage)
   auto manifest = streaming::read_manifest(work);
   if (manifest.ok() && manifest.value().is_stage_done(previous)) return {};
   return error_in(ErrorCode::InvalidArgument, work.string(),
-                  std::string("--stage ") + kJobStageNames[static_cast<std::size_t>(stage)] + " needs the " +
-                      previous + " stage finished first (run the stages in order: --stage " + previous + ")");
+                  std::string("--stage ") + job_stage_name(stage) + " needs the " + previous +
+                      " stage finished first (run the stages in order: --stage " + previous + ")");
 }
 
 /// One stage as the report gives it.
@@ -128,7 +125,7 @@ void set_run_context(Options& o, const RunRecord& record, std::uint64_t memory, 
   o.memory_budget_bytes = memory;
   o.on_progress = display.callback();
   o.is_cancelled = stop_requested;
-  o.on_phase_done = display.phase_done_callback();
+  if constexpr (requires { o.on_phase_done; }) o.on_phase_done = display.phase_done_callback();
 }
 
 Status run_ingest(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
@@ -230,11 +227,8 @@ Status run_merge(const RunArgs& args, streaming::ExportFormat format, RunRecord&
 Status run_check(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "check", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::CheckOptions o;
-    o.work_dir = record.work;
+    set_run_context(o, record, memory, display);
     o.output = args.output;
-    o.memory_budget_bytes = memory;
-    o.on_progress = display.callback();
-    o.is_cancelled = stop_requested;
     auto r = streaming::check_merged_output(o);
     GRAIN_TRY(r);
     record.check = r.value();
@@ -379,13 +373,9 @@ Status run_all(const RunArgs& args, RunRecord& record) {
     return error_in(ErrorCode::InvalidArgument, "--tiles", "goes with --stage apply");
   }
   const auto runs = [&](JobStage stage) { return !only.value() || *only.value() == stage; };
-  GRAIN_TRY(check_run_args(args));
-  auto format = check_outputs(args);
-  GRAIN_TRY(format);
-  auto memory = parse_byte_size(args.memory);
-  GRAIN_TRY(memory);
-  auto rule = displacement_rule(args.apply);
-  GRAIN_TRY(rule);
+  auto settings = run_settings(args);
+  GRAIN_TRY(settings);
+  const std::uint64_t memory = settings.value().memory_bytes;
   record.work = run_work_dir(args);
   record.default_texture = args.plan.texture.empty();
   record.texture = record.default_texture ? record.work / "inputs" / "default-leather.exr"
@@ -393,18 +383,18 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   record.pixel_size_mm = record.default_texture ? kDefaultPixelMm : args.plan.pixel_size_mm;
   record.edge_mm = args.ingest.edge_mm.value_or(kDefaultEdgePixels * record.pixel_size_mm);
   if (only.value() && *only.value() != JobStage::Ingest) GRAIN_TRY(require_previous_stage(record.work, *only.value()));
-  if (runs(JobStage::Ingest)) GRAIN_TRY(run_ingest(args, memory.value(), record));
+  if (runs(JobStage::Ingest)) GRAIN_TRY(run_ingest(args, memory, record));
   if (runs(JobStage::Plan) && record.default_texture) {
     GRAIN_TRY(run_stage(args, record, "texture",
                         [&](ProgressDisplay&) { return make_default_texture(record.texture); }));
   }
-  if (runs(JobStage::Normals)) GRAIN_TRY(run_normals(args, memory.value(), record));
-  if (runs(JobStage::Label)) GRAIN_TRY(run_label(args, memory.value(), record));
-  if (runs(JobStage::Plan)) GRAIN_TRY(run_plan(args, memory.value(), record));
-  if (runs(JobStage::Apply)) GRAIN_TRY(run_apply(args, memory.value(), rule.value(), record));
+  if (runs(JobStage::Normals)) GRAIN_TRY(run_normals(args, memory, record));
+  if (runs(JobStage::Label)) GRAIN_TRY(run_label(args, memory, record));
+  if (runs(JobStage::Plan)) GRAIN_TRY(run_plan(args, memory, record));
+  if (runs(JobStage::Apply)) GRAIN_TRY(run_apply(args, memory, settings.value().rule, record));
   if (!runs(JobStage::Merge)) return {};
-  GRAIN_TRY(run_merge(args, format.value(), record));
-  if (args.check) GRAIN_TRY(run_check(args, memory.value(), record));
+  GRAIN_TRY(run_merge(args, settings.value().format, record));
+  if (args.check) GRAIN_TRY(run_check(args, memory, record));
   if (!args.report.empty()) GRAIN_TRY(write_report(args, record));
   return {};
 }
@@ -430,12 +420,15 @@ int run_job(const RunArgs& args) {
 
 }  // namespace
 
-Status check_run_args(const RunArgs& args) {
-  GRAIN_TRY(check_outputs(args));
-  GRAIN_TRY(parse_byte_size(args.memory));
-  GRAIN_TRY(displacement_rule(args.apply));
+Result<RunSettings> run_settings(const RunArgs& args) {
+  auto format = check_outputs(args);
+  GRAIN_TRY(format);
+  auto memory = parse_byte_size(args.memory);
+  GRAIN_TRY(memory);
+  auto rule = displacement_rule(args.apply);
+  GRAIN_TRY(rule);
   GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
-  return {};
+  return RunSettings{format.value(), memory.value(), rule.value()};
 }
 
 std::filesystem::path run_work_dir(const RunArgs& args) {

@@ -40,8 +40,15 @@ struct StageJob {
   std::string id;
 };
 
-constexpr std::array<const char*, 6> kStages{"ingest", "normals", "label", "plan", "apply", "merge"};
-constexpr const char* kArrayStage = "apply";
+/// The stage that runs as a job array over parts of the tiles.
+constexpr std::string_view kArrayStage = job_stage_name(JobStage::Apply);
+
+/// What every job script runs: this grain (its absolute path, which the nodes must share), in the folder of the
+/// submission, with the options the user gave but grain slurm's own.
+struct JobCommand {
+  std::filesystem::path grain, folder;
+  std::vector<std::string> run_words;
+};
 
 std::string shell_quote(std::string_view text) {
   std::string quoted = "'";
@@ -104,11 +111,9 @@ Result<std::string> captured_output(const std::vector<std::string>& argv) {
 std::vector<std::string> run_arguments(const CLI::App& cmd, const std::set<const CLI::Option*>& slurm_only) {
   std::vector<std::string> words;
   for (const CLI::Option* opt : cmd.get_options()) {
-    if (slurm_only.count(opt) != 0 || opt->count() == 0 || (opt->get_lnames().empty() && !opt->get_positional())) {
-      continue;
-    }
-    if (opt->get_positional() && opt->get_lnames().empty() && opt->get_snames().empty()) {
-      for (const std::string& value : opt->results()) words.insert(words.begin(), value);
+    if (slurm_only.count(opt) != 0 || opt->count() == 0) continue;
+    if (opt->get_positional()) {  // the input
+      words.insert(words.begin(), opt->results().begin(), opt->results().end());
       continue;
     }
     const std::string name = "--" + opt->get_lnames().front();
@@ -134,9 +139,9 @@ std::vector<std::string> stages_to_run(const std::filesystem::path& work) {
   std::size_t first = 0;
   auto manifest = streaming::read_manifest(work);
   if (manifest.ok()) {
-    while (first + 1 < kStages.size() && manifest.value().is_stage_done(kStages[first])) ++first;
+    while (first + 1 < kJobStageNames.size() && manifest.value().is_stage_done(kJobStageNames[first])) ++first;
   }
-  return {kStages.begin() + static_cast<std::ptrdiff_t>(first), kStages.end()};
+  return {kJobStageNames.begin() + static_cast<std::ptrdiff_t>(first), kJobStageNames.end()};
 }
 
 // What a job asks of a node: the budget bounds the tile data; code, texture and allocator slack come on top.
@@ -151,14 +156,18 @@ std::string array_range(const SlurmArgs& a) {
   return range;
 }
 
+Result<JobCommand> job_command(std::vector<std::string> run_words) {
+  std::error_code ec;
+  std::filesystem::path grain = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return io_error("/proc/self/exe", "cannot find the grain executable", ec.value());
+  return JobCommand{std::move(grain), std::filesystem::current_path(), std::move(run_words)};
+}
+
 Result<StageJob> write_script(const SlurmArgs& a, const std::filesystem::path& dir, const std::string& stage,
-                              const std::vector<std::string>& run_words, std::uint64_t memory_mib) {
+                              const JobCommand& command, std::uint64_t memory_mib) {
   StageJob job{stage, dir / (stage + ".sh"), {}, {}};
   const bool array = stage == kArrayStage;
   job.log_pattern = (dir / "logs" / (stage + (array ? "_%A_%a.log" : "_%j.log"))).string();
-  std::error_code ec;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return io_error("/proc/self/exe", "cannot find the grain executable", ec.value());
   std::ostringstream s;
   s << "#!/bin/sh\n"
     << "# Written by grain slurm: the " << stage << " stage of " << a.run.input << " -> " << a.run.output
@@ -167,14 +176,14 @@ Result<StageJob> write_script(const SlurmArgs& a, const std::filesystem::path& d
     << "#SBATCH --output=" << job.log_pattern << "\n"
     << "#SBATCH --mem=" << memory_mib << "M\n"
     << "#SBATCH --requeue\n"
-    << "#SBATCH --chdir=" << std::filesystem::current_path().string() << "\n";
+    << "#SBATCH --chdir=" << command.folder.string() << "\n";
   if (array) s << "#SBATCH --array=" << array_range(a) << "\n";
   if (a.run.threads > 0) s << "#SBATCH --cpus-per-task=" << a.run.threads << "\n";
   if (!a.partition.empty()) s << "#SBATCH --partition=" << a.partition << "\n";
   if (!a.time.empty()) s << "#SBATCH --time=" << a.time << "\n";
   if (!a.account.empty()) s << "#SBATCH --account=" << a.account << "\n";
-  s << "exec " << shell_quote(self.string()) << " run";
-  for (const std::string& w : run_words) s << " " << shell_quote(w);
+  s << "exec " << shell_quote(command.grain.string()) << " run";
+  for (const std::string& w : command.run_words) s << " " << shell_quote(w);
   s << " --stage " << stage;
   if (array) s << " --tiles \"$SLURM_ARRAY_TASK_ID/" << a.tasks << "\"";
   s << "\n";
@@ -182,6 +191,7 @@ Result<StageJob> write_script(const SlurmArgs& a, const std::filesystem::path& d
   GRAIN_TRY(file);
   GRAIN_TRY(file.value().write(s.str()));
   GRAIN_TRY(file.value().commit());
+  std::error_code ec;
   std::filesystem::permissions(job.script, std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
                                                std::filesystem::perms::group_exec | std::filesystem::perms::others_read |
                                                std::filesystem::perms::others_exec,
@@ -236,10 +246,7 @@ Status record_jobs(const std::filesystem::path& dir, const std::vector<StageJob>
 }
 
 // "123" from sbatch --parsable's "123" or "123;cluster".
-std::string job_id_of(const std::string& printed) {
-  std::string id = printed.substr(0, printed.find_first_of(";\n"));
-  return id;
-}
+std::string job_id_of(const std::string& printed) { return printed.substr(0, printed.find_first_of(";\n")); }
 
 // scancel of the jobs submitted so far, when a later sbatch failed: no longer queued, they let the same command
 // submit the graph again once the cause is fixed.
@@ -314,8 +321,10 @@ void print_submitted(const SlurmArgs& a, const std::vector<StageJob>& jobs, cons
 }
 
 int submit_graph(const SlurmArgs& a, const std::vector<std::string>& run_words) {
-  if (a.tasks == 0) return report_error(error_in(ErrorCode::InvalidArgument, "--tasks", "must be at least 1"));
-  if (Status s = check_run_args(a.run); !s.ok()) return report_error(s.error());
+  auto settings = run_settings(a.run);
+  if (!settings.ok()) return report_error(settings.error());
+  auto command = job_command(run_words);
+  if (!command.ok()) return report_error(command.error());
   const std::filesystem::path work = run_work_dir(a.run);
   const std::filesystem::path dir = slurm_dir(work);
   std::error_code ec;
@@ -331,11 +340,11 @@ int submit_graph(const SlurmArgs& a, const std::vector<std::string>& run_words) 
                                        "scancel them, then submit again"));
     }
   }
-  const std::uint64_t memory_mib = memory_request_mib(parse_byte_size(a.run.memory).value());
+  const std::uint64_t memory_mib = memory_request_mib(settings.value().memory_bytes);
   std::vector<StageJob> jobs;
   std::string after;
   for (const std::string& stage : stages_to_run(work)) {
-    auto job = write_script(a, dir, stage, run_words, memory_mib);
+    auto job = write_script(a, dir, stage, command.value(), memory_mib);
     if (!job.ok()) return report_error(job.error());
     const std::vector<std::string> argv = sbatch_command(a, job.value(), after);
     if (a.dry_run) {

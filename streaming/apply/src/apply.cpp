@@ -24,13 +24,19 @@ namespace grain::streaming {
 
 using Clock = std::chrono::steady_clock;
 
+namespace {
+
+// The whole of `digits` as a decimal uint32 (tile ids and part numbers), or nullopt.
+std::optional<std::uint32_t> number(std::string_view digits) {
+  std::uint32_t value = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) return std::nullopt;
+  return value;
+}
+
+}  // namespace
+
 Result<TileRange> parse_tile_range(std::string_view text) {
-  const auto number = [](std::string_view digits) -> std::optional<TileId> {
-    TileId value = 0;
-    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) return std::nullopt;
-    return value;
-  };
   const std::size_t dash = text.find('-');
   const auto first = number(text.substr(0, dash));
   const auto last = dash == std::string_view::npos ? first : number(text.substr(dash + 1));
@@ -43,12 +49,6 @@ Result<TileRange> parse_tile_range(std::string_view text) {
 }
 
 Result<TilePart> parse_tile_part(std::string_view text) {
-  const auto number = [](std::string_view digits) -> std::optional<std::uint32_t> {
-    std::uint32_t value = 0;
-    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) return std::nullopt;
-    return value;
-  };
   const std::size_t slash = text.find('/');
   const auto index = slash == std::string_view::npos ? std::nullopt : number(text.substr(0, slash));
   const auto count = slash == std::string_view::npos ? std::nullopt : number(text.substr(slash + 1));

@@ -57,14 +57,8 @@ Result<MergeReport> merge_applied(const MergeOptions& options) {
   source.triangles = store.value().manifest().counts.triangles;
   const WorkManifest& manifest = store.value().manifest();
   source.load = [dir, &manifest](TileId id) -> Result<std::shared_ptr<const Tile>> {
-    auto tile = read_tile_file(applied_tile_path(dir, id));
+    auto tile = apply_detail::read_displaced_tile(dir, id, manifest.tiles[id]);
     GRAIN_TRY(tile);
-    const Tile& t = tile.value();
-    const TileRecord& expected = manifest.tiles[id];
-    if (t.id != id || t.owned_count() != expected.owned_vertices || t.triangle_count() != expected.triangles) {
-      return error_in(ErrorCode::Malformed, applied_tile_path(dir, id).string(),
-                      "is not the displaced copy of tile " + std::to_string(id) + " (its id or counts differ)");
-    }
     return std::shared_ptr<const Tile>(std::make_shared<Tile>(std::move(tile).value()));
   };
   source.describe = [dir](TileId id) { return applied_tile_path(dir, id).string(); };
@@ -84,5 +78,20 @@ Result<MergeReport> merge_applied(const MergeOptions& options) {
   report.seconds = detail::seconds_since(start);
   return report;
 }
+
+namespace apply_detail {
+
+Result<Tile> read_displaced_tile(const std::filesystem::path& work_dir, TileId id, const TileRecord& expected) {
+  auto tile = read_tile_file(applied_tile_path(work_dir, id));
+  GRAIN_TRY(tile);
+  const Tile& t = tile.value();
+  if (t.id != id || t.owned_count() != expected.owned_vertices || t.triangle_count() != expected.triangles) {
+    return error_in(ErrorCode::Malformed, applied_tile_path(work_dir, id).string(),
+                    "is not the displaced copy of tile " + std::to_string(id) + " (its id or counts differ)");
+  }
+  return tile;
+}
+
+}  // namespace apply_detail
 
 }  // namespace grain::streaming

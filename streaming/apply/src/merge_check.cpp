@@ -6,15 +6,17 @@
 
 #include <algorithm>
 #include <cstring>
-#include <fstream>
+#include <span>
 #include <unordered_map>
 
+#include "apply_internal.hpp"
 #include "grain/core/union_find.hpp"
 #include "grain/io/mesh_reader.hpp"
 #include "grain/streaming/merge.hpp"
 #include "grain/streaming/stage_support.hpp"
 #include "grain/streaming/tile_codec.hpp"
 #include "grain/streaming/tile_store.hpp"
+#include "grain/streaming/whole_file.hpp"
 #include "grain/streaming/work_folder.hpp"
 
 namespace grain::streaming {
@@ -80,16 +82,15 @@ struct CheckState {
 };
 
 Result<Tile> load_applied(const CheckState& s, TileId id) {
-  const std::filesystem::path path = applied_tile_path(s.options.work_dir, id);
-  auto tile = read_tile_file(path);
-  GRAIN_TRY(tile);
-  const TileRecord& r = s.manifest.tiles[id];
-  if (tile.value().id != id || tile.value().owned_count() != r.owned_vertices ||
-      tile.value().triangle_count() != r.triangles) {
-    return error_in(ErrorCode::Malformed, path.string(), "is not the displaced copy of tile " + std::to_string(id));
-  }
-  return tile;
+  return apply_detail::read_displaced_tile(s.options.work_dir, id, s.manifest.tiles[id]);
 }
+
+std::filesystem::path bucket_path(const std::filesystem::path& spill_dir, std::uint32_t bucket) {
+  return spill_dir / (std::to_string(bucket) + ".pos");
+}
+
+/// Entries gathered for a bucket before they are appended to its file.
+constexpr std::size_t kBucketBufferEntries = std::size_t{1} << 16;
 
 Status cancelled_check(const CheckOptions& o) {
   if (o.is_cancelled && o.is_cancelled()) return error_in(ErrorCode::Cancelled, o.output.string(), "check cancelled");
@@ -99,11 +100,12 @@ Status cancelled_check(const CheckOptions& o) {
 // Pass 1: marks the vertices other tiles use (their ghosts), and spills every owned vertex's position into
 // buckets by a hash of its bits, few enough entries a bucket to sort in a quarter of the budget.
 Status spill_positions(CheckState& s, const std::filesystem::path& spill_dir, std::uint32_t buckets) {
-  std::vector<std::ofstream> files(buckets);
-  for (std::uint32_t b = 0; b < buckets; ++b) {
-    files[b].open(spill_dir / (std::to_string(b) + ".pos"), std::ios::binary);
-    if (!files[b]) return io_error(spill_dir / (std::to_string(b) + ".pos"), "cannot create", errno);
-  }
+  std::vector<std::vector<PositionEntry>> pending(buckets);
+  const auto flush = [&](std::uint32_t b) -> Status {
+    GRAIN_TRY(detail::append_to_file(bucket_path(spill_dir, b), std::as_bytes(std::span(pending[b]))));
+    pending[b].clear();
+    return {};
+  };
   detail::PhaseProgress progress(s.options.on_progress, "positions", s.manifest.tiles.size(), "tiles");
   for (TileId id = 0; id < s.manifest.tiles.size(); ++id) {
     GRAIN_TRY(cancelled_check(s.options));
@@ -115,14 +117,13 @@ Status spill_positions(CheckState& s, const std::filesystem::path& spill_dir, st
       const PositionEntry e{bits_of(t.owned_positions[v]), s.numbers.of(t, v)};
       const std::uint64_t hash = hash_of(e.bits);
       s.position_hash[e.vertex] = static_cast<std::uint32_t>(hash);
-      files[(hash >> 32) % buckets].write(reinterpret_cast<const char*>(&e), sizeof e);
+      const auto b = static_cast<std::uint32_t>((hash >> 32) % buckets);
+      pending[b].push_back(e);
+      if (pending[b].size() == kBucketBufferEntries) GRAIN_TRY(flush(b));
     }
     progress.advance_to(id + 1);
   }
-  for (std::uint32_t b = 0; b < buckets; ++b) {
-    files[b].close();
-    if (!files[b]) return io_error(spill_dir / (std::to_string(b) + ".pos"), "cannot write", errno);
-  }
+  for (std::uint32_t b = 0; b < buckets; ++b) GRAIN_TRY(flush(b));  // (an empty bucket gets its empty file)
   progress.finish();
   return {};
 }
@@ -132,14 +133,11 @@ Status spill_positions(CheckState& s, const std::filesystem::path& spill_dir, st
 Status weld_coincident(CheckState& s, const std::filesystem::path& spill_dir, std::uint32_t buckets) {
   std::vector<PositionEntry> entries;
   for (std::uint32_t b = 0; b < buckets; ++b) {
-    const std::filesystem::path path = spill_dir / (std::to_string(b) + ".pos");
-    std::error_code ec;
-    const std::uint64_t bytes = std::filesystem::file_size(path, ec);
-    if (ec) return io_error(path, "cannot stat", ec.value());
-    entries.resize(bytes / sizeof(PositionEntry));
-    std::ifstream in(path, std::ios::binary);
-    in.read(reinterpret_cast<char*>(entries.data()), static_cast<std::streamsize>(entries.size() * sizeof(PositionEntry)));
-    if (!in) return io_error(path, "cannot read", errno);
+    const std::filesystem::path path = bucket_path(spill_dir, b);
+    GRAIN_TRY(detail::read_whole_file_into(path, [&](std::uint64_t bytes) {
+      entries.resize(bytes / sizeof(PositionEntry));  // a torn size reads as a span of another size: an error
+      return std::as_writable_bytes(std::span(entries));
+    }));
     tbb::parallel_sort(entries.begin(), entries.end());  // by bits, then vertex: a run starts with its lowest
     std::uint32_t lowest = 0;
     for (std::size_t i = 0; i < entries.size(); ++i) {
@@ -151,6 +149,7 @@ Status weld_coincident(CheckState& s, const std::filesystem::path& spill_dir, st
       s.shared[entries[i].vertex] = s.shared[lowest] = true;
       ++s.coincident;
     }
+    std::error_code ec;
     std::filesystem::remove(path, ec);
   }
   return {};
@@ -288,11 +287,11 @@ Result<MeshStatistics> check_merged_output(const CheckOptions& options) {
   GRAIN_TRY(store);
   const WorkManifest& manifest = store.value().manifest();
   CheckState s{options, manifest, VertexNumbers(manifest), {}, {}, {}, 0};
-  if (s.numbers.count() > kMaxCheckedVertices) {
-    return error_in(ErrorCode::TooLarge, options.work_dir.string(),
-                    std::to_string(s.numbers.count()) + " vertices are more than the check numbers (2^32 - 1)");
-  }
   const std::uint64_t vertices = s.numbers.count();
+  if (vertices > kMaxCheckedVertices) {
+    return error_in(ErrorCode::TooLarge, options.work_dir.string(),
+                    std::to_string(vertices) + " vertices are more than the check numbers (2^32 - 1)");
+  }
   const std::uint64_t fixed = vertices * 8 + vertices / 8;  // union-find, position hashes, shared bits
   if (fixed > options.memory_budget_bytes / 2) {
     return error_in(ErrorCode::TooLarge, options.output.string(),

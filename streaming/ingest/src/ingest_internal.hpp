@@ -81,8 +81,9 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
 /// The progress of a pass over the input: `phase` in "bytes" of the input file.
 std::unique_ptr<PhaseProgress> input_progress(const IngestOptions& options, std::string_view phase);
 
-/// The error of an ingest stopped by options.is_cancelled.
-inline Error cancelled_ingest(const IngestOptions& options) {
+/// Cancelled when options.is_cancelled asks to stop, else success.
+inline Status unless_cancelled(const IngestOptions& options) {
+  if (!options.is_cancelled || !options.is_cancelled()) return {};
   return error_in(ErrorCode::Cancelled, options.work_dir.string(), "ingest stage cancelled");
 }
 

@@ -266,9 +266,8 @@ Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,
                   return;
                 }
                 counts.triangles += batch->out.size();
-                Status status = options.is_cancelled && options.is_cancelled() ? cancelled_ingest(options)
-                                : batch->out.empty()                            ? Status{}
-                                                                                : sink(batch->out);
+                Status status = unless_cancelled(options);
+                if (status.ok() && !batch->out.empty()) status = sink(batch->out);
                 if (!status.ok()) {
                   failure = status.error();
                   input_done = true;

@@ -245,7 +245,7 @@ Status for_each_tile(const IngestOptions& options, std::string_view phase, std::
   return detail::for_each_tile(
       arena, tiles,
       [&](TileId id) -> Status {
-        if (options.is_cancelled && options.is_cancelled()) return cancelled_ingest(options);
+        GRAIN_TRY(unless_cancelled(options));
         return body(id);
       },
       options.on_progress, phase);
