@@ -35,6 +35,11 @@ add_library(grain_core
   src/displacement.cpp
   src/jump_quantiles.cpp
   src/preview.cpp
+  src/swatch.cpp
+  src/swatch_gen.cpp
+  src/element_field.cpp
+  src/element_merge.cpp
+  src/element_quilting.cpp
 )
 add_library(grain::core ALIAS grain_core)
 set_target_properties(grain_core PROPERTIES EXPORT_NAME core)

@@ -12,6 +12,7 @@ add_library(grain_io
   src/obj_reader.cpp
   src/stl_writer.cpp
   src/ply_writer.cpp
+  src/swatch_io.cpp
   # images: height maps, the preview PNG
   src/height_map_io.cpp
   src/exr_image.cpp

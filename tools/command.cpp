@@ -1,6 +1,9 @@
-// What the subcommands share: error codes mapped to exit codes, the stop signals, the parsing of --memory sizes,
-// --threads, --quiet.
+// What the subcommands share: error codes mapped to exit codes, the stop signals, the parsing of --memory sizes and
+// of rectangle sizes, --threads, --quiet.
 #include <atomic>
+#include <charconv>
+#include <cmath>
+#include <optional>
 #include <cctype>
 #include <csignal>
 #include <cstdio>
@@ -83,6 +86,21 @@ Result<std::uint64_t> parse_byte_size(const std::string& text) {
   }
   if (value > (std::uint64_t{1} << (63 - shift))) return bad;
   return value << shift;
+}
+
+Result<std::pair<double, double>> parse_size_mm(const std::string& text, const std::string& option) {
+  const Error bad = error_in(ErrorCode::InvalidArgument, option, "must be WIDTHxHEIGHT or N in mm, not '" + text + "'");
+  const auto number = [](const std::string& s) -> std::optional<double> {
+    double v = 0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v) || !(v > 0)) return std::nullopt;
+    return v;
+  };
+  const std::size_t x = text.find_first_of("xX");
+  const auto w = number(text.substr(0, x));
+  const auto h = x == std::string::npos ? w : number(text.substr(x + 1));
+  if (!w || !h) return bad;
+  return std::pair{*w, *h};
 }
 
 void add_quiet_option(CLI::App* cmd, bool& quiet) {

@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "grain/core/status.hpp"
 
@@ -39,10 +40,15 @@ void register_merge(CLI::App& app, Action& action);
 void register_run(CLI::App& app, Action& action);
 void register_slurm(CLI::App& app, Action& action);
 void register_synth(CLI::App& app, Action& action);
+void register_quilt_elements(CLI::App& app, Action& action);
 
 /// A byte size as users write it for --memory: "1G", "512M", "64k", "2048" (binary units, K = 1024; an optional
 /// trailing B). Errors: InvalidArgument naming --memory and the text.
 Result<std::uint64_t> parse_byte_size(const std::string& text);
+
+/// A rectangle's size in mm as users write it: "WxH" or "N" (N x N), positive finite decimals. Errors:
+/// InvalidArgument naming `option` and the text.
+Result<std::pair<double, double>> parse_size_mm(const std::string& text, const std::string& option);
 
 /// For --threads N: caps TBB's worker threads at N while the returned object lives; N <= 0 leaves all cores.
 std::unique_ptr<tbb::global_control> limit_threads(int threads);

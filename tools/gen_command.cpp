@@ -1,4 +1,5 @@
-// `grain gen part` and `grain gen texture`: the built-in demo parts and procedural grains.
+// `grain gen part`, `grain gen texture` and `grain gen swatch`: the built-in demo parts, procedural grains and
+// swatches of geometric elements.
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -7,8 +8,10 @@
 #include "command.hpp"
 #include "grain/core/demo_parts.hpp"
 #include "grain/core/procedural_grain.hpp"
+#include "grain/core/swatch.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/stl_writer.hpp"
+#include "grain/io/swatch_io.hpp"
 
 namespace grain::tools {
 
@@ -26,6 +29,16 @@ struct GenTextureArgs {
   double pitch_mm = 0.05;
   std::uint64_t seed = 1;
   double cell_mm = 0.5;
+  std::string output;
+};
+
+struct GenSwatchArgs {
+  std::string kind = "studs";
+  double pitch_mm = 2.0;
+  double jitter = 0.25;
+  std::uint64_t seed = 1;
+  std::string size;
+  double height_mm = 0.0;
   std::string output;
 };
 
@@ -77,10 +90,38 @@ int run_gen_texture(const GenTextureArgs& args) {
   return kExitOk;
 }
 
+int run_gen_swatch(const GenSwatchArgs& args) {
+  const auto start = std::chrono::steady_clock::now();
+  SwatchOptions options{.kind = *parse_swatch_kind(args.kind),  // CLI11 checked the name
+                        .pitch_mm = args.pitch_mm,
+                        .jitter = args.jitter,
+                        .seed = args.seed,
+                        .size = {},
+                        .height_mm = args.height_mm};
+  if (!args.size.empty()) {
+    auto size = parse_size_mm(args.size, "--size");
+    if (!size.ok()) return report_error(size.error());
+    options.size = {size.value().first, size.value().second};
+  }
+  auto swatch = make_swatch(options);
+  if (!swatch.ok()) return report_error(swatch.error());
+  char made[160];
+  std::snprintf(made, sizeof made, "grain gen swatch --kind %s --pitch %.17g --jitter %.17g --seed %llu", args.kind.c_str(),
+                args.pitch_mm, args.jitter, static_cast<unsigned long long>(args.seed));
+  if (Status s = io::write_swatch(args.output, swatch.value(), {made}); !s.ok()) return report_error(s.error());
+  std::uint64_t triangles = 0;
+  for (const SwatchElement& e : swatch.value().elements) triangles += e.triangles.size();
+  std::printf("wrote %s: %s swatch, %zu elements, %llu triangles, base %.4g x %.4g mm, pitch %.4g mm, %.2f s\n",
+              args.output.c_str(), args.kind.c_str(), swatch.value().elements.size(),
+              static_cast<unsigned long long>(triangles), swatch.value().size.x, swatch.value().size.y, args.pitch_mm,
+              seconds_since(start));
+  return kExitOk;
+}
+
 }  // namespace
 
 void register_gen(CLI::App& app, Action& action) {
-  CLI::App* gen = app.add_subcommand("gen", "Make demo and test inputs: parts and procedural grains");
+  CLI::App* gen = app.add_subcommand("gen", "Make demo and test inputs: parts, procedural grains, element swatches");
   gen->require_subcommand(1);
 
   auto part_args = std::make_shared<GenPartArgs>();
@@ -113,6 +154,29 @@ void register_gen(CLI::App& app, Action& action) {
       ->capture_default_str();
   texture->add_option("-o,--output", tex_args->output, "Output file: .exr (float) or .png (16-bit)")->required();
   texture->callback([tex_args, &action] { action = [tex_args] { return run_gen_texture(*tex_args); }; });
+
+  auto sw_args = std::make_shared<GenSwatchArgs>();
+  CLI::App* swatch = gen->add_subcommand(
+      "swatch", "Write a swatch of geometric elements for quilt-elements (binary PLY, mm): each element a closed "
+                "height field standing on z = 0");
+  swatch->add_option("--kind", sw_args->kind,
+                     "studs: round flat-topped studs; domes: spherical caps; hex: hexagonal cells; knurl: diamond "
+                     "pyramids; stitches: slanted elongated stitches in rows")
+      ->check(CLI::IsMember({"studs", "domes", "hex", "knurl", "stitches"}))
+      ->capture_default_str();
+  swatch->add_option("--pitch", sw_args->pitch_mm, "Spacing of the elements in mm")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  swatch->add_option("--jitter", sw_args->jitter,
+                     "Irregularity 0..0.5: scatter of position, size, height and angle, as a fraction")
+      ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
+  swatch->add_option("--seed", sw_args->seed, "Seed; the same seed gives the same bytes")->capture_default_str();
+  swatch->add_option("--size", sw_args->size, "Base rectangle WxH in mm (default 12 pitches square)");
+  swatch->add_option("--height", sw_args->height_mm, "Element height in mm (default pitch / 5)")
+      ->check(CLI::NonNegativeNumber);
+  swatch->add_option("-o,--output", sw_args->output, "Output PLY file")->required();
+  swatch->callback([sw_args, &action] { action = [sw_args] { return run_gen_swatch(*sw_args); }; });
 }
 
 }  // namespace grain::tools

@@ -1,6 +1,7 @@
 // `grain inspect FILE`: what a mesh or a height-map file holds, as text or one JSON object.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -13,8 +14,10 @@
 #include "mesh_check.hpp"
 #include "stage_options.hpp"
 #include "grain/core/mesh_analysis.hpp"
+#include "grain/core/swatch.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/io/mesh_reader.hpp"
+#include "grain/io/swatch_io.hpp"
 #include "grain/streaming/apply.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/plan.hpp"
@@ -31,6 +34,7 @@ struct InspectArgs {
   double weld_tolerance_mm = 0.0;
   std::string channel;
   bool json = false;
+  bool swatch = false;
 };
 
 using nlohmann::ordered_json;
@@ -154,6 +158,89 @@ int inspect_height_map(const InspectArgs& args) {
   return kExitOk;
 }
 
+// A swatch (Zhou 2006 §3): its elements, their sizes, and whether each is closed and a height field over the base.
+ordered_json element_json(std::size_t index, const ElementShape& e) {
+  return {{"element", index},
+          {"triangles", e.triangle_count},
+          {"centre", ordered_json::array({e.centre.x, e.centre.y})},
+          {"footprint_area_mm2", e.footprint_area_mm2},
+          {"base_area_mm2", e.base_area_mm2},
+          {"width_mm", e.bbox_max.x - e.bbox_min.x},
+          {"depth_mm", e.bbox_max.y - e.bbox_min.y},
+          {"height_mm", e.height_mm},
+          {"stands_on_base", e.stands_on_base},
+          {"closed", e.is_closed},
+          {"height_field", e.is_height_field}};
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>((v.size() - 1) / 2), v.end());
+  return v[(v.size() - 1) / 2];
+}
+
+int inspect_swatch(const InspectArgs& args) {
+  auto unit = io::parse_length_unit(args.units);
+  auto swatch = io::read_swatch(args.path, {.unit = *unit});
+  if (!swatch.ok()) return report_error(swatch.error());
+  const Swatch& sw = swatch.value();
+  std::vector<ElementShape> shapes;
+  std::uint64_t triangles = 0, closed = 0, height_fields = 0, on_base = 0;
+  std::vector<double> areas, heights;
+  for (const SwatchElement& e : sw.elements) {
+    shapes.push_back(measure_element(e));
+    const ElementShape& s = shapes.back();
+    triangles += s.triangle_count;
+    closed += s.is_closed;
+    height_fields += s.is_height_field;
+    on_base += s.stands_on_base;
+    areas.push_back(s.footprint_area_mm2);
+    heights.push_back(s.height_mm);
+  }
+  const auto [area_min, area_max] = std::minmax_element(areas.begin(), areas.end());
+  const auto [height_min, height_max] = std::minmax_element(heights.begin(), heights.end());
+  if (args.json) {
+    ordered_json elements = ordered_json::array();
+    for (std::size_t k = 0; k < shapes.size(); ++k) elements.push_back(element_json(k, shapes[k]));
+    const ordered_json j = {{"file", args.path},
+                            {"kind", "swatch"},
+                            {"elements", sw.elements.size()},
+                            {"triangles", triangles},
+                            {"base_min", ordered_json::array({sw.origin.x, sw.origin.y})},
+                            {"base_size", ordered_json::array({sw.size.x, sw.size.y})},
+                            {"spacing_mm", element_spacing_mm(sw)},
+                            {"closed", closed},
+                            {"height_fields", height_fields},
+                            {"standing_on_base", on_base},
+                            {"footprint_area_mm2", {{"min", *area_min}, {"median", median_of(areas)}, {"max", *area_max}}},
+                            {"height_mm", {{"min", *height_min}, {"median", median_of(heights)}, {"max", *height_max}}},
+                            {"per_element", elements}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return kExitOk;
+  }
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  const std::size_t n = sw.elements.size();
+  std::printf("%s: swatch of %zu elements\n", args.path.c_str(), n);
+  std::printf("  base                 [%.6g, %.6g] - [%.6g, %.6g] mm, spacing %.4g mm, %.4g elements/mm2\n", sw.origin.x,
+              sw.origin.y, sw.origin.x + sw.size.x, sw.origin.y + sw.size.y, element_spacing_mm(sw),
+              static_cast<double>(n) / (sw.size.x * sw.size.y));
+  std::printf("  triangles            %llu\n", u(triangles));
+  std::printf("  footprint area       min %.4g, median %.4g, max %.4g mm2\n", *area_min, median_of(areas), *area_max);
+  std::printf("  height               min %.4g, median %.4g, max %.4g mm\n", *height_min, median_of(heights), *height_max);
+  std::printf("  standing on z = 0    %llu of %zu\n", u(on_base), n);
+  std::printf("  closed               %llu of %zu\n", u(closed), n);
+  std::printf("  height fields        %llu of %zu (single-valued along the base normal)\n", u(height_fields), n);
+  int listed = 0;
+  for (std::size_t k = 0; k < n && listed < 20; ++k) {
+    const ElementShape& s = shapes[k];
+    if (s.is_height_field && s.stands_on_base) continue;
+    std::printf("  element %zu at (%.4g, %.4g): %s%s%s\n", k, s.centre.x, s.centre.y, s.is_closed ? "" : "not closed; ",
+                s.stands_on_base ? "" : "not standing on z = 0; ", s.is_height_field ? "" : "not a height field");
+    ++listed;
+  }
+  return kExitOk;
+}
+
 // A work folder (a directory with manifest.json): what its manifest says, without decoding tiles.
 // The displaced tiles so far: how many, with which rule, and their figures (tiles applied with other parameters than
 // tile 0's are counted apart).
@@ -258,14 +345,15 @@ int run_inspect(const InspectArgs& args) {
   if (std::filesystem::is_directory(args.path, ec) && std::filesystem::exists(streaming::manifest_path(args.path), ec)) {
     return inspect_work_folder(args);
   }
-  return looks_like_image(args.path) ? inspect_height_map(args) : inspect_mesh(args);
+  if (looks_like_image(args.path)) return inspect_height_map(args);
+  return args.swatch || io::records_swatch_base(args.path) ? inspect_swatch(args) : inspect_mesh(args);
 }
 
 }  // namespace
 
 void register_inspect(CLI::App& app, Action& action) {
   auto args = std::make_shared<InspectArgs>();
-  CLI::App* cmd = app.add_subcommand("inspect", "Describe a mesh (STL, PLY, OBJ), a height map (EXR, PNG, JPEG, TIFF) or a work folder");
+  CLI::App* cmd = app.add_subcommand("inspect", "Describe a mesh (STL, PLY, OBJ), a swatch of elements, a height map (EXR, PNG, JPEG, TIFF) or a work folder");
   cmd->add_option("file", args->path, "The file (or work folder) to inspect")->required();
   cmd->add_option("--units", args->units, "Length unit of a mesh file: mm, in or m (scaled to mm)")
       ->check(CLI::IsMember({"mm", "in", "m"}))
@@ -277,6 +365,9 @@ void register_inspect(CLI::App& app, Action& action) {
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   cmd->add_option("--channel", args->channel, "EXR channel to read (default Y, else R, else Z, else the only one)");
+  cmd->add_flag("--swatch", args->swatch,
+                "Describe the mesh as a swatch of elements (its connected components): sizes, closed, height field; "
+                "the default for a PLY that records a swatch base, as `grain gen swatch` writes");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of text");
   cmd->callback([args, &action] { action = [args] { return run_inspect(*args); }; });
 }

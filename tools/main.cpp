@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   register_run(app, action);
   register_slurm(app, action);
   register_synth(app, action);
+  register_quilt_elements(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

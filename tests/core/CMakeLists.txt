@@ -13,6 +13,7 @@ grain_add_test(grain_core_tests
     displacement_test.cpp
     jump_quantiles_test.cpp
     preview_test.cpp
+    swatch_test.cpp
     # the quilting core, 2D image quilting (grain synth) and placement; the FFT search and the coarse-to-fine steps
     # through their private headers
     quilting_test.cpp
@@ -30,5 +31,7 @@ grain_add_test(grain_core_tests
     region_merge_test.cpp
     # the paper's overlap-band loops and loop-tracing seam on local patches
     band_loops_test.cpp
+    # mesh quilting (Zhou 2006): the planar synthesis, its merge and distance field through their private headers
+    element_quilting_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)

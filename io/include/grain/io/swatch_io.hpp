@@ -1,0 +1,41 @@
+// Swatches of mesh quilting on disk: any mesh file read as elements (its connected components), and the binary PLY
+// that `grain gen swatch` and `grain quilt-elements` write.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "grain/core/status.hpp"
+#include "grain/core/swatch.hpp"
+#include "grain/io/mesh_reader.hpp"
+
+namespace grain::io {
+
+struct SwatchReadOptions {
+  LengthUnit unit = LengthUnit::Millimetre;
+  std::uint64_t max_triangles = std::uint64_t{1} << 24;  ///< refuse (TooLarge) a larger swatch
+};
+
+/// The header comment that records a swatch's base rectangle: `comment grain swatch base X0 Y0 X1 Y1` (mm).
+inline constexpr std::string_view kSwatchBaseComment = "grain swatch base";
+
+/// Whether `path` is a PLY whose header records a swatch base (what `grain inspect` takes as a swatch). Reads only the
+/// header; false for any file it cannot read.
+bool records_swatch_base(const std::filesystem::path& path);
+
+/// Reads a swatch from any mesh file open_mesh_reader() takes: corners welded where bitwise equal, each connected
+/// component one element. The base rectangle is the one a PLY header records (kSwatchBaseComment), else the
+/// bounding rectangle of the elements' projection. Memory: the mesh, about 60 B per triangle.
+/// Errors: those of the reader (naming the file); Malformed when the base comment is not four finite numbers with
+/// X0 < X1, Y0 < Y1 (naming its line); InvalidArgument when the file has no triangles; TooLarge beyond
+/// max_triangles.
+Result<Swatch> read_swatch(const std::filesystem::path& path, const SwatchReadOptions& options = {});
+
+/// Writes elements as a binary PLY: vertices, faces with an int `element` property (the element's index), the base
+/// rectangle in the header (kSwatchBaseComment) and `comments` after it. Nothing stands at the path unless the
+/// whole file was written. Errors: those of PlyWriter.
+Status write_swatch(const std::filesystem::path& path, const Swatch& swatch, const std::vector<std::string>& comments = {});
+
+}  // namespace grain::io
