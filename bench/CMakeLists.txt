@@ -16,3 +16,4 @@ grain_add_bench(grain_synth_bench SOURCES core/image_quilting_bench.cpp LIBS gra
 grain_add_bench(grain_band_bench SOURCES core/band_loops_bench.cpp LIBS grain::core)
 grain_add_bench(grain_placement_bench SOURCES core/placement_bench.cpp LIBS grain::core)
 grain_add_bench(grain_preview_bench SOURCES core/preview_bench.cpp LIBS grain::core)
+grain_add_bench(grain_element_quilting_bench SOURCES core/element_quilting_bench.cpp LIBS grain::core)

@@ -40,6 +40,8 @@ add_library(grain_core
   src/element_field.cpp
   src/element_merge.cpp
   src/element_quilting.cpp
+  src/conformal_map.cpp
+  src/surface_quilting.cpp
 )
 add_library(grain::core ALIAS grain_core)
 set_target_properties(grain_core PROPERTIES EXPORT_NAME core)

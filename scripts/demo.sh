@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The demo: installs what the build needs, builds grain, makes the built-in demo part and grain, and runs the main job
-# with grain run. Outputs go to out/demo/ (or the folder given):
+# with grain run; then quilts a generated swatch of studs on a plane (mesh quilting). Outputs go to out/demo/ (or the
+# folder given):
 # scripts/demo.sh [OUT_DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,6 +24,14 @@ rm -f "$out/panel_grained.stl"
 "$grain" inspect "$out/panel_grained.stl"  # welds it: closed where the input was, the same boundary loops
 
 echo
+echo "== mesh quilting on a plane: a swatch of studs quilted over 60 x 40 mm, every stud whole"
+"$grain" gen swatch --kind studs --pitch 2 -o "$out/studs_swatch.ply"
+"$grain" quilt-elements "$out/studs_swatch.ply" -o "$out/studs_quilted.ply" --size 60x40 \
+  --report "$out/studs_quilted.json"
+"$grain" inspect "$out/studs_quilted.ply"
+
+echo
 echo "grained demo part: $out/panel_grained.stl (binary STL, the built-in leather 0.1 mm deep, draft-aware on the walls)"
 echo "report:            $out/report.json (per stage time and memory, the regions, seam figures, displacement)"
 echo "preview:           $out/preview.png (shaded from the ejection direction: look for seams in the grain; --preview-overlay marks them)"
+echo "quilted elements:  $out/studs_quilted.ply (binary PLY, a face property 'element'; $out/studs_quilted.json: matching, census)"

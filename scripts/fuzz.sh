@@ -7,7 +7,8 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-20}
 build=$root/build/sanitize
 fuzz=$build/fuzz
-targets="stl_reader_fuzz ply_reader_fuzz obj_reader_fuzz image_reader_fuzz tile_reader_fuzz record_reader_fuzz"
+targets="stl_reader_fuzz ply_reader_fuzz obj_reader_fuzz swatch_reader_fuzz image_reader_fuzz tile_reader_fuzz"
+targets="$targets record_reader_fuzz"
 GRAIN_TARGET="$targets" "$root/scripts/build-sanitize.sh"
 
 corpus=$fuzz/corpus
@@ -19,9 +20,11 @@ for tests in io/grain_io_tests streaming/grain_tile_store_tests; do
   [ -x "$exe" ] && { GRAIN_WRITE_CORPUS="$corpus" "$exe" --gtest_filter='*Corpus*' >/dev/null || true; }
 done
 shared=$root/../shared/data
-for target in stl ply obj image tile record; do
+for target in stl ply obj swatch image tile record; do
   mkdir -p "$corpus/$target"
 done
+# A swatch is read from any PLY: the PLY seeds seed the swatch reader too.
+cp -R "$corpus/ply/." "$corpus/swatch/"
 # The JSON records of a small planned and applied work folder seed the record reader (when the Release tool exists).
 grain=$root/build/release/tools/grain
 if [ -x "$grain" ]; then
@@ -46,7 +49,7 @@ if [ -d "$shared" ]; then
 fi
 
 status=0
-for target in stl ply obj image tile record; do
+for target in stl ply obj swatch image tile record; do
   exe=$build/tests/fuzz/${target}_reader_fuzz
   echo "fuzz: $target for ${seconds}s"
   mkdir -p "$fuzz/artifacts/$target"

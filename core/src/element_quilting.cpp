@@ -45,6 +45,7 @@ struct Measured {
   std::shared_ptr<const element_detail::ElementBlock> block;  // shared by the copies of one swatch element
   std::array<std::int64_t, 2> at{};                           // the block's voxel (0, 0) in the field it goes to
   bool alive = true;
+  bool is_existing = false;  // given with the options: matched against, not returned
 };
 
 Measured measured(QuiltedElement element, const DistanceField::Grid& lattice) {
@@ -88,10 +89,10 @@ struct Scales {
   Vec2d domain_origin, domain_size;
 };
 
-Result<Scales> scales_for(const Swatch& swatch, const std::vector<ElementShape>& shapes, const ElementQuiltingOptions& o) {
+Result<Scales> scales_for(const Swatch& swatch, const std::vector<ElementShape>& shapes, double cell_mm) {
   const double spacing = element_spacing_mm(swatch);
   Scales s;
-  s.cell = o.cell_mm > 0 ? o.cell_mm : 1.5 * spacing;
+  s.cell = cell_mm > 0 ? cell_mm : 1.5 * spacing;
   s.step = s.cell / kStepsPerCell;
   s.voxels_per_step = std::max<std::int64_t>(1, std::llround(s.step / (spacing / 8)));
   s.voxel_xy = s.step / static_cast<double>(s.voxels_per_step);
@@ -164,12 +165,36 @@ double interior_density(const std::vector<Vec2d>& centres, Vec2d origin, Vec2d s
   return static_cast<double>(inside) / ((hi.x - lo.x) * (hi.y - lo.y));
 }
 
+}  // namespace
+
+// The swatch as the synthesis reads it, at one cell size: its elements measured with their field blocks, its
+// distance field, its elements and samples by translation step.
+struct PreparedSwatch::Impl {
+  Swatch swatch;
+  Scales s;
+  DistanceField field{DistanceField::Grid{}};
+  std::vector<Measured> parts;
+  std::vector<std::vector<std::uint32_t>> cell_elements;
+  std::vector<std::vector<VoxelSample>> cell_samples;
+  std::int64_t sx = 0, sy = 0;  // the swatch in translation steps
+
+  Status prepare();
+  double clearance() const;
+  std::int64_t step_cell(double x, double y) const {
+    const auto u = static_cast<std::int64_t>(std::floor((x - s.domain_origin.x) / s.step));
+    const auto v = static_cast<std::int64_t>(std::floor((y - s.domain_origin.y) / s.step));
+    return u >= 0 && v >= 0 && u < sx && v < sy ? v * sx + u : -1;
+  }
+};
+
+namespace {
+
 class ElementQuilter {
  public:
-  ElementQuilter(const Swatch& swatch, const ElementQuiltingOptions& options, Scales scales,
-                 DistanceField swatch_field, DistanceField output_field)
-      : swatch_(swatch), options_(options), s_(scales), swatch_field_(std::move(swatch_field)),
-        output_field_(std::move(output_field)) {}
+  ElementQuilter(const PreparedSwatch::Impl& prepared, const ElementQuiltingOptions& options, DistanceField output_field)
+      : m_(prepared), swatch_(prepared.swatch), options_(options), s_(prepared.s), swatch_field_(prepared.field),
+        output_field_(std::move(output_field)), swatch_parts_(prepared.parts), swatch_cell_elements_(prepared.cell_elements),
+        swatch_cell_samples_(prepared.cell_samples), sx_(prepared.sx), sy_(prepared.sy) {}
 
   Status prepare();
   Status run();
@@ -191,7 +216,6 @@ class ElementQuilter {
   Vec2d translation(std::int64_t a, std::int64_t b) const {
     return {static_cast<double>(a) * s_.step - s_.domain_origin.x, static_cast<double>(b) * s_.step - s_.domain_origin.y};
   }
-  double swatch_clearance() const;
   Measured copy_of(std::uint32_t id, std::int64_t a, std::int64_t b) const;
   Status step(std::uint64_t number);
   Status place_patch(CellIndex seed, const std::vector<CellIndex>& overlap, std::int64_t a, std::int64_t b);
@@ -203,75 +227,70 @@ class ElementQuilter {
   void remove(std::uint32_t id);
   void index_cells(std::uint32_t id, bool add);
 
+  const PreparedSwatch::Impl& m_;
   const Swatch& swatch_;
   const ElementQuiltingOptions& options_;
-  Scales s_;
-  DistanceField swatch_field_, output_field_;
-  std::vector<Measured> swatch_parts_;
-  std::vector<std::vector<std::uint32_t>> swatch_cell_elements_;
-  std::vector<std::vector<VoxelSample>> swatch_cell_samples_;
+  const Scales& s_;
+  const DistanceField& swatch_field_;
+  DistanceField output_field_;
+  const std::vector<Measured>& swatch_parts_;
+  const std::vector<std::vector<std::uint32_t>>& swatch_cell_elements_;
+  const std::vector<std::vector<VoxelSample>>& swatch_cell_samples_;
+  const std::int64_t sx_, sy_;
   std::int64_t nx_ = 0, ny_ = 0;
-  std::int64_t sx_ = 0, sy_ = 0;  // the swatch in translation steps
   std::vector<std::uint8_t> processed_;
+  std::vector<std::uint8_t> outside_;  // cells the options leave out: never seeds, never overlap
   std::vector<int> neighbour_count_;
   std::set<std::pair<int, std::int64_t>> queue_;  // (-processed neighbours, cell id) of the unprocessed cells
   std::vector<std::vector<std::uint32_t>> cell_elements_;
   std::vector<Measured> placed_;
   ElementQuiltingReport report_;
+
+  Vec2d cell_lo(CellIndex c) const { return {static_cast<double>(c.i) * s_.cell, static_cast<double>(c.j) * s_.cell}; }
 };
 
-Status ElementQuilter::prepare() {
-  nx_ = static_cast<std::int64_t>(std::ceil(options_.size.x / s_.cell));
-  ny_ = static_cast<std::int64_t>(std::ceil(options_.size.y / s_.cell));
-  sx_ = static_cast<std::int64_t>(std::floor(s_.domain_size.x / s_.step));
-  sy_ = static_cast<std::int64_t>(std::floor(s_.domain_size.y / s_.step));
-  if (sx_ < 3 * kStepsPerCell || sy_ < 3 * kStepsPerCell) {
+}  // namespace
+
+Status PreparedSwatch::Impl::prepare() {
+  sx = static_cast<std::int64_t>(std::floor(s.domain_size.x / s.step));
+  sy = static_cast<std::int64_t>(std::floor(s.domain_size.y / s.step));
+  if (sx < 3 * kStepsPerCell || sy < 3 * kStepsPerCell) {
     return error_in(ErrorCode::InvalidArgument, "`cell_mm`",
                     "the swatch must be at least 3 cells across; make the cell smaller than " +
-                        std::to_string(std::min(s_.domain_size.x, s_.domain_size.y) / 3) + " mm");
+                        std::to_string(std::min(s.domain_size.x, s.domain_size.y) / 3) + " mm");
   }
-  if (nx_ * ny_ > kMaxCells) return error_in(ErrorCode::TooLarge, "`cell_mm`", "gives more than 10^6 output cells");
-  processed_.assign(static_cast<std::size_t>(nx_ * ny_), 0);
-  neighbour_count_.assign(processed_.size(), 0);
-  for (std::int64_t id = 0; id < nx_ * ny_; ++id) queue_.insert({0, id});
-  cell_elements_.assign(processed_.size(), {});
-  swatch_cell_elements_.assign(static_cast<std::size_t>(sx_ * sy_), {});
-  swatch_cell_samples_.assign(swatch_cell_elements_.size(), {});
-  const auto swatch_cell = [&](double x, double y) -> std::int64_t {
-    const auto u = static_cast<std::int64_t>(std::floor((x - s_.domain_origin.x) / s_.step));
-    const auto v = static_cast<std::int64_t>(std::floor((y - s_.domain_origin.y) / s_.step));
-    return u >= 0 && v >= 0 && u < sx_ && v < sy_ ? v * sx_ + u : -1;
-  };
-  for (std::uint32_t k = 0; k < swatch_.elements.size(); ++k) {
-    Measured m = measured({swatch_.elements[k], {{k, {}}}}, swatch_field_.grid());
-    swatch_field_.combine(m.block->field, m.at, kAllVoxels.first, kAllVoxels.second);
-    if (const std::int64_t c = swatch_cell(m.shape.centre.x, m.shape.centre.y); c >= 0) {
-      swatch_cell_elements_[static_cast<std::size_t>(c)].push_back(k);
+  cell_elements.assign(static_cast<std::size_t>(sx * sy), {});
+  cell_samples.assign(cell_elements.size(), {});
+  for (std::uint32_t k = 0; k < swatch.elements.size(); ++k) {
+    Measured m = measured({swatch.elements[k], {{k, {}}}}, field.grid());
+    field.combine(m.block->field, m.at, kAllVoxels.first, kAllVoxels.second);
+    if (const std::int64_t c = step_cell(m.shape.centre.x, m.shape.centre.y); c >= 0) {
+      cell_elements[static_cast<std::size_t>(c)].push_back(k);
     }
     for (const SurfaceSample& sample : m.samples) {
-      if (const std::int64_t c = swatch_cell(sample.position.x, sample.position.y); c >= 0) {
-        swatch_cell_samples_[static_cast<std::size_t>(c)].push_back(voxel_sample(sample, swatch_field_));
+      if (const std::int64_t c = step_cell(sample.position.x, sample.position.y); c >= 0) {
+        cell_samples[static_cast<std::size_t>(c)].push_back(voxel_sample(sample, field));
       }
     }
-    swatch_parts_.push_back(std::move(m));
+    parts.push_back(std::move(m));
   }
-  s_.clearance = swatch_clearance();
+  s.clearance = clearance();
   return {};
 }
 
-// A quarter of the median gap between a swatch element and its nearest neighbour: a patch element nearer than that to the
-// output's is its partner, so copies keep the swatch's spacing rather than squeezing into narrow gaps.
-double ElementQuilter::swatch_clearance() const {
+// A quarter of the median gap between a swatch element and its nearest neighbour: a patch element nearer than that
+// to the output's is its partner, so copies keep the swatch's spacing rather than squeezing into narrow gaps.
+double PreparedSwatch::Impl::clearance() const {
   std::vector<double> gaps;
-  for (std::int64_t v = 0; v < sy_; ++v) {
-    for (std::int64_t u = 0; u < sx_; ++u) {
-      for (std::uint32_t a : swatch_cell_elements_[static_cast<std::size_t>(v * sx_ + u)]) {
+  for (std::int64_t v = 0; v < sy; ++v) {
+    for (std::int64_t u = 0; u < sx; ++u) {
+      for (std::uint32_t a : cell_elements[static_cast<std::size_t>(v * sx + u)]) {
         double nearest = std::numeric_limits<double>::infinity();
         for (std::int64_t dv = -kStepsPerCell; dv <= kStepsPerCell; ++dv) {
           for (std::int64_t du = -kStepsPerCell; du <= kStepsPerCell; ++du) {
-            if (u + du < 0 || v + dv < 0 || u + du >= sx_ || v + dv >= sy_) continue;
-            for (std::uint32_t b : swatch_cell_elements_[static_cast<std::size_t>((v + dv) * sx_ + u + du)]) {
-              if (b != a) nearest = std::min(nearest, convex_polygon_gap(swatch_parts_[a].shape.footprint, swatch_parts_[b].shape.footprint));
+            if (u + du < 0 || v + dv < 0 || u + du >= sx || v + dv >= sy) continue;
+            for (std::uint32_t b : cell_elements[static_cast<std::size_t>((v + dv) * sx + u + du)]) {
+              if (b != a) nearest = std::min(nearest, convex_polygon_gap(parts[a].shape.footprint, parts[b].shape.footprint));
             }
           }
         }
@@ -282,6 +301,35 @@ double ElementQuilter::swatch_clearance() const {
   if (gaps.empty()) return 0.0;
   std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
   return std::max(0.0, 0.25 * gaps[gaps.size() / 2]);
+}
+
+namespace {
+
+Status ElementQuilter::prepare() {
+  nx_ = static_cast<std::int64_t>(std::ceil(options_.size.x / s_.cell));
+  ny_ = static_cast<std::int64_t>(std::ceil(options_.size.y / s_.cell));
+  if (nx_ * ny_ > kMaxCells) return error_in(ErrorCode::TooLarge, "`cell_mm`", "gives more than 10^6 output cells");
+  processed_.assign(static_cast<std::size_t>(nx_ * ny_), 0);
+  outside_.assign(processed_.size(), 0);
+  neighbour_count_.assign(processed_.size(), 0);
+  cell_elements_.assign(processed_.size(), {});
+  std::vector<CellIndex> done;
+  for (std::int64_t j = 0; j < ny_; ++j) {
+    for (std::int64_t i = 0; i < nx_; ++i) {
+      const CellState state = options_.cell_state ? options_.cell_state(cell_lo({i, j}), cell_lo({i + 1, j + 1}))
+                                                  : CellState::Quilt;
+      if (state == CellState::Quilt) queue_.insert({0, cell_id(i, j)});
+      if (state == CellState::Outside) outside_[static_cast<std::size_t>(cell_id(i, j))] = 1;
+      if (state == CellState::Done) done.push_back({i, j});
+    }
+  }
+  for (CellIndex c : done) mark_processed(c);
+  for (const QuiltedElement& e : options_.existing) {
+    Measured m = measured(e, output_field_.grid());
+    m.is_existing = true;
+    insert(std::move(m));
+  }
+  return {};
 }
 
 // The patch element that copies swatch element `id` by translation (a, b): its mesh moved, its measures and samples
@@ -313,12 +361,13 @@ void ElementQuilter::mark_processed(CellIndex seed) {
   for (std::int64_t dj = -1; dj <= 1; ++dj) {
     for (std::int64_t di = -1; di <= 1; ++di) {
       const CellIndex c{seed.i + di, seed.j + dj};
-      if (!in_grid(c) || processed_[static_cast<std::size_t>(cell_id(c.i, c.j))]) continue;
+      if (!in_grid(c)) continue;
       const std::int64_t n = cell_id(c.i, c.j);
       int& count = neighbour_count_[static_cast<std::size_t>(n)];
-      queue_.erase({-count, n});
+      // Only the cells still to quilt are queued; the others keep their count for nothing.
+      const bool queued = queue_.erase({-count, n}) > 0;
       ++count;
-      queue_.insert({-count, n});
+      if (queued) queue_.insert({-count, n});
     }
   }
 }
@@ -386,8 +435,7 @@ double ElementQuilter::mismatch(std::int64_t a, std::int64_t b, const std::vecto
 }
 
 Status ElementQuilter::run() {
-  const std::uint64_t cells = static_cast<std::uint64_t>(nx_ * ny_);
-  for (std::uint64_t n = 0; n < cells; ++n) {
+  for (std::uint64_t n = 0; !queue_.empty(); ++n) {
     if (options_.is_cancelled && options_.is_cancelled()) {
       return error_in(ErrorCode::Cancelled, "element quilting", "cancelled");
     }
@@ -590,7 +638,7 @@ void ElementQuilter::remove(std::uint32_t id) {
 ElementQuiltingResult ElementQuilter::finish() {
   ElementQuiltingResult result;
   for (Measured& m : placed_) {
-    if (m.alive) result.elements.push_back(std::move(m.element));
+    if (m.alive && !m.is_existing) result.elements.push_back(std::move(m.element));
   }
   report_.cell_mm = s_.cell;
   report_.cells_x = static_cast<std::uint32_t>(nx_);
@@ -604,7 +652,7 @@ ElementQuiltingResult ElementQuilter::finish() {
   std::vector<Vec2d> swatch_centres, output_centres;
   for (const Measured& m : swatch_parts_) swatch_centres.push_back(m.shape.centre);
   for (const Measured& m : placed_) {
-    if (m.alive) output_centres.push_back(m.shape.centre);
+    if (m.alive && !m.is_existing) output_centres.push_back(m.shape.centre);
   }
   const double margin = element_spacing_mm(swatch_);
   report_.swatch_density_per_mm2 = interior_density(swatch_centres, swatch_.origin, swatch_.size, margin);
@@ -613,11 +661,15 @@ ElementQuiltingResult ElementQuilter::finish() {
   return result;
 }
 
-Status check_options(const Swatch& swatch, const ElementQuiltingOptions& o) {
+Status check_swatch(const Swatch& swatch) {
   if (swatch.elements.empty()) return error_in(ErrorCode::InvalidArgument, "swatch", "has no elements");
   if (!(swatch.size.x > 0) || !(swatch.size.y > 0)) {
     return error_in(ErrorCode::InvalidArgument, "swatch", "base rectangle must have a positive size");
   }
+  return {};
+}
+
+Status check_options(const ElementQuiltingOptions& o) {
   if (!(o.size.x > 0) || !(o.size.y > 0) || !std::isfinite(o.size.x) || !std::isfinite(o.size.y)) {
     return error_in(ErrorCode::InvalidArgument, "`size`", "must be positive and finite");
   }
@@ -635,23 +687,55 @@ Status check_options(const Swatch& swatch, const ElementQuiltingOptions& o) {
 
 }  // namespace
 
-Result<ElementQuiltingResult> quilt_elements(const Swatch& swatch, const ElementQuiltingOptions& options) {
-  GRAIN_TRY(check_options(swatch, options));
+PreparedSwatch::PreparedSwatch(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PreparedSwatch::PreparedSwatch(PreparedSwatch&&) noexcept = default;
+PreparedSwatch& PreparedSwatch::operator=(PreparedSwatch&&) noexcept = default;
+PreparedSwatch::~PreparedSwatch() = default;
+
+const Swatch& PreparedSwatch::swatch() const { return impl_->swatch; }
+double PreparedSwatch::cell_mm() const { return impl_->s.cell; }
+
+Result<PreparedSwatch> PreparedSwatch::create(const Swatch& swatch, double cell_mm) {
+  GRAIN_TRY(check_swatch(swatch));
+  if (!(cell_mm >= 0) || !std::isfinite(cell_mm)) {
+    return error_in(ErrorCode::InvalidArgument, "`cell_mm`", "must be 0 (from the swatch) or positive");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->swatch = swatch;
   std::vector<ElementShape> shapes;
   for (const SwatchElement& e : swatch.elements) shapes.push_back(measure_element(e));
-  auto scales = scales_for(swatch, shapes, options);
+  auto scales = scales_for(swatch, shapes, cell_mm);
   GRAIN_TRY(scales);
-  const Scales& s = scales.value();
-  // Elements reach out of their cells: both fields extend a cell beyond their rectangles.
-  const Vec2d margin{s.cell, s.cell};
-  auto swatch_grid = field_grid(s.domain_origin - margin, s.domain_size + margin * 2.0, s);
-  GRAIN_TRY(swatch_grid);
-  auto output_grid = field_grid(Vec2d{} - margin, options.size + margin * 2.0, s);
+  impl->s = scales.value();
+  // Elements reach out of their cells: the field extends a cell beyond the translation domain.
+  const Vec2d margin{impl->s.cell, impl->s.cell};
+  auto grid = field_grid(impl->s.domain_origin - margin, impl->s.domain_size + margin * 2.0, impl->s);
+  GRAIN_TRY(grid);
+  impl->field = DistanceField(grid.value());
+  GRAIN_TRY(impl->prepare());
+  return PreparedSwatch(std::move(impl));
+}
+
+Result<ElementQuiltingResult> quilt_elements(const PreparedSwatch& swatch, const ElementQuiltingOptions& options) {
+  GRAIN_TRY(check_options(options));
+  const PreparedSwatch::Impl& prepared = *swatch.impl_;
+  if (options.cell_mm > 0 && options.cell_mm != prepared.s.cell) {
+    return error_in(ErrorCode::InvalidArgument, "`cell_mm`", "differs from the cell the swatch was prepared for");
+  }
+  const Vec2d margin{prepared.s.cell, prepared.s.cell};
+  auto output_grid = field_grid(Vec2d{} - margin, options.size + margin * 2.0, prepared.s);
   GRAIN_TRY(output_grid);
-  ElementQuilter quilter(swatch, options, s, DistanceField(swatch_grid.value()), DistanceField(output_grid.value()));
+  ElementQuilter quilter(prepared, options, DistanceField(output_grid.value()));
   GRAIN_TRY(quilter.prepare());
   GRAIN_TRY(quilter.run());
   return quilter.finish();
+}
+
+Result<ElementQuiltingResult> quilt_elements(const Swatch& swatch, const ElementQuiltingOptions& options) {
+  GRAIN_TRY(check_options(options));
+  auto prepared = PreparedSwatch::create(swatch, options.cell_mm);
+  GRAIN_TRY(prepared);
+  return quilt_elements(prepared.value(), options);
 }
 
 }  // namespace grain

@@ -33,5 +33,7 @@ grain_add_test(grain_core_tests
     band_loops_test.cpp
     # mesh quilting (Zhou 2006): the planar synthesis, its merge and distance field through their private headers
     element_quilting_test.cpp
+    conformal_map_test.cpp
+    surface_quilting_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)

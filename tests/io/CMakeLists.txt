@@ -13,6 +13,7 @@ grain_add_test(grain_io_tests
     ply_writer_test.cpp
     height_map_io_test.cpp
     png_writer_test.cpp
+    swatch_io_test.cpp
     fuzz_corpus_test.cpp
   # The height-map tests write their own images with the libraries; the real-file tests compare with OpenMesh.
   LIBS grain::io grain_openmesh OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF

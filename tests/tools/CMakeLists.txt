@@ -12,6 +12,7 @@ grain_add_test(grain_tools_tests
     progress_test.cpp
     stage_meter_test.cpp
     stop_signal_test.cpp
+    quilt_elements_test.cpp
   LIBS grain_test_cli grain::io grain_openmesh nlohmann_json::nlohmann_json grain_tools_support
   PCH <nlohmann/json.hpp> <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>)
 # The option-name test reads the libraries' sources for the names their messages mark.

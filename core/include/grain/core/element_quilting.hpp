@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "grain/core/status.hpp"
@@ -11,16 +12,11 @@
 
 namespace grain {
 
-struct ElementQuiltingOptions {
-  Vec2d size;                 ///< the output rectangle [0, size], mm; > 0
-  double cell_mm = 0.0;       ///< grid cell; 0 (default) is 1.5 x the swatch's element spacing
-  /// Zhou 2006 §4.2 (after Efros & Freeman): the translation is drawn at random among those whose mismatch is at
-  /// most (1 + tolerance) x the least one. >= 0.
-  double tolerance = 0.1;
-  double normal_weight = 0.5;  ///< weight of the normal difference against the squared distance in the mismatch
-  std::uint64_t seed = 1;
-  /// Asked once per cell; true stops the synthesis with Cancelled.
-  std::function<bool()> is_cancelled;
+/// What the synthesis does with a cell of the output grid.
+enum class CellState {
+  Quilt,    ///< quilt it (every cell, unless the options say otherwise)
+  Done,     ///< already covered (by `existing` elements): counts as processed around a seed, never quilted
+  Outside,  ///< not part of the output: neither quilted nor matched against
 };
 
 /// Where an output element came from: swatch element `element` moved by `translation` (output = swatch + t).
@@ -38,6 +34,23 @@ struct QuiltedElement {
   /// cut and stitched into one).
   std::vector<ElementSource> sources;
   bool is_merge() const { return sources.size() > 1; }
+};
+
+struct ElementQuiltingOptions {
+  Vec2d size;                 ///< the output rectangle [0, size], mm; > 0
+  double cell_mm = 0.0;       ///< grid cell; 0 (default) is 1.5 x the swatch's element spacing
+  /// Zhou 2006 §4.2 (after Efros & Freeman): the translation is drawn at random among those whose mismatch is at
+  /// most (1 + tolerance) x the least one. >= 0.
+  double tolerance = 0.1;
+  double normal_weight = 0.5;  ///< weight of the normal difference against the squared distance in the mismatch
+  std::uint64_t seed = 1;
+  /// Asked once per cell; true stops the synthesis with Cancelled.
+  std::function<bool()> is_cancelled{};
+  /// The state of the cell [lo, hi]; empty: every cell is quilted. (A patch of a curved surface quilts the cells over
+  /// its uncovered part, treats those over covered triangles as done.)
+  std::function<CellState(Vec2d lo, Vec2d hi)> cell_state{};
+  /// Elements already in the output, in its coordinates: matched against and kept clear of, not returned.
+  std::vector<QuiltedElement> existing{};
 };
 
 /// What the synthesis did. Mismatches are the §4.2 energy per unit sample weight (0: identical surfaces).
@@ -68,6 +81,29 @@ struct ElementQuiltingResult {
   ElementQuiltingReport report;
 };
 
+/// A swatch made ready for quilting at one cell size: its elements measured, their distance-field blocks and the
+/// swatch's field (8 B per voxel over its base), by translation step. Reusable for many syntheses (the patches of a
+/// curved surface); read-only, so several threads may quilt with one.
+class PreparedSwatch {
+ public:
+  /// `cell_mm` 0: 1.5 x the element spacing. Errors: InvalidArgument (no element, an empty base, a bad cell, a swatch
+  /// less than 3 cells across), TooLarge (a field of more than 2^26 voxels).
+  static Result<PreparedSwatch> create(const Swatch& swatch, double cell_mm = 0.0);
+  PreparedSwatch(PreparedSwatch&&) noexcept;
+  PreparedSwatch& operator=(PreparedSwatch&&) noexcept;
+  ~PreparedSwatch();
+
+  const Swatch& swatch() const;
+  double cell_mm() const;
+
+  struct Impl;
+
+ private:
+  explicit PreparedSwatch(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  friend Result<ElementQuiltingResult> quilt_elements(const PreparedSwatch& swatch, const ElementQuiltingOptions& options);
+};
+
 /// Quilts `swatch` over the rectangle options.size (Zhou 2006 §4): cells in the order of §4.1 (the unprocessed cell
 /// with the most processed neighbours first), for each the translation by whole cells that best matches the output
 /// already placed in the processed neighbours (§4.2: distance from output surface samples to the swatch's faces
@@ -80,5 +116,7 @@ struct ElementQuiltingResult {
 /// Errors: InvalidArgument (size, cell or tolerance out of range, a swatch less than 3 cells across, a swatch of
 /// no element), TooLarge (more than 10^6 cells or 2^26 voxels), Cancelled.
 Result<ElementQuiltingResult> quilt_elements(const Swatch& swatch, const ElementQuiltingOptions& options);
+/// The same with a prepared swatch; options.cell_mm must be 0 or its cell (else InvalidArgument).
+Result<ElementQuiltingResult> quilt_elements(const PreparedSwatch& swatch, const ElementQuiltingOptions& options);
 
 }  // namespace grain

@@ -1,0 +1,133 @@
+// `grain gen swatch`, `grain inspect` of a swatch and `grain quilt-elements` end to end, as a user runs them.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "support/run_grain.hpp"
+#include "support/test_paths.hpp"
+
+namespace grain::test {
+namespace {
+
+std::filesystem::path gen_swatch(const ScratchDir& dir, const std::string& kind, const std::string& extra = "") {
+  const auto path = dir / (kind + ".ply");
+  const auto out = run_grain("gen swatch --kind " + kind + " --pitch 2 " + extra + " -o " + quoted(path));
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  return path;
+}
+
+nlohmann::json json_of(const std::string& args) {
+  const auto out = run_grain_stdout(args);
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  return nlohmann::json::parse(out.output, nullptr, /*allow_exceptions=*/false);
+}
+
+std::string bytes_of(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+TEST(GenSwatch, EveryKindIsASwatchOfClosedHeightFieldsThatInspectRecognises) {
+  ScratchDir dir;
+  for (const char* kind : {"studs", "domes", "hex", "knurl", "stitches"}) {
+    const auto j = json_of("inspect --json " + quoted(gen_swatch(dir, kind)));
+    EXPECT_EQ(j["kind"], "swatch") << kind;
+    EXPECT_GT(j["elements"].get<int>(), 50) << kind;
+    EXPECT_EQ(j["closed"], j["elements"]) << kind;
+    EXPECT_EQ(j["height_fields"], j["elements"]) << kind;
+    EXPECT_EQ(j["standing_on_base"], j["elements"]) << kind;
+    EXPECT_EQ(j["per_element"].size(), j["elements"].get<std::size_t>()) << kind;
+    EXPECT_EQ(j["base_size"][0], 24.0) << kind;  // 12 pitches by default
+  }
+}
+
+TEST(GenSwatch, TheSameSeedGivesTheSameBytesAndAnotherSeedOthers) {
+  ScratchDir dir;
+  const std::string a = bytes_of(gen_swatch(dir, "domes", "--seed 4"));
+  const std::string b = bytes_of(gen_swatch(dir, "domes", "--seed 4"));
+  const std::string c = bytes_of(gen_swatch(dir, "domes", "--seed 5"));
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(GenSwatch, RefusesABaseSmallerThanTwoPitches) {
+  ScratchDir dir;
+  const auto out = run_grain("gen swatch --pitch 2 --size 3x30 -o " + quoted(dir / "s.ply"));
+  EXPECT_NE(out.exit_code, 0);
+  EXPECT_NE(out.output.find("size"), std::string::npos) << out.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.ply"));
+}
+
+TEST(InspectSwatch, NamesTheElementsThatAreNotHeightFieldsOnTheBase) {
+  ScratchDir dir;
+  // Two closed tetrahedra: one standing on z = 0, one floating at z = 1.
+  const auto path = dir / "two.obj";
+  std::ofstream(path) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0.2 0.2 0.5\n"
+                         "v 5 0 1\nv 6 0 1\nv 5 1 1\nv 5.2 0.2 1.5\n"
+                         "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n"
+                         "f 5 7 6\nf 5 6 8\nf 6 7 8\nf 7 5 8\n";
+  const auto out = run_grain_stdout("inspect --swatch " + quoted(path));
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+  EXPECT_NE(out.output.find("swatch of 2 elements"), std::string::npos) << out.output;
+  EXPECT_NE(out.output.find("element 1 at"), std::string::npos) << out.output;
+  EXPECT_NE(out.output.find("not standing on z = 0"), std::string::npos) << out.output;
+  EXPECT_EQ(out.output.find("element 0 at"), std::string::npos) << out.output;
+}
+
+TEST(QuiltElements, WritesWholeElementsAndAReportOfTheMatchingAndTheCensus) {
+  ScratchDir dir;
+  const auto swatch = gen_swatch(dir, "studs", "--seed 2");
+  const auto output = dir / "q.ply";
+  const auto report = dir / "q.json";
+  const auto out = run_grain("quilt-elements " + quoted(swatch) + " -o " + quoted(output) + " --size 24x18 --report " +
+                             quoted(report));
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+  const auto mesh = json_of("inspect --json " + quoted(output));
+  EXPECT_EQ(mesh["kind"], "swatch");
+  EXPECT_EQ(mesh["closed"], mesh["elements"]);
+  EXPECT_EQ(mesh["height_fields"], mesh["elements"]);
+  EXPECT_EQ(mesh["base_size"][0], 24.0);
+  const auto r = nlohmann::json::parse(bytes_of(report));
+  EXPECT_EQ(r["elements"], mesh["elements"]);
+  EXPECT_EQ(r["sources"].size(), r["elements"].get<std::size_t>());
+  EXPECT_GT(r["census"]["copied"].get<int>(), 0);
+  EXPECT_LE(r["mismatch"]["chosen_over_random"].get<double>(), 0.5);
+  EXPECT_NEAR(r["density"]["output_over_swatch"].get<double>(), 1.0, 0.1);
+}
+
+TEST(QuiltElements, GivesTheSameBytesAtAnyThreadCount) {
+  ScratchDir dir;
+  const auto swatch = gen_swatch(dir, "domes");
+  for (const char* threads : {"1", "2"}) {
+    const auto out = run_grain("quilt-elements " + quoted(swatch) + " -o " + quoted(dir / (std::string(threads) + ".ply")) +
+                               " --size 16x16 --seed 9 --threads " + threads);
+    ASSERT_EQ(out.exit_code, 0) << out.output;
+  }
+  EXPECT_EQ(bytes_of(dir / "1.ply"), bytes_of(dir / "2.ply"));
+}
+
+TEST(QuiltElements, ABrokenSwatchIsNamedAndLeavesNoOutput) {
+  ScratchDir dir;
+  const std::string whole = bytes_of(gen_swatch(dir, "hex"));
+  const auto cut = dir / "cut.ply";
+  std::ofstream(cut, std::ios::binary) << whole.substr(0, whole.size() / 2);
+  const auto out = run_grain("quilt-elements " + quoted(cut) + " -o " + quoted(dir / "q.ply") + " --size 10");
+  EXPECT_EQ(out.exit_code, 3) << out.output;
+  EXPECT_NE(out.output.find("cut.ply"), std::string::npos) << out.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "q.ply"));
+}
+
+TEST(QuiltElements, ACellTooLargeForTheSwatchIsABadCommandLine) {
+  ScratchDir dir;
+  const auto out = run_grain("quilt-elements " + quoted(gen_swatch(dir, "studs")) + " -o " + quoted(dir / "q.ply") +
+                             " --size 10 --cell 12");
+  EXPECT_EQ(out.exit_code, 2) << out.output;
+  EXPECT_NE(out.output.find("3 cells"), std::string::npos) << out.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "q.ply"));
+}
+
+}  // namespace
+}  // namespace grain::test
