@@ -58,6 +58,16 @@ constexpr OptionFlag kOptionFlags[] = {
     {"tileable", "--tileable"},
     // io's HeightMapReadOptions
     {"channel", "--channel"},
+    // core's SwatchOptions (grain gen swatch) and the element quilting (grain quilt-elements)
+    {"pitch_mm", "--pitch"},
+    {"jitter", "--jitter"},
+    {"height_mm", "--height"},
+    {"size", "--size"},
+    {"cell_mm", "--cell"},
+    {"normal_weight", "--normal-weight"},
+    {"patch_area_mm2", "--patch-area"},
+    {"max_area_mm2", "--patch-area"},
+    {"max_area_distortion", "--max-area-distortion"},
 };
 
 // Each stage has a command of its own name; the table keeps a stage without one from getting advice.

@@ -1,12 +1,14 @@
 // `grain quilt-elements SWATCH -o OUT.ply --size WxH`: planar mesh quilting of a swatch's elements (Zhou 2006 §4).
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <string>
 
 #include "command.hpp"
 #include "grain/core/element_quilting.hpp"
+#include "grain/core/surface_quilting.hpp"
 #include "grain/core/swatch.hpp"
 #include "grain/io/atomic_file.hpp"
 #include "grain/io/swatch_io.hpp"
@@ -21,9 +23,14 @@ struct QuiltElementsArgs {
   std::string size;
   double cell_mm = 0.0;
   double tolerance = 0.1;
+  double normal_weight = 0.5;
   std::uint64_t seed = 1;
   std::string report;
   int threads = 0;
+  std::string surface;
+  double patch_area_mm2 = 0.0;
+  double max_area_distortion = 0.05;
+  double crease_angle_deg = 30.0;
 };
 
 using nlohmann::ordered_json;
@@ -69,9 +76,88 @@ Status write_report(const std::string& path, const ordered_json& report) {
   return file.value().commit();
 }
 
+ordered_json surface_report_json(const QuiltElementsArgs& args, const SurfaceQuiltingResult& result, double seconds) {
+  const SurfaceQuiltingReport& r = result.report;
+  std::uint64_t merges = 0;
+  double footprint_min = result.elements.empty() ? 0 : 1e300, footprint_max = 0, height_min = footprint_min, height_max = 0;
+  for (const SurfaceElement& e : result.elements) {
+    merges += e.sources.size() > 1;
+    footprint_min = std::min(footprint_min, e.footprint_area_ratio);
+    footprint_max = std::max(footprint_max, e.footprint_area_ratio);
+    height_min = std::min(height_min, e.height_ratio);
+    height_max = std::max(height_max, e.height_ratio);
+  }
+  return {{"swatch", args.swatch},
+          {"surface", args.surface},
+          {"output", args.output},
+          {"seed", args.seed},
+          {"patches", {{"count", r.patches},
+                       {"area_min_mm2", r.patch_area_min_mm2},
+                       {"area_mean_mm2", r.patch_area_mean_mm2},
+                       {"max_area_distortion", r.max_area_distortion},
+                       {"bound", args.max_area_distortion},
+                       {"shrink_steps", r.patch_shrink_steps}}},
+          {"elements", {{"placed", r.placed},
+                        {"planar", r.planar_elements},
+                        {"outside_patch", r.outside_patch},
+                        {"collided", r.collided},
+                        {"merged", merges}}},
+          {"footprint_area_ratio", {{"min", footprint_min}, {"max", footprint_max}, {"within_5pct", r.footprint_within_5pct}}},
+          {"height_ratio", {{"min", height_min}, {"max", height_max}, {"within_5pct", r.height_within_5pct}}},
+          {"seconds", seconds},
+          {"elements_per_second", seconds > 0 ? static_cast<double>(result.elements.size()) / seconds : 0.0}};
+}
+
+// --surface: the elements embedded over a part held in memory (Zhou 2006 §5), written for review.
+int run_on_surface(const QuiltElementsArgs& args, const Swatch& swatch, std::chrono::steady_clock::time_point start) {
+  auto mesh = io::read_welded_mesh(args.surface);
+  if (!mesh.ok()) return report_error(mesh.error());
+  SurfaceMesh base;
+  base.positions.reserve(mesh.value().positions.size());
+  for (Vec3f p : mesh.value().positions) base.positions.push_back(vec_cast<double>(p));
+  base.triangles = std::move(mesh.value().triangles);
+  auto result = quilt_elements_on_surface(base, swatch, {.patch_area_mm2 = args.patch_area_mm2,
+                                                         .max_area_distortion = args.max_area_distortion,
+                                                         .crease_angle_deg = args.crease_angle_deg,
+                                                         .cell_mm = args.cell_mm,
+                                                         .tolerance = args.tolerance,
+                                                         .normal_weight = args.normal_weight,
+                                                         .seed = args.seed,
+                                                         .is_cancelled = stop_requested});
+  if (!result.ok()) return report_error(result.error());
+  std::vector<SwatchElement> meshes;
+  for (const SurfaceElement& e : result.value().elements) meshes.push_back(e.mesh);
+  char made[160];
+  std::snprintf(made, sizeof made, "grain quilt-elements --surface --seed %llu", static_cast<unsigned long long>(args.seed));
+  if (Status s = io::write_elements(args.output, meshes, {made}); !s.ok()) return report_error(s.error());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!args.report.empty()) {
+    if (Status s = write_report(args.report, surface_report_json(args, result.value(), seconds)); !s.ok()) {
+      return report_error(s.error());
+    }
+  }
+  const SurfaceQuiltingReport& r = result.value().report;
+  const auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::printf("wrote %s: %llu elements over %s, %llu patches, %.2f s\n", args.output.c_str(), u(r.placed),
+              args.surface.c_str(), u(r.patches), seconds);
+  std::printf("  patches     area %.4g to mean %.4g mm2, area distortion at most %.4g (bound %.4g)\n",
+              r.patch_area_min_mm2, r.patch_area_mean_mm2, r.max_area_distortion, args.max_area_distortion);
+  std::printf("  elements    %llu placed of %llu quilted, %llu not wholly over their patch, %llu touching earlier ones\n",
+              u(r.placed), u(r.planar_elements), u(r.outside_patch), u(r.collided));
+  std::printf("  kept shape  footprint area within 5 %%: %.1f %%, height within 5 %%: %.1f %%\n",
+              100 * r.footprint_within_5pct, 100 * r.height_within_5pct);
+  return kExitOk;
+}
+
 int run_quilt_elements(const QuiltElementsArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const auto threads = limit_threads(args.threads);
+  if (!args.surface.empty()) {
+    auto swatch = io::read_swatch(args.swatch);
+    if (!swatch.ok()) return report_error(swatch.error());
+    return run_on_surface(args, swatch.value(), start);
+  }
+  if (args.size.empty()) return report_error(error_in(ErrorCode::InvalidArgument, "--size", "is needed without --surface"));
   auto size = parse_size_mm(args.size, "--size");
   if (!size.ok()) return report_error(size.error());
   auto swatch = io::read_swatch(args.swatch);
@@ -79,6 +165,7 @@ int run_quilt_elements(const QuiltElementsArgs& args) {
   auto result = quilt_elements(swatch.value(), {.size = {size.value().first, size.value().second},
                                                 .cell_mm = args.cell_mm,
                                                 .tolerance = args.tolerance,
+                                                .normal_weight = args.normal_weight,
                                                 .seed = args.seed,
                                                 .is_cancelled = stop_requested});
   if (!result.ok()) return report_error(result.error());
@@ -120,13 +207,33 @@ void register_quilt_elements(CLI::App& app, Action& action) {
       "kept whole, a rigid copy or a recorded merge of two");
   cmd->add_option("swatch", args->swatch, "Swatch mesh: elements (connected components) standing on z = 0, mm")
       ->required();
-  cmd->add_option("-o,--output", args->output, "Output PLY of the quilted elements")->required();
-  cmd->add_option("--size", args->size, "Output rectangle WxH (or N) in mm")->required();
+  cmd->add_option("-o,--output", args->output, "Output PLY of the quilted elements (a face property `element`)")->required();
+  cmd->add_option("--size", args->size, "Output rectangle WxH (or N) in mm (the plane; not with --surface)");
+  cmd->add_option("--surface", args->surface,
+                  "Quilt over this part's surface instead (any mesh file, held in memory; Zhou 2006 §5): patches "
+                  "flattened by the discrete conformal map, the elements embedded in the shell over it, written for "
+                  "review (not yet baked into a die)")
+      ->excludes("--size");
+  cmd->add_option("--patch-area", args->patch_area_mm2, "With --surface: largest patch area in mm2 (0: 100 element spacings squared)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-area-distortion", args->max_area_distortion,
+                  "With --surface: patches shrink until every triangle keeps its share of the area within this fraction")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--cell", args->cell_mm, "Grid cell in mm (0: 1.5 x the swatch's element spacing)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--tolerance", args->tolerance,
                   "Draw the translation at random among those within (1 + T) x the least mismatch")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--crease-angle", args->crease_angle_deg,
+                  "With --surface: patches do not grow across edges whose faces turn by more than this, in degrees")
+      ->check(CLI::Range(1e-6, 180.0))
+      ->capture_default_str();
+  cmd->add_option("--normal-weight", args->normal_weight,
+                  "Weight of the normals' difference against the squared distance in the matching's mismatch")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed; the same seed gives the same bytes")->capture_default_str();

@@ -25,14 +25,31 @@ struct Placed {
   std::vector<BaseLocation> vertices;  // one per vertex of its mesh
 };
 
+// Area-weighted vertex normals of a mesh's own faces (a patch's: no crease is blended in).
 std::vector<Vec3d> vertex_normals(const SurfaceMesh& m) {
   std::vector<Vec3d> n(m.positions.size());
   for (const TriangleIds& t : m.triangles) {
     const Vec3d face = cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
-    for (std::uint32_t v : t) n[v] += face;  // area-weighted
+    for (std::uint32_t v : t) n[v] += face;
   }
   for (Vec3d& v : n) v = normalized(v);
   return n;
+}
+
+// Edge neighbours, with those across a crease (faces turning by more than the angle) cut.
+std::vector<std::array<std::uint32_t, 3>> smooth_neighbours(const SurfaceMesh& m, double crease_angle_deg) {
+  std::vector<std::array<std::uint32_t, 3>> out = triangle_neighbours(m);
+  const double cos_crease = std::cos(crease_angle_deg * 3.14159265358979323846 / 180.0);
+  const auto normal = [&](std::uint32_t f) {
+    const TriangleIds& t = m.triangles[f];
+    return normalized(cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
+  };
+  for (std::uint32_t f = 0; f < out.size(); ++f) {
+    for (std::uint32_t& g : out[f]) {
+      if (g != kNoTriangle && dot(normal(f), normal(g)) < cos_crease) g = kNoTriangle;
+    }
+  }
+  return out;
 }
 
 double embedded_bottom_area(const SwatchElement& planar, const SwatchElement& embedded) {
@@ -52,8 +69,8 @@ double embedded_bottom_area(const SwatchElement& planar, const SwatchElement& em
 class SurfaceQuilter {
  public:
   SurfaceQuilter(const SurfaceMesh& base, const PreparedSwatch& swatch, const SurfaceQuiltingOptions& options)
-      : base_(base), prepared_(swatch), swatch_(swatch.swatch()), options_(options), normals_(vertex_normals(base)),
-        neighbours_(triangle_neighbours(base)), covered_(base.triangles.size(), 0),
+      : base_(base), prepared_(swatch), swatch_(swatch.swatch()), options_(options),
+        neighbours_(smooth_neighbours(base, options.crease_angle_deg)), covered_(base.triangles.size(), 0),
         elements_on_triangle_(base.triangles.size()), local_of_(base.triangles.size(), -1) {}
 
   Status run();
@@ -71,7 +88,6 @@ class SurfaceQuilter {
   const PreparedSwatch& prepared_;
   const Swatch& swatch_;
   const SurfaceQuiltingOptions& options_;
-  std::vector<Vec3d> normals_;
   std::vector<std::array<std::uint32_t, 3>> neighbours_;
   std::vector<std::uint8_t> covered_;
   std::vector<std::vector<std::uint32_t>> elements_on_triangle_;
@@ -126,8 +142,7 @@ Status SurfaceQuilter::quilt_patch(std::uint32_t seed) {
   r.patch_shrink_steps += p.shrink_steps;
   const auto patch_number = r.patches++;
 
-  std::vector<Vec3d> normals;
-  for (std::uint32_t v : p.vertices) normals.push_back(normals_[v]);
+  const std::vector<Vec3d> normals = vertex_normals(p.mesh);
   const PatchEmbedding embedding(p, normals);
   Vec2d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()}, hi{-lo.x, -lo.y};
   for (Vec2d q : p.map.uv) {
@@ -166,6 +181,7 @@ Status SurfaceQuilter::quilt_patch(std::uint32_t seed) {
     ElementQuiltingOptions planar_options{.size = hi - lo,
                                           .cell_mm = 0.0,
                                           .tolerance = options_.tolerance,
+                                          .normal_weight = options_.normal_weight,
                                           .seed = rng.next(),
                                           .is_cancelled = options_.is_cancelled,
                                           .cell_state = cell_state,
@@ -181,15 +197,16 @@ Status SurfaceQuilter::quilt_patch(std::uint32_t seed) {
 }
 
 // Marks as covered the patch's triangles more than an element spacing (in its plane) from where the patch borders
-// the rest of the base: elements near that border were left out as not wholly over the patch, so the triangles there
-// stay for a later patch to seed and fill. The seed is always covered, so every patch makes progress.
+// smooth surface not covered yet: elements near that border were left out as not wholly over the patch, so the
+// triangles there stay for a later patch to seed and fill. The seed is always covered, so every patch makes progress.
 void SurfaceQuilter::cover_interior(const SurfacePatch& p) {
   std::vector<Vec2d> border;
   for (std::uint32_t k = 0; k < p.triangles.size(); ++k) {
     const std::uint32_t f = p.triangles[k];
     for (int e = 0; e < 3; ++e) {
       const std::uint32_t g = neighbours_[f][static_cast<std::size_t>(e)];
-      if (g == kNoTriangle || local_of_[g] >= 0) continue;  // the base's own border, or inside the patch
+      // A crease, the base's own border, the patch itself or a part done before: no element will cross there.
+      if (g == kNoTriangle || local_of_[g] >= 0 || covered_[g]) continue;
       border.push_back(p.map.uv[p.mesh.triangles[k][static_cast<std::size_t>(e)]]);
       border.push_back(p.map.uv[p.mesh.triangles[k][static_cast<std::size_t>((e + 1) % 3)]]);
     }
@@ -278,6 +295,9 @@ Result<SurfaceQuiltingResult> quilt_elements_on_surface(const SurfaceMesh& base,
   if (swatch.elements.empty()) return error_in(ErrorCode::InvalidArgument, "swatch", "has no elements");
   if (!(options.patch_area_mm2 >= 0) || !std::isfinite(options.patch_area_mm2)) {
     return error_in(ErrorCode::InvalidArgument, "`patch_area_mm2`", "must be 0 (from the swatch) or positive");
+  }
+  if (!(options.crease_angle_deg > 0) || !(options.crease_angle_deg <= 180)) {
+    return error_in(ErrorCode::InvalidArgument, "`crease_angle_deg`", "must be in (0, 180]");
   }
   if (!(options.max_area_distortion > 0) || !std::isfinite(options.max_area_distortion)) {
     return error_in(ErrorCode::InvalidArgument, "`max_area_distortion`", "must be positive and finite");

@@ -106,7 +106,8 @@ Result<WeldedMesh> read_welded(MeshReader& reader, const SwatchReadOptions& opti
     if (n.value() == 0) break;
     if (welder.value().triangle_count() + n.value() > options.max_triangles) {
       return error_in(ErrorCode::TooLarge, reader.source_name(),
-                      "a swatch of more than " + std::to_string(options.max_triangles) + " triangles");
+                      "more than " + std::to_string(options.max_triangles) +
+                          " triangles, the most a swatch or a quilted surface is read with");
     }
     GRAIN_TRY(welder.value().add(std::span(chunk).first(n.value())));
   }
@@ -155,30 +156,35 @@ Result<Swatch> read_swatch(std::span<const std::byte> bytes, std::string name, c
                           options);
 }
 
-Status write_swatch(const std::filesystem::path& path, const Swatch& swatch, const std::vector<std::string>& comments) {
+Result<WeldedMesh> read_welded_mesh(const std::filesystem::path& path, const SwatchReadOptions& options) {
+  auto reader = open_mesh_reader(path, {.unit = options.unit});
+  GRAIN_TRY(reader);
+  auto mesh = read_welded(*reader.value(), options);
+  GRAIN_TRY(mesh);
+  if (mesh.value().triangles.empty()) return error_in(ErrorCode::InvalidArgument, path.string(), "has no triangles");
+  return mesh;
+}
+
+Status write_elements(const std::filesystem::path& path, std::span<const SwatchElement> elements,
+                      const std::vector<std::string>& comments) {
   std::uint64_t vertices = 0, faces = 0;
-  for (const SwatchElement& e : swatch.elements) {
+  for (const SwatchElement& e : elements) {
     vertices += e.positions.size();
     faces += e.triangles.size();
   }
-  std::ostringstream base;
-  base.precision(17);
-  base << kSwatchBaseComment << ' ' << swatch.origin.x << ' ' << swatch.origin.y << ' '
-       << swatch.origin.x + swatch.size.x << ' ' << swatch.origin.y + swatch.size.y;
   PlyWriteOptions ply{.vertex_count = vertices,
                       .face_count = faces,
                       .vertex_properties = {},
                       .face_properties = {{"element", PlyValueType::Int32}},
-                      .comments = {base.str()}};
-  ply.comments.insert(ply.comments.end(), comments.begin(), comments.end());
+                      .comments = comments};
   auto writer = PlyWriter::create(path, std::move(ply));
   GRAIN_TRY(writer);
-  for (const SwatchElement& e : swatch.elements) {
+  for (const SwatchElement& e : elements) {
     for (Vec3f p : e.positions) GRAIN_TRY(writer.value().write_vertex(p));
   }
   std::uint32_t first = 0;
-  for (std::size_t k = 0; k < swatch.elements.size(); ++k) {
-    const SwatchElement& e = swatch.elements[k];
+  for (std::size_t k = 0; k < elements.size(); ++k) {
+    const SwatchElement& e = elements[k];
     const PlyValue id = static_cast<std::int32_t>(k);
     for (const TriangleIds& t : e.triangles) {
       GRAIN_TRY(writer.value().write_face({t[0] + first, t[1] + first, t[2] + first}, std::span(&id, 1)));
@@ -186,6 +192,16 @@ Status write_swatch(const std::filesystem::path& path, const Swatch& swatch, con
     first += static_cast<std::uint32_t>(e.positions.size());
   }
   return writer.value().finish();
+}
+
+Status write_swatch(const std::filesystem::path& path, const Swatch& swatch, const std::vector<std::string>& comments) {
+  std::ostringstream base;
+  base.precision(17);
+  base << kSwatchBaseComment << ' ' << swatch.origin.x << ' ' << swatch.origin.y << ' '
+       << swatch.origin.x + swatch.size.x << ' ' << swatch.origin.y + swatch.size.y;
+  std::vector<std::string> all{base.str()};
+  all.insert(all.end(), comments.begin(), comments.end());
+  return write_elements(path, swatch.elements, all);
 }
 
 }  // namespace grain::io

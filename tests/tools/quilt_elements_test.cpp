@@ -129,5 +129,31 @@ TEST(QuiltElements, ACellTooLargeForTheSwatchIsABadCommandLine) {
   EXPECT_FALSE(std::filesystem::exists(dir / "q.ply"));
 }
 
+TEST(QuiltElements, OverAPartsSurfaceEmbedsClosedElementsAndReportsThePatchesAndTheKeptShapes) {
+  ScratchDir dir;
+  const auto part = dir / "octant.stl";
+  ASSERT_EQ(run_grain("gen part --shape octant --edge 2 -o " + quoted(part)).exit_code, 0);
+  const auto swatch = dir / "studs.ply";
+  ASSERT_EQ(run_grain("gen swatch --kind studs --pitch 3 -o " + quoted(swatch)).exit_code, 0);
+  const auto output = dir / "on_part.ply";
+  const auto report = dir / "on_part.json";
+  const auto out = run_grain("quilt-elements " + quoted(swatch) + " --surface " + quoted(part) + " -o " +
+                             quoted(output) + " --report " + quoted(report));
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+  const auto mesh = json_of("inspect --swatch --json " + quoted(output));
+  EXPECT_GT(mesh["elements"].get<int>(), 30);
+  EXPECT_EQ(mesh["closed"], mesh["elements"]);
+  const auto r = nlohmann::json::parse(bytes_of(report));
+  EXPECT_EQ(r["elements"]["placed"], mesh["elements"]);
+  EXPECT_LE(r["patches"]["max_area_distortion"].get<double>(), 0.05);
+  EXPECT_GE(r["footprint_area_ratio"]["within_5pct"].get<double>(), 0.99);
+}
+
+TEST(QuiltElements, SizeAndSurfaceExcludeEachOther) {
+  ScratchDir dir;
+  const auto out = run_grain("quilt-elements s.ply --surface p.stl --size 10 -o " + quoted(dir / "q.ply"));
+  EXPECT_EQ(out.exit_code, 2) << out.output;
+}
+
 }  // namespace
 }  // namespace grain::test

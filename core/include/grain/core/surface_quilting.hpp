@@ -16,8 +16,12 @@ namespace grain {
 struct SurfaceQuiltingOptions {
   double patch_area_mm2 = 0.0;        ///< §5's area limit of a patch; 0 (default): 100 x the element spacing squared
   double max_area_distortion = 0.05;  ///< every patch is shrunk until its triangles are within; > 0
+  /// Patches do not grow across edges whose faces turn by more than this (a die's sharp edges: no element may be
+  /// bent over one); in (0, 180].
+  double crease_angle_deg = 30.0;
   double cell_mm = 0.0;               ///< of the planar synthesis (ElementQuiltingOptions)
   double tolerance = 0.1;
+  double normal_weight = 0.5;  ///< of the planar synthesis
   std::uint64_t seed = 1;
   std::function<bool()> is_cancelled{};  ///< asked once per patch
 };
@@ -53,7 +57,8 @@ struct SurfaceQuiltingResult {
 };
 
 /// Quilts `swatch`'s elements over `base` (a welded mesh, mm; open or closed). Patches are grown from the first
-/// triangle no patch has covered yet, over covered triangles too (so a patch fills the border of those before it),
+/// triangle no patch has covered yet, over covered triangles too (so a patch fills the border of those before it) but
+/// never across a crease, embedded along normals of the patch's own faces,
 /// flattened and shrunk to the distortion bound; each is quilted in its own plane (quilt_elements over the patch's
 /// parameter rectangle), and every planar element whose footprint centre and vertices all lie over the patch and whose
 /// footprint keeps clear of the elements already placed (mapped into the patch's plane) is embedded.

@@ -50,4 +50,13 @@ Result<Swatch> read_swatch(std::span<const std::byte> bytes, std::string name, c
 /// whole file was written. Errors: those of PlyWriter.
 Status write_swatch(const std::filesystem::path& path, const Swatch& swatch, const std::vector<std::string>& comments = {});
 
+/// Writes elements anywhere in space (e.g. embedded over a part) as a binary PLY like write_swatch's, without a base.
+Status write_elements(const std::filesystem::path& path, std::span<const SwatchElement> elements,
+                      const std::vector<std::string>& comments = {});
+
+/// Reads any mesh file open_mesh_reader() takes and welds it exactly (the base surface of mesh quilting, held in
+/// memory: about 40 B per triangle). Errors: those of the reader; InvalidArgument without triangles; TooLarge beyond
+/// options.max_triangles.
+Result<WeldedMesh> read_welded_mesh(const std::filesystem::path& path, const SwatchReadOptions& options = {});
+
 }  // namespace grain::io
