@@ -7,10 +7,10 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
-#include <map>
 
 #include "../../core/src/element_field.hpp"
 #include "../../core/src/element_merge.hpp"
+#include "support/sanitizers.hpp"
 
 namespace grain {
 namespace {
@@ -40,19 +40,18 @@ SwatchElement moved_copy(const SwatchElement& e, Vec2d t) {
   return out;
 }
 
-// One quilt per kind, shared by the tests of that kind (they check different claims of the same run).
-const ElementQuiltingResult& quilt_of_kind(SwatchKind kind) {
-  static std::map<SwatchKind, ElementQuiltingResult> results;
-  auto it = results.find(kind);
-  if (it == results.end()) it = results.emplace(kind, quilt(test_swatch(kind), {32, 24})).first;
-  return it->second;
+Swatch small_swatch(SwatchKind kind) {
+  auto swatch = make_swatch({.kind = kind, .pitch_mm = 2.0, .jitter = 0.25, .seed = 3, .size = {16, 16}});
+  EXPECT_TRUE(swatch.ok());
+  return swatch.value();
 }
 
 class EveryKind : public ::testing::TestWithParam<SwatchKind> {};
 
-TEST_P(EveryKind, EveryElementIsARigidCopyOrARecordedMerge) {
+// The structural claims hold on any output; under the sanitizers a small one keeps the suite fast.
+TEST_P(EveryKind, EveryElementIsARigidCopyOrARecordedMergeAndNoTwoOverlap) {
   const Swatch swatch = test_swatch(GetParam());
-  const ElementQuiltingResult& r = quilt_of_kind(GetParam());
+  const ElementQuiltingResult r = quilt(swatch, test::kUnderAddressSanitizer ? Vec2d{12, 10} : Vec2d{32, 24});
   ASSERT_FALSE(r.elements.empty());
   std::size_t merges = 0;
   for (const QuiltedElement& e : r.elements) {
@@ -69,25 +68,6 @@ TEST_P(EveryKind, EveryElementIsARigidCopyOrARecordedMerge) {
     }
   }
   EXPECT_LE(merges, r.report.merged);  // a merge may later give way or merge again
-}
-
-TEST_P(EveryKind, ChosenTranslationsMismatchAtMostHalfOfRandomOnes) {
-  const ElementQuiltingResult& r = quilt_of_kind(GetParam());
-  ASSERT_GT(r.report.matched_steps, 10u);
-  EXPECT_GT(r.report.random_mismatch_mean, 0.0);
-  EXPECT_LE(r.report.chosen_mismatch_mean, 0.5 * r.report.random_mismatch_mean)
-      << "chosen " << r.report.chosen_mismatch_mean << " random " << r.report.random_mismatch_mean;
-}
-
-TEST_P(EveryKind, ElementDensityIsWithinTenPercentOfTheSwatch) {
-  const ElementQuiltingResult& r = quilt_of_kind(GetParam());
-  const double ratio = r.report.output_density_per_mm2 / r.report.swatch_density_per_mm2;
-  EXPECT_NEAR(ratio, 1.0, 0.10) << "census copied " << r.report.copied << " replaced " << r.report.replaced << " kept "
-                                << r.report.kept << " merged " << r.report.merged << " dropped " << r.report.dropped;
-}
-
-TEST_P(EveryKind, NoTwoElementsOverlap) {
-  const ElementQuiltingResult& r = quilt_of_kind(GetParam());
   std::vector<ElementShape> shapes;
   for (const QuiltedElement& e : r.elements) shapes.push_back(measure_element(e.mesh));
   for (std::size_t a = 0; a < shapes.size(); ++a) {
@@ -101,16 +81,29 @@ TEST_P(EveryKind, NoTwoElementsOverlap) {
   }
 }
 
+// The statistical claims need an output of some hundreds of elements: the Release suite checks them.
+TEST_P(EveryKind, ChosenTranslationsMismatchAtMostHalfOfRandomOnesAndTheDensityStaysWithinTenPercent) {
+  if (test::kUnderAddressSanitizer) GTEST_SKIP() << "a statistical claim on a large output; the Release suite checks it";
+  const ElementQuiltingResult r = quilt(test_swatch(GetParam()), {32, 24});
+  ASSERT_GT(r.report.matched_steps, 10u);
+  EXPECT_GT(r.report.random_mismatch_mean, 0.0);
+  EXPECT_LE(r.report.chosen_mismatch_mean, 0.5 * r.report.random_mismatch_mean)
+      << "chosen " << r.report.chosen_mismatch_mean << " random " << r.report.random_mismatch_mean;
+  const double ratio = r.report.output_density_per_mm2 / r.report.swatch_density_per_mm2;
+  EXPECT_NEAR(ratio, 1.0, 0.10) << "census copied " << r.report.copied << " replaced " << r.report.replaced << " kept "
+                                << r.report.kept << " merged " << r.report.merged << " dropped " << r.report.dropped;
+}
+
 INSTANTIATE_TEST_SUITE_P(ElementQuilting, EveryKind,
                          ::testing::Values(SwatchKind::Studs, SwatchKind::Domes, SwatchKind::Hex, SwatchKind::Knurl,
                                            SwatchKind::Stitches),
                          [](const auto& param_info) { return std::string(swatch_kind_name(param_info.param)); });
 
 TEST(ElementQuilting, GivesTheSameElementsAtAnyThreadCount) {
-  const Swatch swatch = test_swatch(SwatchKind::Domes);
+  const Swatch swatch = small_swatch(SwatchKind::Domes);
   ElementQuiltingResult one, two;
-  tbb::task_arena(1).execute([&] { one = quilt(swatch, {20, 20}, 7); });
-  tbb::task_arena(2).execute([&] { two = quilt(swatch, {20, 20}, 7); });
+  tbb::task_arena(1).execute([&] { one = quilt(swatch, {12, 12}, 7); });
+  tbb::task_arena(2).execute([&] { two = quilt(swatch, {12, 12}, 7); });
   ASSERT_EQ(one.elements.size(), two.elements.size());
   for (std::size_t k = 0; k < one.elements.size(); ++k) {
     EXPECT_TRUE(same_geometry(one.elements[k].mesh, two.elements[k].mesh)) << k;
@@ -119,8 +112,8 @@ TEST(ElementQuilting, GivesTheSameElementsAtAnyThreadCount) {
 }
 
 TEST(ElementQuilting, AnotherSeedGivesAnotherLayout) {
-  const Swatch swatch = test_swatch(SwatchKind::Studs);
-  const ElementQuiltingResult a = quilt(swatch, {12, 12}, 1), b = quilt(swatch, {12, 12}, 2);
+  const Swatch swatch = small_swatch(SwatchKind::Studs);
+  const ElementQuiltingResult a = quilt(swatch, {10, 10}, 1), b = quilt(swatch, {10, 10}, 2);
   ASSERT_FALSE(a.elements.empty());
   ASSERT_FALSE(b.elements.empty());
   EXPECT_NE(a.elements.front().sources, b.elements.front().sources);
@@ -137,7 +130,7 @@ TEST(ElementQuilting, RefusesBadOptions) {
 }
 
 TEST(ElementQuilting, StopsWhenCancelled) {
-  const auto r = quilt_elements(test_swatch(SwatchKind::Studs), {.size = {20, 20}, .is_cancelled = [] { return true; }});
+  const auto r = quilt_elements(small_swatch(SwatchKind::Studs), {.size = {20, 20}, .is_cancelled = [] { return true; }});
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::Cancelled);
 }

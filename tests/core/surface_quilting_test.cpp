@@ -7,6 +7,7 @@
 
 #include "grain/core/demo_parts.hpp"
 #include "grain/core/mesh_welder.hpp"
+#include "support/sanitizers.hpp"
 
 namespace grain {
 namespace {
@@ -27,40 +28,27 @@ SurfaceMesh demo_part(DemoShape shape, double edge_mm) {
   return mesh;
 }
 
-const SurfaceQuiltingResult& octant_result() {
-  static const SurfaceQuiltingResult result = [] {
-    const SurfaceMesh octant = demo_part(DemoShape::Octant, 1.0);
-    auto swatch = make_swatch({.kind = SwatchKind::Domes, .pitch_mm = 2.0, .jitter = 0.25, .seed = 3});
-    EXPECT_TRUE(swatch.ok());
-    auto r = quilt_elements_on_surface(octant, swatch.value(), {.max_area_distortion = 0.05, .seed = 1, .is_cancelled = {}});
-    EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
-    return r.ok() ? std::move(r.value()) : SurfaceQuiltingResult{};
-  }();
-  return result;
-}
-
-TEST(SurfaceQuilting, EveryPatchOfTheOctantIsWithinTheDistortionBound) {
-  const SurfaceQuiltingReport& r = octant_result().report;
-  EXPECT_GT(r.patches, 1u);
-  EXPECT_LE(r.max_area_distortion, 0.05);
-}
-
-TEST(SurfaceQuilting, NinetyNinePercentOfElementsKeepFootprintAreaAndHeightWithinFivePercent) {
-  const SurfaceQuiltingResult& r = octant_result();
-  ASSERT_GT(r.elements.size(), 100u);  // the octant is 982 mm², the domes ~0.27 per mm²
+// The octant of the paper at 1 mm edges with domes at pitch 2 mm: the criteria of the curved synthesis. A few
+// seconds in Release; the sanitizer suite runs the same code through the smaller cases below and the tool's test.
+TEST(SurfaceQuilting, TheOctantsPatchesAndElementsKeepTheBounds) {
+  if (test::kUnderAddressSanitizer) GTEST_SKIP() << "a large case; the Release suite runs it";
+  const SurfaceMesh octant = demo_part(DemoShape::Octant, 1.0);
+  auto swatch = make_swatch({.kind = SwatchKind::Domes, .pitch_mm = 2.0, .jitter = 0.25, .seed = 3});
+  ASSERT_TRUE(swatch.ok());
+  auto result = quilt_elements_on_surface(octant, swatch.value(), {.max_area_distortion = 0.05, .seed = 1});
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  const SurfaceQuiltingResult& r = result.value();
+  EXPECT_GT(r.report.patches, 1u);
+  EXPECT_LE(r.report.max_area_distortion, 0.05);
+  ASSERT_GT(r.elements.size(), 150u);  // the octant is 982 mm², the domes ~0.27 per mm² less a band at its rim
   EXPECT_GE(r.report.footprint_within_5pct, 0.99);
   EXPECT_GE(r.report.height_within_5pct, 0.99);
-}
-
-TEST(SurfaceQuilting, ElementsAreClosedAndStandInTheShellOverTheSphere) {
-  for (const SurfaceElement& e : octant_result().elements) {
-    SwatchElement closed_check = e.mesh;
-    EXPECT_TRUE(measure_element(closed_check).is_closed);
+  for (const SurfaceElement& e : r.elements) {
+    EXPECT_TRUE(measure_element(e.mesh).is_closed);
     double lowest = 1e9, highest = 0;
     for (Vec3f p : e.mesh.positions) {
-      const double r = norm(vec_cast<double>(p));
-      lowest = std::min(lowest, r);
-      highest = std::max(highest, r);
+      lowest = std::min(lowest, norm(vec_cast<double>(p)));
+      highest = std::max(highest, norm(vec_cast<double>(p)));
     }
     EXPECT_GT(lowest, 25.0 - 0.02);  // the base lies on the faceted sphere (chords sag below R by < 0.01 mm)
     EXPECT_LT(highest, 25.0 + 0.6);
@@ -68,16 +56,30 @@ TEST(SurfaceQuilting, ElementsAreClosedAndStandInTheShellOverTheSphere) {
 }
 
 TEST(SurfaceQuilting, GivesTheSameElementsAtAnyThreadCount) {
-  const SurfaceMesh octant = demo_part(DemoShape::Octant, 2.0);
+  if (test::kUnderAddressSanitizer) GTEST_SKIP() << "two whole syntheses; the Release suite runs it";
+  const SurfaceMesh octant = demo_part(DemoShape::Octant, 3.0);
   auto swatch = make_swatch({.kind = SwatchKind::Studs, .pitch_mm = 3.0, .jitter = 0.25, .seed = 2});
   ASSERT_TRUE(swatch.ok());
   SurfaceQuiltingResult one, two;
-  tbb::task_arena(1).execute([&] { one = quilt_elements_on_surface(octant, swatch.value(), {.seed = 4, .is_cancelled = {}}).value(); });
-  tbb::task_arena(2).execute([&] { two = quilt_elements_on_surface(octant, swatch.value(), {.seed = 4, .is_cancelled = {}}).value(); });
+  const SurfaceQuiltingOptions options{.seed = 4};
+  tbb::task_arena(1).execute([&] { one = quilt_elements_on_surface(octant, swatch.value(), options).value(); });
+  tbb::task_arena(2).execute([&] { two = quilt_elements_on_surface(octant, swatch.value(), options).value(); });
+  ASSERT_GT(one.elements.size(), 10u);
   ASSERT_EQ(one.elements.size(), two.elements.size());
   for (std::size_t k = 0; k < one.elements.size(); ++k) {
     EXPECT_EQ(one.elements[k].mesh.positions, two.elements[k].mesh.positions) << k;
   }
+}
+
+TEST(SurfaceQuilting, RefusesBadOptions) {
+  const SurfaceMesh octant = demo_part(DemoShape::Octant, 5.0);
+  auto swatch = make_swatch({.kind = SwatchKind::Studs, .pitch_mm = 3.0});
+  ASSERT_TRUE(swatch.ok());
+  EXPECT_EQ(quilt_elements_on_surface(octant, swatch.value(), {.max_area_distortion = 0}).error().code,
+            ErrorCode::InvalidArgument);
+  EXPECT_EQ(quilt_elements_on_surface(octant, swatch.value(), {.crease_angle_deg = 0}).error().code,
+            ErrorCode::InvalidArgument);
+  EXPECT_EQ(quilt_elements_on_surface(SurfaceMesh{}, swatch.value(), {}).error().code, ErrorCode::InvalidArgument);
 }
 
 }  // namespace

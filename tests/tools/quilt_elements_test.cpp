@@ -100,10 +100,10 @@ TEST(QuiltElements, WritesWholeElementsAndAReportOfTheMatchingAndTheCensus) {
 
 TEST(QuiltElements, GivesTheSameBytesAtAnyThreadCount) {
   ScratchDir dir;
-  const auto swatch = gen_swatch(dir, "domes");
+  const auto swatch = gen_swatch(dir, "domes", "--size 16x16");
   for (const char* threads : {"1", "2"}) {
     const auto out = run_grain("quilt-elements " + quoted(swatch) + " -o " + quoted(dir / (std::string(threads) + ".ply")) +
-                               " --size 16x16 --seed 9 --threads " + threads);
+                               " --size 10x10 --seed 9 --threads " + threads);
     ASSERT_EQ(out.exit_code, 0) << out.output;
   }
   EXPECT_EQ(bytes_of(dir / "1.ply"), bytes_of(dir / "2.ply"));
