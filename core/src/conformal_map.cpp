@@ -253,18 +253,48 @@ Result<SurfacePatch> grow_patch(const SurfaceMesh& base, std::span<const std::ar
       }
     }
   }
-  for (std::uint32_t steps = 0;; ++steps) {
-    SurfacePatch patch = patch_of(base, order);
+  // Zhou 2006 §5 shrinks the patch where the distortion is too large. The distortion is relative to the patch's
+  // mean scale, so the outer rings are cut: the longest prefix of the growth order that fits, found by bisection
+  // (to a 64th of the order) rather than ring by ring.
+  const auto min_size = std::max<std::size_t>(1, options.min_triangles);
+  std::uint32_t steps = 0;
+  const auto flattened = [&](std::size_t size) -> Result<SurfacePatch> {
+    SurfacePatch patch = patch_of(base, {order.begin(), order.begin() + static_cast<std::ptrdiff_t>(size)});
     auto map = conformal_map(patch.mesh);
     GRAIN_TRY(map);
     patch.map = std::move(map.value());
-    patch.shrink_steps = steps;
-    const bool fits = patch.map.max_area_distortion <= options.max_area_distortion && patch.map.flipped_triangles == 0 &&
-                      euler_characteristic(patch.mesh) == 1;
-    const auto min_size = std::max<std::size_t>(1, options.min_triangles);
-    if (fits || order.size() <= min_size) return patch;
-    order.resize(std::max(min_size, order.size() - std::max<std::size_t>(1, order.size() / 5)));
+    patch.shrink_steps = steps++;
+    return patch;
+  };
+  const auto fits = [&](const SurfacePatch& p) {
+    return p.map.max_area_distortion <= options.max_area_distortion && p.map.flipped_triangles == 0 &&
+           euler_characteristic(p.mesh) == 1;
+  };
+  auto whole = flattened(order.size());
+  GRAIN_TRY(whole);
+  if (fits(whole.value()) || order.size() <= min_size) return whole;
+  std::size_t lo = min_size, hi = order.size();
+  std::optional<SurfacePatch> best;
+  const std::size_t resolution = std::max<std::size_t>(1, order.size() / 64);
+  while (hi - lo > resolution) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    auto patch = flattened(mid);
+    GRAIN_TRY(patch);
+    if (fits(patch.value())) {
+      lo = mid;
+      best = std::move(patch.value());
+    } else {
+      hi = mid;
+    }
   }
+  if (best) {
+    best->shrink_steps = steps;
+    return std::move(*best);
+  }
+  auto smallest = flattened(lo);
+  GRAIN_TRY(smallest);
+  smallest.value().shrink_steps = steps;
+  return smallest;
 }
 
 PatchEmbedding::PatchEmbedding(const SurfacePatch& patch, std::span<const Vec3d> normals)

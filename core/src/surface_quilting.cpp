@@ -7,6 +7,7 @@
 #include <limits>
 #include <optional>
 
+#include "element_field.hpp"
 #include "grain/core/quilting.hpp"
 
 namespace grain {
@@ -64,6 +65,30 @@ double embedded_bottom_area(const SwatchElement& planar, const SwatchElement& em
     area += 0.5 * norm(cross(b - a, c - a));
   }
   return area;
+}
+
+// An embedded element's height: the largest distance of a vertex from the base under the element (the triangles its
+// vertices sit over). Where the surface curves tighter than the element is high the offsets fold and this falls short
+// of the planar height; bending over a fillet alone does not change it.
+double height_over_base(const SwatchElement& embedded, const std::vector<BaseLocation>& where,
+                        const SurfaceMesh& base) {
+  std::vector<std::uint32_t> under;
+  for (const BaseLocation& at : where) under.push_back(at.triangle);
+  std::sort(under.begin(), under.end());
+  under.erase(std::unique(under.begin(), under.end()), under.end());
+  double height = 0;
+  for (std::size_t v = 0; v < embedded.positions.size(); ++v) {
+    if (where[v].height <= kBaseToleranceMm) continue;
+    const Vec3d x = vec_cast<double>(embedded.positions[v]);
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::uint32_t f : under) {
+      const TriangleIds& t = base.triangles[f];
+      nearest = std::min(nearest, element_detail::point_triangle_distance2(x, base.positions[t[0]], base.positions[t[1]],
+                                                                           base.positions[t[2]]));
+    }
+    height = std::max(height, std::sqrt(nearest));
+  }
+  return height;
 }
 
 class SurfaceQuilter {
@@ -254,12 +279,8 @@ void SurfaceQuilter::place(const SurfacePatch& patch, const PatchEmbedding& embe
   e.sources = planar.sources;
   e.patch = static_cast<std::uint32_t>(r.patches - 1);
   const ElementShape planar_shape = measure_element(planar.mesh);
-  const auto c0 = embedding.embed(centre, 0.0), c1 = embedding.embed(centre, 1.0);
-  const Vec3d normal = *c1 - *c0;
-  double height = 0;
-  for (Vec3f x : e.mesh.positions) height = std::max(height, dot(vec_cast<double>(x) - *c0, normal));
   e.footprint_area_ratio = planar_shape.base_area_mm2 > 0 ? embedded_bottom_area(planar.mesh, e.mesh) / planar_shape.base_area_mm2 : 1;
-  e.height_ratio = planar_shape.height_mm > 0 ? height / planar_shape.height_mm : 1;
+  e.height_ratio = planar_shape.height_mm > 0 ? height_over_base(e.mesh, record.vertices, base_) / planar_shape.height_mm : 1;
   const auto id = static_cast<std::uint32_t>(placed_.size());
   for (const BaseLocation& at : record.vertices) {
     auto& list = elements_on_triangle_[at.triangle];

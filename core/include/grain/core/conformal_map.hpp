@@ -58,12 +58,13 @@ struct SurfacePatch {
   SurfaceMesh mesh;                       ///< the patch with compact vertex ids
   ConformalMap map;
   double area_mm2 = 0;
-  std::uint32_t shrink_steps = 0;         ///< how often it was shrunk for the distortion bound
+  std::uint32_t shrink_steps = 0;         ///< flattenings after the first, to find the size within the bound
 };
 
 /// Grows a patch from `seed` across edge neighbours, skipping triangles where `is_taken` is set (may be empty),
-/// until adding the next triangle would pass max_area_mm2; flattens it; while its area distortion is above the bound
-/// or it is not a disc, drops the last-grown fifth of its triangles and flattens again.
+/// until adding the next triangle would pass max_area_mm2, and flattens it; when a triangle's area distortion is above
+/// the bound, a triangle flips or it is not a disc, keeps the longest prefix of the growth order that fits (found by
+/// bisection to a 64th of the order; the smallest, min_triangles, when none does).
 /// Errors: InvalidArgument (seed out of range or taken, bad options); those of conformal_map.
 Result<SurfacePatch> grow_patch(const SurfaceMesh& base, std::span<const std::array<std::uint32_t, 3>> neighbours,
                                 std::uint32_t seed, std::span<const std::uint8_t> is_taken, const PatchOptions& options);

@@ -31,8 +31,9 @@ struct SurfaceElement {
   SwatchElement mesh;                 ///< embedded: every swatch vertex (u, v, h) at h along the base normal
   std::vector<ElementSource> sources; ///< in the plane of its patch (as ElementQuiltingResult gives them)
   std::uint32_t patch = 0;
-  /// Embedded bottom area over the swatch element's bottom area, and the embedded height (the largest offset of a
-  /// vertex along the normal at the footprint's centre) over the planar height: 1 where the embedding keeps them.
+  /// Embedded bottom area over the swatch element's bottom area, and the embedded height (the largest distance of a
+  /// vertex from the base triangles under the element) over the planar height: 1 where the embedding keeps them; the
+  /// height falls short where the surface curves tighter than the element is high (the offsets fold).
   double footprint_area_ratio = 1;
   double height_ratio = 1;
 };
