@@ -50,8 +50,8 @@ class EveryKind : public ::testing::TestWithParam<SwatchKind> {};
 
 // The structural claims hold on any output; under the sanitizers a small one keeps the suite fast.
 TEST_P(EveryKind, EveryElementIsARigidCopyOrARecordedMergeAndNoTwoOverlap) {
-  const Swatch swatch = test_swatch(GetParam());
-  const ElementQuiltingResult r = quilt(swatch, test::kUnderAddressSanitizer ? Vec2d{12, 10} : Vec2d{32, 24});
+  const Swatch swatch = test::kUnderAddressSanitizer ? small_swatch(GetParam()) : test_swatch(GetParam());
+  const ElementQuiltingResult r = quilt(swatch, test::kUnderAddressSanitizer ? Vec2d{10, 8} : Vec2d{32, 24});
   ASSERT_FALSE(r.elements.empty());
   std::size_t merges = 0;
   for (const QuiltedElement& e : r.elements) {

@@ -33,14 +33,16 @@ std::string bytes_of(const std::filesystem::path& path) {
 TEST(GenSwatch, EveryKindIsASwatchOfClosedHeightFieldsThatInspectRecognises) {
   ScratchDir dir;
   for (const char* kind : {"studs", "domes", "hex", "knurl", "stitches"}) {
-    const auto j = json_of("inspect --json " + quoted(gen_swatch(dir, kind)));
+    // The default base (12 pitches) for one kind, a smaller one for the others to keep the suite fast.
+    const bool is_default = std::string(kind) == "studs";
+    const auto j = json_of("inspect --json " + quoted(gen_swatch(dir, kind, is_default ? "" : "--size 12x12")));
     EXPECT_EQ(j["kind"], "swatch") << kind;
-    EXPECT_GT(j["elements"].get<int>(), 50) << kind;
+    EXPECT_GT(j["elements"].get<int>(), is_default ? 100 : 20) << kind;
     EXPECT_EQ(j["closed"], j["elements"]) << kind;
     EXPECT_EQ(j["height_fields"], j["elements"]) << kind;
     EXPECT_EQ(j["standing_on_base"], j["elements"]) << kind;
     EXPECT_EQ(j["per_element"].size(), j["elements"].get<std::size_t>()) << kind;
-    EXPECT_EQ(j["base_size"][0], 24.0) << kind;  // 12 pitches by default
+    EXPECT_EQ(j["base_size"][0], is_default ? 24.0 : 12.0) << kind;  // 12 pitches by default
   }
 }
 
