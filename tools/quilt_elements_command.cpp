@@ -203,8 +203,8 @@ void register_quilt_elements(CLI::App& app, Action& action) {
   auto args = std::make_shared<QuiltElementsArgs>();
   CLI::App* cmd = app.add_subcommand(
       "quilt-elements",
-      "Quilt a swatch's geometric elements over a plane rectangle (mesh quilting, Zhou et al. 2006 §4): every element "
-      "kept whole, a rigid copy or a recorded merge of two");
+      "Quilt a swatch's geometric elements over a plane rectangle (mesh quilting, Zhou et al. 2006 §4), or for review "
+      "over a part's surface (--surface, §5): every element kept whole, a rigid copy or a recorded merge of two");
   cmd->add_option("swatch", args->swatch, "Swatch mesh: elements (connected components) standing on z = 0, mm")
       ->required();
   cmd->add_option("-o,--output", args->output, "Output PLY of the quilted elements (a face property `element`)")->required();
