@@ -21,16 +21,17 @@ struct QuiltElementsArgs {
   std::string swatch;
   std::string output;
   std::string size;
-  double cell_mm = 0.0;
-  double tolerance = 0.1;
-  double normal_weight = 0.5;
-  std::uint64_t seed = 1;
+  // The library's defaults, so --help shows what the options structs say.
+  double cell_mm = ElementQuiltingOptions{}.cell_mm;
+  double tolerance = ElementQuiltingOptions{}.tolerance;
+  double normal_weight = ElementQuiltingOptions{}.normal_weight;
+  std::uint64_t seed = ElementQuiltingOptions{}.seed;
   std::string report;
   int threads = 0;
   std::string surface;
-  double patch_area_mm2 = 0.0;
-  double max_area_distortion = 0.05;
-  double crease_angle_deg = 30.0;
+  double patch_area_mm2 = SurfaceQuiltingOptions{}.patch_area_mm2;
+  double max_area_distortion = SurfaceQuiltingOptions{}.max_area_distortion;
+  double crease_angle_deg = SurfaceQuiltingOptions{}.crease_angle_deg;
 };
 
 using nlohmann::ordered_json;
@@ -125,8 +126,9 @@ int run_on_surface(const QuiltElementsArgs& args, const Swatch& swatch, std::chr
                                                          .seed = args.seed,
                                                          .is_cancelled = stop_requested});
   if (!result.ok()) return report_error(result.error());
+  // The meshes move to the file (a copy would double the memory); the report needs only the measures.
   std::vector<SwatchElement> meshes;
-  for (const SurfaceElement& e : result.value().elements) meshes.push_back(e.mesh);
+  for (SurfaceElement& e : result.value().elements) meshes.push_back(std::move(e.mesh));
   char made[160];
   std::snprintf(made, sizeof made, "grain quilt-elements --surface --seed %llu", static_cast<unsigned long long>(args.seed));
   if (Status s = io::write_elements(args.output, meshes, {made}); !s.ok()) return report_error(s.error());
@@ -170,12 +172,12 @@ int run_quilt_elements(const QuiltElementsArgs& args) {
                                                 .is_cancelled = stop_requested});
   if (!result.ok()) return report_error(result.error());
   Swatch out{{}, {0, 0}, {size.value().first, size.value().second}};
+  // The meshes move to the file; the report needs only the sources.
   for (QuiltedElement& e : result.value().elements) out.elements.push_back(std::move(e.mesh));
   char made[200];
   std::snprintf(made, sizeof made, "grain quilt-elements --size %.17gx%.17g --seed %llu", out.size.x, out.size.y,
                 static_cast<unsigned long long>(args.seed));
   if (Status s = io::write_swatch(args.output, out, {made}); !s.ok()) return report_error(s.error());
-  for (std::size_t k = 0; k < out.elements.size(); ++k) result.value().elements[k].mesh = std::move(out.elements[k]);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const ElementQuiltingReport& r = result.value().report;
   if (!args.report.empty()) {

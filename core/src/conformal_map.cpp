@@ -25,14 +25,28 @@ double uv_area(std::span<const Vec2d> uv, const TriangleIds& t) {
   return 0.5 * ((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x));
 }
 
+using Edge = std::pair<std::uint32_t, std::uint32_t>;
+
+// Every undirected edge once, (smaller id, larger id) in order, with how many triangles use it.
+std::vector<std::pair<Edge, int>> edge_uses(const SurfaceMesh& m) {
+  std::vector<Edge> sides;
+  sides.reserve(3 * m.triangles.size());
+  for (const TriangleIds& t : m.triangles) {
+    for (int k = 0; k < 3; ++k) sides.push_back(std::minmax(t[k], t[(k + 1) % 3]));
+  }
+  std::sort(sides.begin(), sides.end());
+  std::vector<std::pair<Edge, int>> out;
+  for (const Edge& e : sides) {
+    if (out.empty() || out.back().first != e) out.push_back({e, 0});
+    ++out.back().second;
+  }
+  return out;
+}
+
 // The boundary vertices (ends of edges used by one triangle), in id order.
 std::vector<std::uint32_t> boundary_vertices(const SurfaceMesh& m) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
-  for (const TriangleIds& t : m.triangles) {
-    for (int k = 0; k < 3; ++k) ++uses[std::minmax(t[k], t[(k + 1) % 3])];
-  }
   std::vector<std::uint32_t> out;
-  for (const auto& [edge, count] : uses) {
+  for (const auto& [edge, count] : edge_uses(m)) {
     if (count == 1) {
       out.push_back(edge.first);
       out.push_back(edge.second);
@@ -63,16 +77,12 @@ std::pair<std::uint32_t, std::uint32_t> pinned_pair(const SurfaceMesh& m, const 
 
 // Euler characteristic V - E + F of the patch (1 for a disc).
 std::int64_t euler_characteristic(const SurfaceMesh& m) {
-  std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
   std::vector<std::uint8_t> used(m.positions.size(), 0);
   for (const TriangleIds& t : m.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      ++edges[std::minmax(t[k], t[(k + 1) % 3])];
-      used[t[k]] = 1;
-    }
+    for (std::uint32_t v : t) used[v] = 1;
   }
   const auto v = std::count(used.begin(), used.end(), 1);
-  return static_cast<std::int64_t>(v) - static_cast<std::int64_t>(edges.size()) +
+  return static_cast<std::int64_t>(v) - static_cast<std::int64_t>(edge_uses(m).size()) +
          static_cast<std::int64_t>(m.triangles.size());
 }
 
@@ -346,11 +356,15 @@ std::optional<PatchEmbedding::Location> PatchEmbedding::locate(Vec2d p) const {
 std::optional<Vec3d> PatchEmbedding::embed(Vec2d p, double height) const {
   const auto at = locate(p);
   if (!at) return std::nullopt;
-  const TriangleIds& t = patch_.mesh.triangles[at->triangle];
+  return embed(*at, height);
+}
+
+Vec3d PatchEmbedding::embed(const Location& at, double height) const {
+  const TriangleIds& t = patch_.mesh.triangles[at.triangle];
   Vec3d point{}, normal{};
-  for (int k = 0; k < 3; ++k) {
-    point += patch_.mesh.positions[t[static_cast<std::size_t>(k)]] * at->barycentric[static_cast<std::size_t>(k)];
-    normal += normals_[t[static_cast<std::size_t>(k)]] * at->barycentric[static_cast<std::size_t>(k)];
+  for (std::size_t k = 0; k < 3; ++k) {
+    point += patch_.mesh.positions[t[k]] * at.barycentric[k];
+    normal += normals_[t[k]] * at.barycentric[k];
   }
   return point + normalized(normal) * height;
 }

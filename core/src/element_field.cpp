@@ -11,9 +11,6 @@ namespace {
 
 Vec3d to_double(Vec3f p) { return vec_cast<double>(p); }
 
-bool on_base(Vec3f a, Vec3f b, Vec3f c) {
-  return std::abs(a.z) <= kBaseToleranceMm && std::abs(b.z) <= kBaseToleranceMm && std::abs(c.z) <= kBaseToleranceMm;
-}
 
 // The closest point of segment [a, b] to p, as squared distance.
 double point_segment_distance2(Vec3d p, Vec3d a, Vec3d b) {
@@ -46,8 +43,8 @@ double point_triangle_distance2(Vec3d p, Vec3d a, Vec3d b, Vec3d c) {
 std::vector<SurfaceSample> element_samples(const SwatchElement& element, std::size_t max_samples) {
   std::vector<SurfaceSample> all(element.positions.size());
   for (const TriangleIds& t : element.triangles) {
+    if (is_base_face(element, t)) continue;
     const Vec3f a = element.positions[t[0]], b = element.positions[t[1]], c = element.positions[t[2]];
-    if (on_base(a, b, c)) continue;
     const Vec3d n = cross(to_double(b) - to_double(a), to_double(c) - to_double(a));  // twice the area
     const double area = 0.5 * norm(n);
     for (std::uint32_t v : t) {
@@ -173,8 +170,8 @@ ElementBlock element_block(const SwatchElement& element, const DistanceField::Gr
                 lattice.count[2]};
   block.field = DistanceField(grid);
   for (const TriangleIds& t : element.triangles) {
+    if (is_base_face(element, t)) continue;
     const Vec3f a = element.positions[t[0]], b = element.positions[t[1]], c = element.positions[t[2]];
-    if (on_base(a, b, c)) continue;
     const Vec3d da = to_double(a), db = to_double(b), dc = to_double(c);
     const Vec3d n = normalized(cross(db - da, dc - da));
     if (n == Vec3d{}) continue;

@@ -192,9 +192,7 @@ namespace {
 class ElementQuilter {
  public:
   ElementQuilter(const PreparedSwatch::Impl& prepared, const ElementQuiltingOptions& options, DistanceField output_field)
-      : m_(prepared), swatch_(prepared.swatch), options_(options), s_(prepared.s), swatch_field_(prepared.field),
-        output_field_(std::move(output_field)), swatch_parts_(prepared.parts), swatch_cell_elements_(prepared.cell_elements),
-        swatch_cell_samples_(prepared.cell_samples), sx_(prepared.sx), sy_(prepared.sy) {}
+      : m_(prepared), options_(options), output_field_(std::move(output_field)) {}
 
   Status prepare();
   Status run();
@@ -203,7 +201,7 @@ class ElementQuilter {
  private:
   std::int64_t cell_id(std::int64_t i, std::int64_t j) const { return j * nx_ + i; }
   CellIndex output_cell_of(double x, double y) const {
-    return {static_cast<std::int64_t>(std::floor(x / s_.cell)), static_cast<std::int64_t>(std::floor(y / s_.cell))};
+    return {static_cast<std::int64_t>(std::floor(x / m_.s.cell)), static_cast<std::int64_t>(std::floor(y / m_.s.cell))};
   }
   bool in_grid(CellIndex c) const { return c.i >= 0 && c.j >= 0 && c.i < nx_ && c.j < ny_; }
 
@@ -214,7 +212,7 @@ class ElementQuilter {
   double mismatch(std::int64_t a, std::int64_t b, const std::vector<VoxelSample>& out_samples,
                   const std::vector<CellIndex>& cells) const;
   Vec2d translation(std::int64_t a, std::int64_t b) const {
-    return {static_cast<double>(a) * s_.step - s_.domain_origin.x, static_cast<double>(b) * s_.step - s_.domain_origin.y};
+    return {static_cast<double>(a) * m_.s.step - m_.s.domain_origin.x, static_cast<double>(b) * m_.s.step - m_.s.domain_origin.y};
   }
   Measured copy_of(std::uint32_t id, std::int64_t a, std::int64_t b) const;
   Status step(std::uint64_t number);
@@ -222,21 +220,15 @@ class ElementQuilter {
   Status resolve(Measured patch_element, const std::vector<CellIndex>& overlap);
   bool wholly_in(const ElementShape& shape, const std::vector<CellIndex>& cells) const;
   std::vector<std::uint32_t> conflicts_of(const ElementShape& shape, std::uint32_t ignore) const;
+  std::vector<std::int64_t> cells_under(Vec2d lo, Vec2d hi) const;
   std::vector<std::uint32_t> elements_near(Vec2d lo, Vec2d hi) const;
   void insert(Measured m);
   void remove(std::uint32_t id);
   void index_cells(std::uint32_t id, bool add);
 
-  const PreparedSwatch::Impl& m_;
-  const Swatch& swatch_;
+  const PreparedSwatch::Impl& m_;  // the swatch's measures, field and buckets
   const ElementQuiltingOptions& options_;
-  const Scales& s_;
-  const DistanceField& swatch_field_;
   DistanceField output_field_;
-  const std::vector<Measured>& swatch_parts_;
-  const std::vector<std::vector<std::uint32_t>>& swatch_cell_elements_;
-  const std::vector<std::vector<VoxelSample>>& swatch_cell_samples_;
-  const std::int64_t sx_, sy_;
   std::int64_t nx_ = 0, ny_ = 0;
   std::vector<std::uint8_t> processed_;
   std::vector<std::uint8_t> outside_;  // cells the options leave out: never seeds, never overlap
@@ -246,7 +238,7 @@ class ElementQuilter {
   std::vector<Measured> placed_;
   ElementQuiltingReport report_;
 
-  Vec2d cell_lo(CellIndex c) const { return {static_cast<double>(c.i) * s_.cell, static_cast<double>(c.j) * s_.cell}; }
+  Vec2d cell_lo(CellIndex c) const { return {static_cast<double>(c.i) * m_.s.cell, static_cast<double>(c.j) * m_.s.cell}; }
 };
 
 }  // namespace
@@ -306,8 +298,8 @@ double PreparedSwatch::Impl::clearance() const {
 namespace {
 
 Status ElementQuilter::prepare() {
-  nx_ = static_cast<std::int64_t>(std::ceil(options_.size.x / s_.cell));
-  ny_ = static_cast<std::int64_t>(std::ceil(options_.size.y / s_.cell));
+  nx_ = static_cast<std::int64_t>(std::ceil(options_.size.x / m_.s.cell));
+  ny_ = static_cast<std::int64_t>(std::ceil(options_.size.y / m_.s.cell));
   if (nx_ * ny_ > kMaxCells) return error_in(ErrorCode::TooLarge, "`cell_mm`", "gives more than 10^6 output cells");
   processed_.assign(static_cast<std::size_t>(nx_ * ny_), 0);
   outside_.assign(processed_.size(), 0);
@@ -335,16 +327,16 @@ Status ElementQuilter::prepare() {
 // The patch element that copies swatch element `id` by translation (a, b): its mesh moved, its measures and samples
 // moved, its field block shared.
 Measured ElementQuilter::copy_of(std::uint32_t id, std::int64_t a, std::int64_t b) const {
-  const Measured& part = swatch_parts_[id];
+  const Measured& part = m_.parts[id];
   const Vec2d t = translation(a, b);
   Measured m;
-  m.element = {moved(swatch_.elements[id], t), {{id, t}}};
+  m.element = {moved(m_.swatch.elements[id], t), {{id, t}}};
   m.shape = part.shape;
   shift(m.shape, t);
   m.samples = part.samples;
   for (SurfaceSample& sample : m.samples) sample.position += Vec3d{t.x, t.y, 0};
   m.block = part.block;
-  m.at = {part.at[0] + a * s_.voxels_per_step, part.at[1] + b * s_.voxels_per_step};
+  m.at = {part.at[0] + a * m_.s.voxels_per_step, part.at[1] + b * m_.s.voxels_per_step};
   return m;
 }
 
@@ -411,20 +403,20 @@ std::vector<VoxelSample> ElementQuilter::output_samples_in(const std::vector<Cel
 double ElementQuilter::mismatch(std::int64_t a, std::int64_t b, const std::vector<VoxelSample>& out_samples,
                                 const std::vector<CellIndex>& cells) const {
   // The translation moves the swatch's voxel lattice onto the output's by whole voxels.
-  const std::int64_t dx = a * s_.voxels_per_step, dy = b * s_.voxels_per_step;
+  const std::int64_t dx = a * m_.s.voxels_per_step, dy = b * m_.s.voxels_per_step;
   double cost = 0, weight = 0;
   for (const VoxelSample& sample : out_samples) {
     const auto& v = sample.voxel;
-    cost += sample_cost(sample, swatch_field_.at_voxel({v[0] - dx, v[1] - dy, v[2]}), s_.clamp, options_.normal_weight);
+    cost += sample_cost(sample, m_.field.at_voxel({v[0] - dx, v[1] - dy, v[2]}), m_.s.clamp, options_.normal_weight);
     weight += sample.weight;
   }
   for (CellIndex c : cells) {
     for (std::int64_t dv = 0; dv < kStepsPerCell; ++dv) {
       for (std::int64_t du = 0; du < kStepsPerCell; ++du) {
         const std::int64_t u = kStepsPerCell * c.i + du - a, v = kStepsPerCell * c.j + dv - b;
-        for (const VoxelSample& sample : swatch_cell_samples_[static_cast<std::size_t>(v * sx_ + u)]) {
+        for (const VoxelSample& sample : m_.cell_samples[static_cast<std::size_t>(v * m_.sx + u)]) {
           const auto& x = sample.voxel;
-          cost += sample_cost(sample, output_field_.at_voxel({x[0] + dx, x[1] + dy, x[2]}), s_.clamp,
+          cost += sample_cost(sample, output_field_.at_voxel({x[0] + dx, x[1] + dy, x[2]}), m_.s.clamp,
                               options_.normal_weight);
           weight += sample.weight;
         }
@@ -453,9 +445,9 @@ Status ElementQuilter::step(std::uint64_t number) {
   std::vector<CellIndex> window = overlap;
   window.push_back(seed);
   for (CellIndex c : window) {
-    a_lo = std::max(a_lo, kStepsPerCell * (c.i + 1) - sx_);
+    a_lo = std::max(a_lo, kStepsPerCell * (c.i + 1) - m_.sx);
     a_hi = std::min(a_hi, kStepsPerCell * c.i);
-    b_lo = std::max(b_lo, kStepsPerCell * (c.j + 1) - sy_);
+    b_lo = std::max(b_lo, kStepsPerCell * (c.j + 1) - m_.sy);
     b_hi = std::min(b_hi, kStepsPerCell * c.j);
   }
   const std::int64_t na = a_hi - a_lo + 1, nb = b_hi - b_lo + 1;
@@ -496,14 +488,14 @@ Status ElementQuilter::place_patch(CellIndex seed, const std::vector<CellIndex>&
   for (std::int64_t dv = 0; dv < kStepsPerCell; ++dv) {
     for (std::int64_t du = 0; du < kStepsPerCell; ++du) {
       const std::int64_t u = kStepsPerCell * seed.i + du - a, v = kStepsPerCell * seed.j + dv - b;
-      const auto& list = swatch_cell_elements_[static_cast<std::size_t>(v * sx_ + u)];
+      const auto& list = m_.cell_elements[static_cast<std::size_t>(v * m_.sx + u)];
       ids.insert(ids.end(), list.begin(), list.end());
     }
   }
   std::sort(ids.begin(), ids.end());
   const Vec2d t = translation(a, b);
   for (std::uint32_t id : ids) {
-    const Vec2d centre = swatch_parts_[id].shape.centre + t;
+    const Vec2d centre = m_.parts[id].shape.centre + t;
     if (centre.x < 0 || centre.y < 0 || centre.x >= options_.size.x || centre.y >= options_.size.y) continue;
     GRAIN_TRY(resolve(copy_of(id, a, b), overlap));
   }
@@ -523,14 +515,21 @@ bool ElementQuilter::wholly_in(const ElementShape& shape, const std::vector<Cell
   return n > 0;
 }
 
-std::vector<std::uint32_t> ElementQuilter::elements_near(Vec2d lo, Vec2d hi) const {
+// The output cells a rectangle meets, clamped to the grid (elements reach out of it).
+std::vector<std::int64_t> ElementQuilter::cells_under(Vec2d lo, Vec2d hi) const {
   const CellIndex c0 = output_cell_of(lo.x, lo.y), c1 = output_cell_of(hi.x, hi.y);
-  std::vector<std::uint32_t> ids;
+  std::vector<std::int64_t> cells;
   for (std::int64_t j = std::max<std::int64_t>(0, c0.j); j <= std::min(ny_ - 1, c1.j); ++j) {
-    for (std::int64_t i = std::max<std::int64_t>(0, c0.i); i <= std::min(nx_ - 1, c1.i); ++i) {
-      const auto& list = cell_elements_[static_cast<std::size_t>(cell_id(i, j))];
-      ids.insert(ids.end(), list.begin(), list.end());
-    }
+    for (std::int64_t i = std::max<std::int64_t>(0, c0.i); i <= std::min(nx_ - 1, c1.i); ++i) cells.push_back(cell_id(i, j));
+  }
+  return cells;
+}
+
+std::vector<std::uint32_t> ElementQuilter::elements_near(Vec2d lo, Vec2d hi) const {
+  std::vector<std::uint32_t> ids;
+  for (std::int64_t c : cells_under(lo, hi)) {
+    const auto& list = cell_elements_[static_cast<std::size_t>(c)];
+    ids.insert(ids.end(), list.begin(), list.end());
   }
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
@@ -538,10 +537,10 @@ std::vector<std::uint32_t> ElementQuilter::elements_near(Vec2d lo, Vec2d hi) con
 }
 
 std::vector<std::uint32_t> ElementQuilter::conflicts_of(const ElementShape& shape, std::uint32_t ignore) const {
-  const Vec2d margin{s_.clearance, s_.clearance};
+  const Vec2d margin{m_.s.clearance, m_.s.clearance};
   std::vector<std::uint32_t> out;
   for (std::uint32_t id : elements_near(shape.bbox_min - margin, shape.bbox_max + margin)) {
-    if (id != ignore && convex_polygons_overlap(shape.footprint, placed_[id].shape.footprint, s_.clearance)) {
+    if (id != ignore && convex_polygons_overlap(shape.footprint, placed_[id].shape.footprint, m_.s.clearance)) {
       out.push_back(id);
     }
   }
@@ -598,16 +597,12 @@ Status ElementQuilter::resolve(Measured p, const std::vector<CellIndex>& overlap
 
 void ElementQuilter::index_cells(std::uint32_t id, bool add) {
   const ElementShape& shape = placed_[id].shape;
-  const CellIndex c0 = output_cell_of(shape.bbox_min.x, shape.bbox_min.y);
-  const CellIndex c1 = output_cell_of(shape.bbox_max.x, shape.bbox_max.y);
-  for (std::int64_t j = std::max<std::int64_t>(0, c0.j); j <= std::min(ny_ - 1, c1.j); ++j) {
-    for (std::int64_t i = std::max<std::int64_t>(0, c0.i); i <= std::min(nx_ - 1, c1.i); ++i) {
-      auto& list = cell_elements_[static_cast<std::size_t>(cell_id(i, j))];
-      if (add) {
-        list.push_back(id);
-      } else {
-        list.erase(std::remove(list.begin(), list.end(), id), list.end());
-      }
+  for (std::int64_t c : cells_under(shape.bbox_min, shape.bbox_max)) {
+    auto& list = cell_elements_[static_cast<std::size_t>(c)];
+    if (add) {
+      list.push_back(id);
+    } else {
+      list.erase(std::remove(list.begin(), list.end(), id), list.end());
     }
   }
 }
@@ -626,7 +621,7 @@ void ElementQuilter::remove(std::uint32_t id) {
   const DistanceField::Grid& g = gone.block->field.grid();
   const std::array<std::int64_t, 2> lo = gone.at, hi{gone.at[0] + g.count[0], gone.at[1] + g.count[1]};
   output_field_.clear(lo, hi);
-  const Vec2d reach{2 * s_.clamp + 2 * s_.voxel_xy, 2 * s_.clamp + 2 * s_.voxel_xy};
+  const Vec2d reach{2 * m_.s.clamp + 2 * m_.s.voxel_xy, 2 * m_.s.clamp + 2 * m_.s.voxel_xy};
   for (std::uint32_t other : elements_near(gone.shape.bbox_min - reach, gone.shape.bbox_max + reach)) {
     output_field_.combine(placed_[other].block->field, placed_[other].at, lo, hi);
   }
@@ -640,22 +635,22 @@ ElementQuiltingResult ElementQuilter::finish() {
   for (Measured& m : placed_) {
     if (m.alive && !m.is_existing) result.elements.push_back(std::move(m.element));
   }
-  report_.cell_mm = s_.cell;
+  report_.cell_mm = m_.s.cell;
   report_.cells_x = static_cast<std::uint32_t>(nx_);
   report_.cells_y = static_cast<std::uint32_t>(ny_);
-  report_.swatch_cells_x = static_cast<std::uint32_t>(sx_ / kStepsPerCell);
-  report_.swatch_cells_y = static_cast<std::uint32_t>(sy_ / kStepsPerCell);
+  report_.swatch_cells_x = static_cast<std::uint32_t>(m_.sx / kStepsPerCell);
+  report_.swatch_cells_y = static_cast<std::uint32_t>(m_.sy / kStepsPerCell);
   if (report_.matched_steps > 0) {
     report_.chosen_mismatch_mean /= static_cast<double>(report_.matched_steps);
     report_.random_mismatch_mean /= static_cast<double>(report_.matched_steps);
   }
   std::vector<Vec2d> swatch_centres, output_centres;
-  for (const Measured& m : swatch_parts_) swatch_centres.push_back(m.shape.centre);
+  for (const Measured& m : m_.parts) swatch_centres.push_back(m.shape.centre);
   for (const Measured& m : placed_) {
     if (m.alive && !m.is_existing) output_centres.push_back(m.shape.centre);
   }
-  const double margin = element_spacing_mm(swatch_);
-  report_.swatch_density_per_mm2 = interior_density(swatch_centres, swatch_.origin, swatch_.size, margin);
+  const double margin = element_spacing_mm(m_.swatch);
+  report_.swatch_density_per_mm2 = interior_density(swatch_centres, m_.swatch.origin, m_.swatch.size, margin);
   report_.output_density_per_mm2 = interior_density(output_centres, {0, 0}, options_.size, margin);
   result.report = report_;
   return result;

@@ -56,10 +56,7 @@ std::vector<std::array<std::uint32_t, 3>> smooth_neighbours(const SurfaceMesh& m
 double embedded_bottom_area(const SwatchElement& planar, const SwatchElement& embedded) {
   double area = 0;
   for (const TriangleIds& t : planar.triangles) {
-    const bool on_base = std::abs(planar.positions[t[0]].z) <= kBaseToleranceMm &&
-                         std::abs(planar.positions[t[1]].z) <= kBaseToleranceMm &&
-                         std::abs(planar.positions[t[2]].z) <= kBaseToleranceMm;
-    if (!on_base) continue;
+    if (!is_base_face(planar, t)) continue;
     const Vec3d a = vec_cast<double>(embedded.positions[t[0]]), b = vec_cast<double>(embedded.positions[t[1]]),
                 c = vec_cast<double>(embedded.positions[t[2]]);
     area += 0.5 * norm(cross(b - a, c - a));
@@ -271,16 +268,16 @@ void SurfaceQuilter::place(const SurfacePatch& patch, const PatchEmbedding& embe
       ++r.outside_patch;
       return;
     }
-    positions.push_back(vec_cast<float>(*embedding.embed(q, v.z)));
+    positions.push_back(vec_cast<float>(embedding.embed(*at, v.z)));
     record.vertices.push_back({patch.triangles[at->triangle], at->barycentric, v.z});
   }
   SurfaceElement e;
   e.mesh = {std::move(positions), planar.mesh.triangles};
   e.sources = planar.sources;
   e.patch = static_cast<std::uint32_t>(r.patches - 1);
-  const ElementShape planar_shape = measure_element(planar.mesh);
-  e.footprint_area_ratio = planar_shape.base_area_mm2 > 0 ? embedded_bottom_area(planar.mesh, e.mesh) / planar_shape.base_area_mm2 : 1;
-  e.height_ratio = planar_shape.height_mm > 0 ? height_over_base(e.mesh, record.vertices, base_) / planar_shape.height_mm : 1;
+  // The shift moved only the footprint: the shape's areas and height are the planar element's.
+  e.footprint_area_ratio = shape.base_area_mm2 > 0 ? embedded_bottom_area(planar.mesh, e.mesh) / shape.base_area_mm2 : 1;
+  e.height_ratio = shape.height_mm > 0 ? height_over_base(e.mesh, record.vertices, base_) / shape.height_mm : 1;
   const auto id = static_cast<std::uint32_t>(placed_.size());
   for (const BaseLocation& at : record.vertices) {
     auto& list = elements_on_triangle_[at.triangle];

@@ -123,6 +123,12 @@ bool convex_polygon_contains(std::span<const Vec2d> polygon, Vec2d p) {
   return true;
 }
 
+bool is_base_face(const SwatchElement& element, const TriangleIds& face, double base_tolerance_mm) {
+  return std::abs(element.positions[face[0]].z) <= base_tolerance_mm &&
+         std::abs(element.positions[face[1]].z) <= base_tolerance_mm &&
+         std::abs(element.positions[face[2]].z) <= base_tolerance_mm;
+}
+
 ElementShape measure_element(const SwatchElement& element, double base_tolerance_mm) {
   ElementShape s;
   s.triangle_count = element.triangles.size();
@@ -154,8 +160,7 @@ ElementShape measure_element(const SwatchElement& element, double base_tolerance
   for (const TriangleIds& t : element.triangles) {
     const Vec3f a = element.positions[t[0]], b = element.positions[t[1]], c = element.positions[t[2]];
     const double projected_area = 0.5 * cross2(planar(a), planar(b), planar(c));
-    const bool on_base = std::abs(a.z) <= base_tolerance_mm && std::abs(b.z) <= base_tolerance_mm &&
-                         std::abs(c.z) <= base_tolerance_mm;
+    const bool on_base = is_base_face(element, t, base_tolerance_mm);
     if (projected_area > 0) {
       up_area += projected_area;
     } else if (projected_area < 0) {

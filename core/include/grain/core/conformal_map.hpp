@@ -85,6 +85,8 @@ class PatchEmbedding {
   std::optional<Location> locate(Vec2d p) const;
   /// The shell point over parameter point p at `height` mm, or nullopt outside the patch.
   std::optional<Vec3d> embed(Vec2d p, double height) const;
+  /// The shell point over a located parameter point at `height` mm.
+  Vec3d embed(const Location& at, double height) const;
 
  private:
   const SurfacePatch& patch_;

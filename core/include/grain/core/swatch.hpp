@@ -63,6 +63,9 @@ struct ElementShape {
 /// Corners within this distance of z = 0 count as lying on the base.
 inline constexpr double kBaseToleranceMm = 1e-4;
 
+/// Whether `face` of `element` lies on the base: its three corners within `base_tolerance_mm` of z = 0.
+bool is_base_face(const SwatchElement& element, const TriangleIds& face, double base_tolerance_mm = kBaseToleranceMm);
+
 /// Measures one element (see ElementShape). O(triangles log triangles); no error: an empty element gives zeros.
 ElementShape measure_element(const SwatchElement& element, double base_tolerance_mm = kBaseToleranceMm);
 
