@@ -42,6 +42,7 @@ add_library(grain_core
   src/element_quilting.cpp
   src/conformal_map.cpp
   src/surface_quilting.cpp
+  src/chart_elements.cpp
 )
 add_library(grain::core ALIAS grain_core)
 set_target_properties(grain_core PROPERTIES EXPORT_NAME core)

@@ -20,6 +20,7 @@ struct ApplyCommandArgs {
   ApplyArgs apply;
   std::string memory = "1G";
   int threads = 0;
+  bool elements = false;
   bool quiet = false;
 };
 
@@ -36,6 +37,10 @@ void print_summary(const std::string& work, const streaming::ApplyReport& r, con
   } else {
     std::printf("  draft rule off: full depth everywhere\n");
   }
+  if (r.parameters.elements_hash != 0) {
+    std::printf("  elements baked (%s): %llu vertices under elements\n",
+                std::string(element_blend_name(r.parameters.element_blend)).c_str(), u(f.element_vertices));
+  }
   print_seam_excess(r.seam_excess);
   std::printf("  resources: %s\n", describe(figures).c_str());
 }
@@ -49,6 +54,10 @@ int run_apply(const ApplyCommandArgs& args) {
   options.work_dir = args.work;
   options.texture = args.texture;
   options.rule = rule.value();
+  auto blend = element_blend(args.apply);
+  if (!blend.ok()) return report_error(blend.error());
+  options.elements = args.elements;
+  options.element_blend = blend.value();
   options.memory_budget_bytes = memory.value();
   if (Status s = set_tile_selection(args.tiles, options); !s.ok()) return report_error(s.error());
   ProgressDisplay display("apply", progress_mode(args.quiet));
@@ -76,6 +85,8 @@ void register_apply(CLI::App& app, Action& action) {
                   "The plan's tiled texture (default: the one the plan stored in the work folder, "
                   "tiles/plan_texture.f32; another file must hold the same samples)");
   add_apply_options(cmd, args->apply);
+  cmd->add_flag("--elements", args->elements,
+                "Bake the work folder's quilted elements (grain elements, on this plan) into the displacement");
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   add_quiet_option(cmd, args->quiet);

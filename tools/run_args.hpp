@@ -19,6 +19,7 @@ struct RunArgs {
   IngestArgs ingest;
   std::uint32_t smoothing_passes = streaming::kDefaultSmoothingPasses;
   PlanArgs plan;
+  ElementsArgs elements;  ///< --swatch: the elements step after the plan (it goes with --stage plan)
   ApplyArgs apply;
   std::vector<std::string> attributes;
   PreviewArgs preview;

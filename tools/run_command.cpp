@@ -186,11 +186,28 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   });
 }
 
+Status run_elements(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
+  return run_stage(args, record, "elements", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::ElementsOptions o = elements_options(args.elements);
+    set_run_context(o, record, memory, display);
+    o.draft_deg_per_mm = rule.draft_deg_per_mm;
+    o.seed = args.plan.seed;
+    auto r = streaming::quilt_die_elements(o);
+    GRAIN_TRY(r);
+    display.note(describe_elements(r.value().record));
+    return r.value().already_done;
+  });
+}
+
 Status run_apply(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
   return run_stage(args, record, "apply", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::ApplyOptions o;
     set_run_context(o, record, memory, display);
     o.rule = rule;
+    o.elements = !args.elements.swatch.empty();
+    auto blend = element_blend(args.apply);
+    GRAIN_TRY(blend);
+    o.element_blend = blend.value();
     GRAIN_TRY(set_tile_selection(args.tiles, o));
     auto r = streaming::apply_displacement(o);
     GRAIN_TRY(r);
@@ -288,12 +305,14 @@ ordered_json check_json(const std::optional<MeshStatistics>& check) {
 Status write_report(const RunArgs& args, const RunRecord& record) {
   ordered_json stages = ordered_json::array();
   for (const StageResult& s : record.stages) stages.push_back(stage_json(s));
-  ordered_json plan = nullptr;
-  {
-    std::ifstream in(streaming::plan_path(record.work));
-    plan = ordered_json::parse(in, nullptr, false);
-    if (plan.is_discarded()) plan = nullptr;
-  }
+  const auto record_json = [](const std::filesystem::path& path) {
+    std::ifstream in(path);
+    ordered_json j = ordered_json::parse(in, nullptr, false);
+    return j.is_discarded() ? ordered_json(nullptr) : j;
+  };
+  const ordered_json plan = record_json(streaming::plan_path(record.work));
+  const ordered_json elements =
+      args.elements.swatch.empty() ? ordered_json(nullptr) : record_json(streaming::tiles_dir(record.work) / "elements.json");
   const ordered_json root = {
       {"grain_report", 1},
       {"input", args.input},
@@ -303,6 +322,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
       {"edge_mm", record.edge_mm},
       {"stages", stages},
       {"plan", plan},
+      {"elements", elements},
       {"output", record.merged ? output_json(args, *record.merged, record.seam) : ordered_json(nullptr)},
       {"check", check_json(record.check)}};
   auto file = io::AtomicFile::create(args.report);
@@ -391,6 +411,9 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   if (runs(JobStage::Normals)) GRAIN_TRY(run_normals(args, memory, record));
   if (runs(JobStage::Label)) GRAIN_TRY(run_label(args, memory, record));
   if (runs(JobStage::Plan)) GRAIN_TRY(run_plan(args, memory, record));
+  if (runs(JobStage::Plan) && !args.elements.swatch.empty()) {
+    GRAIN_TRY(run_elements(args, memory, settings.value().rule, record));
+  }
   if (runs(JobStage::Apply)) GRAIN_TRY(run_apply(args, memory, settings.value().rule, record));
   if (!runs(JobStage::Merge)) return {};
   GRAIN_TRY(run_merge(args, settings.value().format, record));
@@ -449,6 +472,7 @@ void add_run_options(CLI::App* cmd, RunArgs& args) {
   add_plan_options(cmd, args.plan, false);
   cmd->get_option("--texture")
       ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
+  add_elements_options(cmd, args.elements, false);
   add_apply_options(cmd, args.apply);
   add_attributes_option(cmd, args.attributes);
   add_preview_options(cmd, args.preview);

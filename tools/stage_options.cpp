@@ -135,6 +135,10 @@ void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
                   "Degrees of draft each mm of depth needs (60 = 1.5 deg per 0.025 mm); walls with less draft get "
                   "less depth, vertical walls none; off to disable")
       ->capture_default_str();
+  cmd->add_option("--element-blend", args.element_blend,
+                  "Where quilted elements are baked (a swatch): union (the higher of element and grain: the elements "
+                  "stand out of the grain) or add (the grain runs over the elements)")
+      ->capture_default_str();
 }
 
 Result<DisplacementRule> displacement_rule(const ApplyArgs& args) {
@@ -194,6 +198,44 @@ Status set_tile_selection(const std::string& text, streaming::ApplyOptions& opti
   if (!range.ok()) return range.error();
   options.tiles = range.value();
   return {};
+}
+
+void add_elements_options(CLI::App* cmd, ElementsArgs& args, bool swatch_required) {
+  CLI::Option* swatch = cmd->add_option(
+      "--swatch", args.swatch,
+      swatch_required ? "The swatch of elements (PLY/STL/OBJ in mm, each element a height field standing on z = 0: "
+                        "grain gen swatch, grain inspect --swatch)"
+                      : "Quilt this swatch's elements over the part between plan and apply and bake them into the "
+                        "displacement (mesh quilting, Zhou et al. 2006; each element a height field on z = 0)");
+  if (swatch_required) swatch->required();
+  cmd->add_option(swatch_required ? "--scale" : "--swatch-scale", args.scale,
+                  "Scale the swatch by this (lateral and height alike)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--patch-area", args.patch_area_mm2,
+                  "The elements are quilted in square windows of this many mm2 over each chart (0: 100 element "
+                  "spacings squared)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-area-distortion", args.max_area_distortion,
+                  "Refuse elements where the chart's projection stretches the surface under them by more than this")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
+streaming::ElementsOptions elements_options(const ElementsArgs& args) {
+  streaming::ElementsOptions o;
+  o.swatch = args.swatch;
+  o.scale = args.scale;
+  o.patch_area_mm2 = args.patch_area_mm2;
+  o.max_area_distortion = args.max_area_distortion;
+  return o;
+}
+
+Result<ElementBlend> element_blend(const ApplyArgs& args) {
+  auto blend = parse_element_blend(args.element_blend);
+  if (!blend.ok()) return error_in(ErrorCode::InvalidArgument, "--element-blend", blend.error().message);
+  return blend;
 }
 
 }  // namespace grain::tools

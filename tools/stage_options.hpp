@@ -9,6 +9,7 @@
 #include "command.hpp"
 #include "grain/core/displacement.hpp"
 #include "grain/streaming/apply.hpp"
+#include "grain/streaming/elements.hpp"
 #include "grain/streaming/merge.hpp"
 #include "grain/streaming/ingest.hpp"
 #include "grain/streaming/plan.hpp"
@@ -55,11 +56,32 @@ struct ApplyArgs {
   std::string base = "raise";
   bool invert = false;
   std::string draft_rule = "60";
+  std::string element_blend = "union";
 };
-/// --depth, --base, --invert, --draft-rule.
+/// --depth, --base, --invert, --draft-rule, --element-blend.
 void add_apply_options(CLI::App* cmd, ApplyArgs& args);
 /// The displacement rule (its ejection direction is the plan's). Errors: InvalidArgument naming the option.
 Result<DisplacementRule> displacement_rule(const ApplyArgs& args);
+/// Errors: InvalidArgument naming --element-blend.
+Result<ElementBlend> element_blend(const ApplyArgs& args);
+
+struct ElementsArgs {
+  std::string swatch;
+  double scale = 1.0;
+  double patch_area_mm2 = 0.0;
+  double max_area_distortion = 0.05;
+};
+/// --swatch (required when `swatch_required`), --scale (`grain run`: --swatch-scale), --patch-area and
+/// --max-area-distortion.
+void add_elements_options(CLI::App* cmd, ElementsArgs& args, bool swatch_required);
+/// The stage options (work folder, memory, seed, draft rule and callbacks left to the caller).
+streaming::ElementsOptions elements_options(const ElementsArgs& args);
+/// One line on an elements stage's figures: placed, merged, refused by reason, distortion, mismatch, speed.
+std::string describe_elements(const streaming::ElementsRecord& record);
+/// The words --help and the README give the patent-claimed alignment step (Zhou 2006 §4.3), not built.
+inline constexpr const char* kDeformNote =
+    "Zhou et al.'s alignment of corresponding elements by a local deformation (claimed by US 7,800,627) is not "
+    "built: corresponding elements are merged by a cut or one gives way";
 
 /// --tiles TEXT of apply and run: "A-B", "A" or a part "K/N" (streaming::parse_tile_part) into options.tiles or
 /// options.part; empty text leaves all tiles. Errors: InvalidArgument naming `tiles`.

@@ -13,6 +13,7 @@
 #include "apply_internal.hpp"
 #include "seam_edges.hpp"
 #include "grain/io/height_map_io.hpp"
+#include "grain/streaming/elements.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/label.hpp"
@@ -100,6 +101,7 @@ void ApplyFigures::add(const ApplyFigures& other) {
   triangles += other.triangles;
   offset_sum_mm += other.offset_sum_mm;
   reduced_vertices += other.reduced_vertices;
+  element_vertices += other.element_vertices;
   area_mm2 += other.area_mm2;
   reduced_area_mm2 += other.reduced_area_mm2;
   seam.add(other.seam);
@@ -119,6 +121,7 @@ struct Context {
   ApplyParameters parameters;
   JumpQuantileTable quantiles;
   const apply_detail::CreaseField* creases = nullptr;  // set while tiles are displaced
+  const std::vector<ElementHeightImage>* element_shapes = nullptr;  // set when elements are baked
 };
 
 Status check_options(const ApplyOptions& o) {
@@ -187,11 +190,14 @@ struct VertexHeight {
   double height = 0;
   std::int32_t region = -1;  // -1: a vertex of no triangle (no height)
   bool has_override = false;
+  bool on_element = false;
 };
 
 // Owned vertex `local` of `tile`, displaced: the one formula every copy of the vertex goes through.
+// `elements`: those of the tile being displaced (complete for every point in its box, so a ghost finds the same ones
+// as in its owner's tile), or nullptr.
 Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, const VertexInputs& in,
-                                       std::uint32_t local, VertexHeight& height) {
+                                       std::uint32_t local, const ElementLookup* elements, VertexHeight& height) {
   const Vec3f p = tile.owned_positions[local];
   const std::int32_t region = in.regions[local];
   const std::optional<float> override_value = override_at(in.overrides, local);
@@ -204,7 +210,9 @@ Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, con
   }
   const double h = plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_value, p);
   height.height = h;
-  return displace_vertex(ctx.rule, p, in.normals[local], h);
+  const double element_mm = elements != nullptr ? elements->height_at(p, in.normals[local]) : 0.0;
+  height.on_element = element_mm > 0;
+  return displace_vertex_with_element(ctx.rule, p, in.normals[local], h, element_mm, ctx.options.element_blend);
 }
 
 struct DisplacedTile {
@@ -213,14 +221,32 @@ struct DisplacedTile {
 };
 
 // Every local vertex of `tile` displaced (owned from the tile, ghosts from their owners) with its plan height.
+// The elements whose boxes meet tile `id`'s, checked against the plan and the shapes.
+Result<std::optional<ElementLookup>> tile_elements(const Context& ctx, TileId id) {
+  if (ctx.element_shapes == nullptr) return std::optional<ElementLookup>();
+  auto list = read_tile_elements(ctx.store.work_dir(), id);
+  GRAIN_TRY(list);
+  for (const ElementInstance& e : list.value()) {
+    if (e.chart >= ctx.plan.regions.size() || e.shape >= ctx.element_shapes->size()) {
+      return error_in(ErrorCode::Malformed, ctx.store.work_dir().string(),
+                      "the elements of tile " + std::to_string(id) + " name chart " + std::to_string(e.chart) +
+                          " or shape " + std::to_string(e.shape) + ", beyond the plan's regions or the shapes");
+    }
+  }
+  return std::optional<ElementLookup>(std::in_place, ctx.plan.regions, *ctx.element_shapes, std::move(list).value());
+}
+
 Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<DisplacedVertex>& out,
                          std::vector<VertexHeight>& heights) {
   auto own = vertex_inputs(ctx.store, tile);
   GRAIN_TRY(own);
+  auto found = tile_elements(ctx, tile.id);
+  GRAIN_TRY(found);
+  const ElementLookup* elements = found.value() ? &*found.value() : nullptr;
   out.resize(tile.vertex_count());
   heights.resize(tile.vertex_count());
   for (std::uint32_t v = 0; v < tile.owned_count(); ++v) {
-    auto d = displace_owned(ctx, tile, own.value(), v, heights[v]);
+    auto d = displace_owned(ctx, tile, own.value(), v, elements, heights[v]);
     GRAIN_TRY(d);
     out[v] = d.value();
   }
@@ -246,14 +272,15 @@ Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<Displ
           ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
           "ghost " + std::to_string(g) + " refers past the owned vertices of tile " + std::to_string(ghost.owner));
     }
-    auto d = displace_owned(ctx, *owner, owner_in, ghost.owner_local, heights[tile.owned_count() + g]);
+    auto d = displace_owned(ctx, *owner, owner_in, ghost.owner_local, elements, heights[tile.owned_count() + g]);
     GRAIN_TRY(d);
     out[tile.owned_count() + g] = d.value();
   }
   return {};
 }
 
-ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>& displaced) {
+ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>& displaced,
+                           const std::vector<VertexHeight>& heights) {
   ApplyFigures f;
   f.tiles = 1;
   f.vertices = tile.owned_count();
@@ -266,6 +293,7 @@ ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>&
     f.offset_max_mm = std::max(f.offset_max_mm, offset);
     f.offset_sum_mm += offset;
     f.reduced_vertices += displaced[v].reduced ? 1 : 0;
+    f.element_vertices += heights[v].on_element ? 1 : 0;
   }
   if (f.vertices == 0) f.offset_min_mm = f.offset_max_mm = 0;
   return f;
@@ -312,7 +340,7 @@ Result<DisplacedTile> displace_tile(const Context& ctx, const Tile& tile) {
   std::vector<VertexHeight> heights;
   GRAIN_TRY(displace_vertices(ctx, tile, displaced, heights));
   DisplacedTile out;
-  out.figures = owned_figures(tile, displaced);
+  out.figures = owned_figures(tile, displaced, heights);
   out.figures.seam = count_seam_edges(ctx, tile, heights);
   Tile& t = out.tile;
   t.id = tile.id;
@@ -380,15 +408,36 @@ Status apply_tile(const Context& ctx, TileId id, ApplyFigures& figures) {
   return apply_detail::write_applied_record(dir, {.tile = id, .parameters = ctx.parameters, .figures = figures});
 }
 
+// The hash of the folder's elements record, checked to be of this plan; 0 without elements.
+Result<std::uint64_t> elements_hash(const ApplyOptions& o, const TileStore& store, std::uint64_t plan_hash) {
+  if (!o.elements) return std::uint64_t{0};
+  if (!store.manifest().is_stage_done(std::string(kElementsStage))) {
+    return stage_missing_in(ErrorCode::InvalidArgument, o.work_dir.string(),
+                            "the elements stage has not finished (run grain elements, or apply without elements)",
+                            kElementsStage);
+  }
+  auto record = read_elements_record(o.work_dir);
+  GRAIN_TRY(record);
+  if (record.value().parameters.plan_hash != plan_hash) {
+    return error_in(ErrorCode::InvalidArgument, o.work_dir.string(),
+                    "the elements were quilted on another plan; run grain elements again");
+  }
+  return hash_file_contents(tiles_dir(o.work_dir) / "elements.json");
+}
+
 Result<ApplyParameters> apply_parameters(const ApplyOptions& o, const TileStore& store, const PlanRecord& plan) {
   auto plan_hash = hash_file_contents(plan_path(store.work_dir()));
   GRAIN_TRY(plan_hash);
+  auto elements = elements_hash(o, store, plan_hash.value());
+  GRAIN_TRY(elements);
   return ApplyParameters{.depth_mm = o.rule.depth_mm,
                          .base = o.rule.base,
                          .invert = o.rule.invert,
                          .draft_deg_per_mm = o.rule.draft_deg_per_mm,
                          .eject = normalized(plan.label.eject),
-                         .plan_hash = plan_hash.value()};
+                         .plan_hash = plan_hash.value(),
+                         .elements_hash = elements.value(),
+                         .element_blend = o.element_blend};
 }
 
 // True when every tile of the folder has a record with `parameters`.
@@ -484,6 +533,13 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   Context ctx{options, store.value(), plan.value(), texture.value(), options.rule, parameters.value(),
               std::move(quantiles).value()};
   ctx.rule.eject = parameters.value().eject;
+  std::vector<ElementHeightImage> shapes;
+  if (options.elements) {
+    auto read = read_element_shapes(options.work_dir);
+    GRAIN_TRY(read);
+    shapes = std::move(read).value();
+    ctx.element_shapes = &shapes;
+  }
   ApplyReport report;
   report.parameters = parameters.value();
   if (range.value()) GRAIN_TRY(run_tiles(ctx, *range.value(), report));

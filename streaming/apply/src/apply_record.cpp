@@ -10,8 +10,9 @@ namespace grain::streaming {
 
 namespace {
 
-// 2: the seam edge counts (figures.seam).
-constexpr std::uint32_t kAppliedVersion = 2;
+// 2: the seam edge counts (figures.seam). 3: the elements baked (parameters.elements_hash, element_blend;
+// figures.element_vertices).
+constexpr std::uint32_t kAppliedVersion = 3;
 using detail::ordered_json;
 using Reader = detail::JsonReader;
 
@@ -21,7 +22,9 @@ ordered_json parameters_json(const ApplyParameters& p) {
           {"invert", p.invert},
           {"draft_deg_per_mm", detail::optional_json(p.draft_deg_per_mm)},
           {"eject", detail::vec_json(p.eject)},
-          {"plan_hash", detail::hex64(p.plan_hash)}};
+          {"plan_hash", detail::hex64(p.plan_hash)},
+          {"elements_hash", detail::hex64(p.elements_hash)},
+          {"element_blend", std::string(element_blend_name(p.element_blend))}};
 }
 
 ordered_json seam_json(const SeamEdgeCounts& c) {
@@ -49,6 +52,7 @@ ordered_json figures_json(const ApplyFigures& f) {
           {"offset_max_mm", f.offset_max_mm},
           {"offset_sum_mm", f.offset_sum_mm},
           {"reduced_vertices", f.reduced_vertices},
+          {"element_vertices", f.element_vertices},
           {"area_mm2", f.area_mm2},
           {"reduced_area_mm2", f.reduced_area_mm2},
           {"seam", seam_json(f.seam)}};
@@ -80,6 +84,14 @@ Result<ApplyParameters> read_parameters(const Reader& in, const ordered_json& ro
   auto hash = in.hash(j, at, "plan_hash");
   GRAIN_TRY(hash);
   p.plan_hash = hash.value();
+  auto elements_hash = in.hash(j, at, "elements_hash");
+  GRAIN_TRY(elements_hash);
+  p.elements_hash = elements_hash.value();
+  auto blend_name = in.text(j, at, "element_blend");
+  GRAIN_TRY(blend_name);
+  auto blend = parse_element_blend(blend_name.value());
+  if (!blend.ok()) return in.bad(at + ".element_blend", "is not union or add");
+  p.element_blend = blend.value();
   return p;
 }
 
@@ -91,7 +103,8 @@ Result<ApplyFigures> read_figures(const Reader& in, const ordered_json& root) {
   ApplyFigures f;
   f.tiles = 1;
   GRAIN_TRY(in.fields<std::uint64_t>(j, at, {
-      {"vertices", &f.vertices}, {"triangles", &f.triangles}, {"reduced_vertices", &f.reduced_vertices}}));
+      {"vertices", &f.vertices}, {"triangles", &f.triangles}, {"reduced_vertices", &f.reduced_vertices},
+      {"element_vertices", &f.element_vertices}}));
   GRAIN_TRY(in.fields<double>(j, at, {
       {"offset_min_mm", &f.offset_min_mm}, {"offset_max_mm", &f.offset_max_mm}, {"offset_sum_mm", &f.offset_sum_mm},
       {"area_mm2", &f.area_mm2}, {"reduced_area_mm2", &f.reduced_area_mm2}}));

@@ -57,4 +57,20 @@ struct DisplacedVertex {
 /// same vertex gives the same bits wherever it is computed (watertight output from tiles that share it).
 DisplacedVertex displace_vertex(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height);
 
+/// How a quilted element's height (mesh quilting, baked into the displacement) meets the grain's.
+enum class ElementBlend {
+  Union,  ///< the higher of the two: the element stands out of the grain, which stays between the elements
+  Add,    ///< the element on top of the grain: the grain runs over it
+};
+std::string_view element_blend_name(ElementBlend blend);
+/// Errors: InvalidArgument naming `element_blend` and the accepted names.
+Result<ElementBlend> parse_element_blend(std::string_view name);
+
+/// displace_vertex() with an element of height `element_mm` (>= 0 mm over the surface; 0 off the elements) there.
+/// The element's offset is +element_mm (−element_mm with rule.invert: the die is the part's negative), limited by
+/// the draft rule alone (draft / draft_deg_per_mm, not depth_mm: an element is as tall as the swatch makes it), and
+/// blended with the grain's offset. Where element_mm is 0 this is displace_vertex() exactly.
+DisplacedVertex displace_vertex_with_element(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height,
+                                             double element_mm, ElementBlend blend);
+
 }  // namespace grain

@@ -56,6 +56,9 @@ struct ApplyOptions {
   std::optional<TileRange> tiles;
   /// Instead of `tiles`: a part of the tiles (tiles_of_part); an empty part applies nothing.
   std::optional<TilePart> part;
+  /// Bake the folder's quilted elements (the elements stage, which must have run on this plan) into the displacement.
+  bool elements = false;
+  ElementBlend element_blend = ElementBlend::Union;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
   /// Phase "displace" in "tiles" of the range (progress.hpp).
@@ -71,6 +74,8 @@ struct ApplyParameters {
   std::optional<double> draft_deg_per_mm;
   Vec3d eject{0, 0, 1};
   std::uint64_t plan_hash = 0;  ///< hash_file_contents() of plan.json
+  std::uint64_t elements_hash = 0;  ///< hash_file_contents() of elements.json; 0: no elements baked
+  ElementBlend element_blend = ElementBlend::Union;
   friend bool operator==(const ApplyParameters&, const ApplyParameters&) = default;
 };
 
@@ -89,6 +94,7 @@ struct ApplyFigures {
   /// Offsets of the owned vertices along their normals, mm (min and max are 0 when there are no vertices).
   double offset_min_mm = 0, offset_max_mm = 0, offset_sum_mm = 0;
   std::uint64_t reduced_vertices = 0;  ///< vertices whose depth the draft limit lowered
+  std::uint64_t element_vertices = 0;  ///< vertices under a quilted element (its height there > 0)
   double area_mm2 = 0;                 ///< of the triangles before displacement
   double reduced_area_mm2 = 0;         ///< of the triangles with a corner of lowered depth
   SeamEdgeCounts seam;
