@@ -35,5 +35,6 @@ grain_add_test(grain_core_tests
     element_quilting_test.cpp
     conformal_map_test.cpp
     surface_quilting_test.cpp
+    chart_elements_test.cpp
   # tbb::task_arena in the thread-count tests
   LIBS grain::core TBB::tbb)

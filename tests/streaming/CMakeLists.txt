@@ -22,6 +22,7 @@ grain_add_test(grain_stage_tests
     plan/plan_test.cpp
     apply/apply_test.cpp
     apply/seam_excess_test.cpp
+    elements/elements_test.cpp
     progress_test.cpp
   LIBS grain::streaming grain::io grain_test_cli grain_openmesh TBB::tbb
   PCH <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>)
