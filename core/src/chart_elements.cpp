@@ -102,45 +102,65 @@ void ChartQuiltingReport::add(const ChartQuiltingReport& o) {
 
 namespace {
 
-// Footprints placed so far, bucketed on a grid of the chart's plane so a new element meets only those near it.
+// Footprints placed so far, bucketed on a grid of the chart's plane by their boxes, so a new element meets only the
+// few whose boxes meet its own.
 class FootprintIndex {
  public:
   FootprintIndex(Vec2d origin, double bucket_mm) : origin_(origin), bucket_(bucket_mm) {}
 
   void add(std::vector<Vec2d> footprint) {
-    const auto id = static_cast<std::uint32_t>(footprints_.size());
-    for (std::int64_t key : keys(footprint)) buckets_[key].push_back(id);
-    footprints_.push_back(std::move(footprint));
+    const auto id = static_cast<std::uint32_t>(entries_.size());
+    Entry e{box_of(footprint, 0), std::move(footprint)};
+    for_buckets(e.box, [&](std::int64_t key) { buckets_[key].push_back(id); });
+    entries_.push_back(std::move(e));
   }
   bool touches(const std::vector<Vec2d>& footprint, double clearance_mm) const {
-    for (std::int64_t key : keys(footprint)) {
+    const Box box = box_of(footprint, clearance_mm);
+    bool hit = false;
+    for_buckets(box, [&](std::int64_t key) {
       const auto it = buckets_.find(key);
-      if (it == buckets_.end()) continue;
+      if (hit || it == buckets_.end()) return;
       for (std::uint32_t id : it->second) {
-        if (convex_polygons_overlap(footprint, footprints_[id], clearance_mm)) return true;
+        const Entry& e = entries_[id];
+        if (e.box.lo.x > box.hi.x || e.box.hi.x < box.lo.x || e.box.lo.y > box.hi.y || e.box.hi.y < box.lo.y) continue;
+        if (convex_polygons_overlap(footprint, e.footprint, clearance_mm)) {
+          hit = true;
+          return;
+        }
       }
-    }
-    return false;
+    });
+    return hit;
   }
 
  private:
-  std::vector<std::int64_t> keys(const std::vector<Vec2d>& footprint) const {
-    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  struct Box {
+    Vec2d lo, hi;
+  };
+  struct Entry {
+    Box box;
+    std::vector<Vec2d> footprint;
+  };
+  static Box box_of(const std::vector<Vec2d>& footprint, double grow) {
+    Box b{{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()},
+          {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()}};
     for (Vec2d p : footprint) {
-      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+      b.lo = {std::min(b.lo.x, p.x - grow), std::min(b.lo.y, p.y - grow)};
+      b.hi = {std::max(b.hi.x, p.x + grow), std::max(b.hi.y, p.y + grow)};
     }
-    std::vector<std::int64_t> out;
-    if (footprint.empty()) return out;
-    const auto b = [&](double v, double o) { return static_cast<std::int64_t>(std::floor((v - o) / bucket_)); };
-    for (std::int64_t j = b(y0, origin_.y) - 1; j <= b(y1, origin_.y) + 1; ++j) {
-      for (std::int64_t i = b(x0, origin_.x) - 1; i <= b(x1, origin_.x) + 1; ++i) out.push_back(j * (1 << 26) + i);
+    return b;
+  }
+  template <class F>
+  void for_buckets(const Box& b, F&& f) const {
+    if (!(b.lo.x <= b.hi.x)) return;
+    const auto k = [&](double v, double o) { return static_cast<std::int64_t>(std::floor((v - o) / bucket_)); };
+    for (std::int64_t j = k(b.lo.y, origin_.y); j <= k(b.hi.y, origin_.y); ++j) {
+      for (std::int64_t i = k(b.lo.x, origin_.x); i <= k(b.hi.x, origin_.x); ++i) f(j * (std::int64_t{1} << 31) + i);
     }
-    return out;
   }
 
   Vec2d origin_;
   double bucket_;
-  std::vector<std::vector<Vec2d>> footprints_;
+  std::vector<Entry> entries_;
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> buckets_;
 };
 
@@ -224,8 +244,10 @@ class ChartQuilter {
                const ChartQuiltingOptions& options)
       : swatch_(swatch), raster_(raster), neighbours_(neighbours), options_(options),
         spacing_(element_spacing_mm(swatch.swatch())),
-        index_(raster.origin(), 4 * spacing_) {
-    const double side = std::sqrt(options.window_area_mm2);
+        index_(raster.origin(), 2 * spacing_) {
+    // Whole cells, so every window's step lattice is every other's and earlier windows' copies keep their blocks.
+    const double cell = swatch.cell_mm();
+    const double side = cell * std::max(1.0, std::round(std::sqrt(options.window_area_mm2) / cell));
     const Vec2d extent = raster.upper() - raster.origin();
     windows_ = {raster.origin(), side, std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(extent.x / side))),
                 std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(extent.y / side)))};
@@ -268,7 +290,10 @@ class ChartQuilter {
       if (near(n.footprint)) out.push_back({moved(n.mesh, back), {}});
     }
     for (const ChartElement& e : result_.elements) {
-      if (near(e.shape.footprint)) out.push_back({moved(e.element.mesh, back), e.element.sources});
+      if (!near(e.shape.footprint)) continue;
+      QuiltedElement q{moved(e.element.mesh, back), e.element.sources};
+      for (ElementSource& s : q.sources) s.translation = s.translation + back;
+      out.push_back(std::move(q));
     }
     return out;
   }

@@ -215,6 +215,7 @@ class ElementQuilter {
     return {static_cast<double>(a) * m_.s.step - m_.s.domain_origin.x, static_cast<double>(b) * m_.s.step - m_.s.domain_origin.y};
   }
   Measured copy_of(std::uint32_t id, std::int64_t a, std::int64_t b) const;
+  Measured existing_measured(const QuiltedElement& e) const;
   Status step(std::uint64_t number);
   Status place_patch(CellIndex seed, const std::vector<CellIndex>& overlap, std::int64_t a, std::int64_t b);
   Status resolve(Measured patch_element, const std::vector<CellIndex>& overlap);
@@ -317,11 +318,25 @@ Status ElementQuilter::prepare() {
   }
   for (CellIndex c : done) mark_processed(c);
   for (const QuiltedElement& e : options_.existing) {
-    Measured m = measured(e, output_field_.grid());
+    Measured m = existing_measured(e);
     m.is_existing = true;
     insert(std::move(m));
   }
   return {};
+}
+
+// An element given as output already there: a rigid copy at a translation on this synthesis' step lattice shares its
+// swatch element's block (as the patch's copies do); any other is measured and rasterised.
+Measured ElementQuilter::existing_measured(const QuiltedElement& e) const {
+  if (e.sources.size() == 1 && e.sources.front().element < m_.parts.size()) {
+    const Vec2d t = e.sources.front().translation;
+    const double a = (t.x + m_.s.domain_origin.x) / m_.s.step, b = (t.y + m_.s.domain_origin.y) / m_.s.step;
+    const double ra = std::round(a), rb = std::round(b);
+    if (std::abs(a - ra) < 1e-6 && std::abs(b - rb) < 1e-6) {
+      return copy_of(e.sources.front().element, static_cast<std::int64_t>(ra), static_cast<std::int64_t>(rb));
+    }
+  }
+  return measured(e, output_field_.grid());
 }
 
 // The patch element that copies swatch element `id` by translation (a, b): its mesh moved, its measures and samples
