@@ -34,10 +34,11 @@ std::string describe_elements(const streaming::ElementsRecord& r) {
   const double matched = static_cast<double>(std::max<std::uint64_t>(1, q.matched_steps));
   char text[1024];
   std::snprintf(text, sizeof text,
-                "%llu elements placed (%llu merges) on %llu of %llu charts, of %llu quilted; refused: %llu off the "
+                "%llu elements placed (%llu merges) on %llu of %llu charts (%llu smaller than a cell skipped), of %llu "
+                "quilted; refused: %llu off the "
                 "surface, %llu distortion, %llu draft, %llu uneven, %llu touching; max area distortion %.4f, "
                 "footprint within 5 %%: %.1f %%; mismatch chosen %.3f vs random %.3f; %.0f elements/s",
-                u(q.placed), u(q.merged), u(f.charts_with_elements), u(f.charts), u(q.planar_elements),
+                u(q.placed), u(q.merged), u(f.charts_with_elements), u(f.charts), u(f.charts_skipped), u(q.planar_elements),
                 u(q.refused_outside), u(q.refused_distortion), u(q.refused_draft), u(q.refused_uneven),
                 u(q.collided), f.area_distortion_max, 100 * f.footprint_within_5pct, q.chosen_mismatch_sum / matched,
                 q.random_mismatch_sum / matched, f.elements_per_second);

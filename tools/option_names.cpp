@@ -68,12 +68,17 @@ constexpr OptionFlag kOptionFlags[] = {
     {"patch_area_mm2", "--patch-area"},
     {"max_area_mm2", "--patch-area"},
     {"max_area_distortion", "--max-area-distortion"},
+    // the elements stage (grain elements, grain run --swatch) and its bake (grain apply --elements)
+    {"swatch", "--swatch"},
+    {"scale", "--scale"},
+    {"window_area_mm2", "--patch-area"},
+    {"element_blend", "--element-blend"},
 };
 
 // Each stage has a command of its own name; the table keeps a stage without one from getting advice.
 constexpr StageCommand kStageCommands[] = {
     {"ingest", "grain ingest"}, {"normals", "grain normals"}, {"label", "grain label"},
-    {"plan", "grain plan"},     {"apply", "grain apply"},
+    {"plan", "grain plan"},     {"elements", "grain elements"}, {"apply", "grain apply"},
 };
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "stage_options.hpp"
 #include "grain/core/element_quilting.hpp"
 #include "grain/core/surface_quilting.hpp"
 #include "grain/core/swatch.hpp"
@@ -207,6 +208,7 @@ void register_quilt_elements(CLI::App& app, Action& action) {
       "quilt-elements",
       "Quilt a swatch's geometric elements over a plane rectangle (mesh quilting, Zhou et al. 2006 §4), or for review "
       "over a part's surface (--surface, §5): every element kept whole, a rigid copy or a recorded merge of two");
+  cmd->footer(std::string(kDeformNote) + ". The die's stage is grain elements (or grain run --swatch).");
   cmd->add_option("swatch", args->swatch, "Swatch mesh: elements (connected components) standing on z = 0, mm")
       ->required();
   cmd->add_option("-o,--output", args->output, "Output PLY of the quilted elements (a face property `element`)")->required();

@@ -451,6 +451,10 @@ Result<RunSettings> run_settings(const RunArgs& args) {
   auto rule = displacement_rule(args.apply);
   GRAIN_TRY(rule);
   GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
+  if (!args.elements.swatch.empty()) {
+    GRAIN_TRY(streaming::read_die_swatch(args.elements.swatch, args.elements.scale));
+  }
+  GRAIN_TRY(element_blend(args.apply));
   return RunSettings{format.value(), memory.value(), rule.value()};
 }
 

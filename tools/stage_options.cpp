@@ -221,6 +221,8 @@ void add_elements_options(CLI::App* cmd, ElementsArgs& args, bool swatch_require
                   "Refuse elements where the chart's projection stretches the surface under them by more than this")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--elements-out", args.elements_out,
+                  "For review: also write the placed elements as closed meshes over the part (binary PLY)");
 }
 
 streaming::ElementsOptions elements_options(const ElementsArgs& args) {
@@ -229,6 +231,7 @@ streaming::ElementsOptions elements_options(const ElementsArgs& args) {
   o.scale = args.scale;
   o.patch_area_mm2 = args.patch_area_mm2;
   o.max_area_distortion = args.max_area_distortion;
+  o.elements_out = args.elements_out;
   return o;
 }
 

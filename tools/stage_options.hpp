@@ -70,9 +70,10 @@ struct ElementsArgs {
   double scale = 1.0;
   double patch_area_mm2 = 0.0;
   double max_area_distortion = 0.05;
+  std::string elements_out;
 };
-/// --swatch (required when `swatch_required`), --scale (`grain run`: --swatch-scale), --patch-area and
-/// --max-area-distortion.
+/// --swatch (required when `swatch_required`), --scale (`grain run`: --swatch-scale), --patch-area,
+/// --max-area-distortion and --elements-out.
 void add_elements_options(CLI::App* cmd, ElementsArgs& args, bool swatch_required);
 /// The stage options (work folder, memory, seed, draft rule and callbacks left to the caller).
 streaming::ElementsOptions elements_options(const ElementsArgs& args);

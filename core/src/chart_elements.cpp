@@ -286,8 +286,19 @@ class ChartQuilter {
       });
     };
     const Vec2d back{-lo.x, -lo.y};
+    const PreparedSwatch::TranslationLattice lattice = swatch_.lattice();
+    const auto snapped = [&](double t, double origin) {
+      return std::round((t + origin) / lattice.step) * lattice.step - origin;
+    };
     for (const ChartNeighbour& n : neighbours_) {
-      if (near(n.footprint)) out.push_back({moved(n.mesh, back), {}});
+      if (!near(n.footprint)) continue;
+      if (n.source && n.source->element < swatch_.swatch().elements.size()) {
+        const Vec2d t = n.source->translation + back;
+        const Vec2d at{snapped(t.x, lattice.origin.x), snapped(t.y, lattice.origin.y)};
+        out.push_back({moved(swatch_.swatch().elements[n.source->element], at), {{n.source->element, at}}});
+      } else {
+        out.push_back({moved(n.mesh, back), {}});
+      }
     }
     for (const ChartElement& e : result_.elements) {
       if (!near(e.shape.footprint)) continue;

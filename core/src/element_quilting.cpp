@@ -581,6 +581,10 @@ Status ElementQuilter::resolve(Measured p, const std::vector<CellIndex>& overlap
     return {};
   }
   const std::uint32_t o = partners.front();
+  if (placed_[o].is_existing) {  // output placed before this synthesis stays as it is: the patch element gives way
+    ++report_.kept;
+    return {};
+  }
   if (wholly_in(placed_[o].shape, overlap)) {
     ++report_.replaced;
     remove(o);
@@ -704,6 +708,7 @@ PreparedSwatch::~PreparedSwatch() = default;
 
 const Swatch& PreparedSwatch::swatch() const { return impl_->swatch; }
 double PreparedSwatch::cell_mm() const { return impl_->s.cell; }
+PreparedSwatch::TranslationLattice PreparedSwatch::lattice() const { return {impl_->s.step, impl_->s.domain_origin}; }
 
 Result<PreparedSwatch> PreparedSwatch::create(const Swatch& swatch, double cell_mm) {
   GRAIN_TRY(check_swatch(swatch));

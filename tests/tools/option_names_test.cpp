@@ -85,7 +85,7 @@ bool names_option(const std::string& help, std::string_view flag) {
 TEST(OptionNames, EveryFlagAndCommandIsTheGrainCommands) {
   std::string help;
   for (const char* command : {"gen part", "gen texture", "inspect", "ingest", "export", "normals", "label", "plan",
-                              "apply", "merge", "run", "synth", "gen swatch", "quilt-elements"}) {
+                              "apply", "merge", "run", "synth", "gen swatch", "quilt-elements", "elements"}) {
     const auto out = test::run_grain(std::string(command) + " --help");
     ASSERT_EQ(out.exit_code, 0) << command << ": " << out.output;
     help += out.output;

@@ -157,5 +157,49 @@ TEST(QuiltElements, SizeAndSurfaceExcludeEachOther) {
   EXPECT_EQ(out.exit_code, 2) << out.output;
 }
 
+// The die's stage as a user runs it: grain run --swatch on the closed demo box grains it with studs on its top,
+// stays closed, and the report gives the elements; grain elements refuses a swatch that is not a height field.
+TEST(ElementsOnTheDie, RunWithASwatchBakesTheStudsAndTheOutputStaysClosed) {
+  ScratchDir dir;
+  ASSERT_EQ(run_grain("gen part --shape box --edge 2 -o " + quoted(dir / "box.stl")).exit_code, 0);
+  const auto swatch = dir / "studs.ply";
+  ASSERT_EQ(run_grain("gen swatch --kind studs --pitch 6 -o " + quoted(swatch)).exit_code, 0);
+  const auto report = dir / "r.json";
+  const auto out = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + " --swatch " +
+                             quoted(swatch) + " --edge 2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 256M --tile-triangles 1024 "
+                             "--check --report " +
+                             quoted(report) + " --elements-out " + quoted(dir / "el.ply") + " -q");
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+  const auto r = nlohmann::json::parse(bytes_of(report));
+  const auto& f = r["elements"]["figures"];
+  EXPECT_GT(f["placed"].get<int>(), 20);  // the top is 60 x 40 mm, a stud every 36 mm²
+  EXPECT_GT(f["refused_draft"].get<int>(), 0);
+  EXPECT_LE(f["area_distortion_max"].get<double>(), 0.05);
+  EXPECT_TRUE(r["check"]["closed_manifold"].get<bool>());
+  EXPECT_EQ(r["check"]["boundary_edges"], 0);
+  EXPECT_GT(r["output"]["displacement_max_mm"].get<double>(), 0.5);  // a stud (1.2 mm tall) stands out
+  const auto elements = json_of("inspect --swatch --json " + quoted(dir / "el.ply"));
+  EXPECT_EQ(elements["elements"], f["placed"]);
+  EXPECT_EQ(elements["closed"], elements["elements"]);
+}
+
+TEST(ElementsOnTheDie, ASwatchThatIsNotAHeightFieldIsRefusedNamingTheElement) {
+  ScratchDir dir;
+  ASSERT_EQ(run_grain("gen part --shape box --edge 4 -o " + quoted(dir / "box.stl")).exit_code, 0);
+  // Two tetrahedra, the second floating 1 mm over the base.
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 8\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n0 0 1\n5 0 1\n6 0 1\n5 1 1\n5 0 2\n"
+      "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n3 4 6 5\n3 4 5 7\n3 5 6 7\n3 4 7 6\n";
+  std::ofstream(dir / "bad.ply") << ply;
+  const auto out = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + " --swatch " +
+                             quoted(dir / "bad.ply") + " --edge 4 --memory 256M -q");
+  EXPECT_EQ(out.exit_code, 2) << out.output;  // InvalidArgument: the swatch given does not fit the job
+  EXPECT_NE(out.output.find("bad.ply"), std::string::npos) << out.output;
+  EXPECT_NE(out.output.find("element 1 "), std::string::npos) << out.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
+}
+
 }  // namespace
 }  // namespace grain::test

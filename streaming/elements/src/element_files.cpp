@@ -112,6 +112,7 @@ ordered_json figures_json(const ElementsFigures& f) {
           {"window_area_mm2", f.window_area_mm2},
           {"charts", f.charts},
           {"charts_with_elements", f.charts_with_elements},
+          {"charts_skipped", f.charts_skipped},
           {"windows", q.windows},
           {"planar_elements", q.planar_elements},
           {"placed", q.placed},
@@ -225,6 +226,7 @@ Result<ElementsRecord> read_elements_record(const std::filesystem::path& work_di
   ChartQuiltingReport& c = g.quilting;
   GRAIN_TRY(in.fields<std::uint64_t>(f, "figures", {
       {"swatch_elements", &g.swatch_elements}, {"charts", &g.charts}, {"charts_with_elements", &g.charts_with_elements},
+      {"charts_skipped", &g.charts_skipped},
       {"windows", &c.windows}, {"planar_elements", &c.planar_elements}, {"placed", &c.placed}, {"merged", &c.merged},
       {"refused_outside", &c.refused_outside}, {"refused_distortion", &c.refused_distortion},
       {"refused_draft", &c.refused_draft}, {"refused_uneven", &c.refused_uneven}, {"collided", &c.collided},

@@ -87,20 +87,22 @@ Status check_options(const ElementsOptions& o) {
   return {};
 }
 
-// The swatch, scaled, every element a height field over its base (the bake needs one), else an error naming it.
-Result<Swatch> load_swatch(const ElementsOptions& o) {
-  auto read = io::read_swatch(o.swatch);
+}  // namespace
+
+Result<Swatch> read_die_swatch(const std::filesystem::path& path, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale)) return error_in(ErrorCode::InvalidArgument, "`scale`", "must be positive");
+  auto read = io::read_swatch(path);
   GRAIN_TRY(read);
   Swatch s = std::move(read).value();
   for (SwatchElement& e : s.elements) {
-    for (Vec3f& p : e.positions) p = vec_cast<float>(vec_cast<double>(p) * o.scale);
+    for (Vec3f& p : e.positions) p = vec_cast<float>(vec_cast<double>(p) * scale);
   }
-  s.origin = s.origin * o.scale;
-  s.size = s.size * o.scale;
+  s.origin = s.origin * scale;
+  s.size = s.size * scale;
   for (std::size_t k = 0; k < s.elements.size(); ++k) {
     const ElementShape shape = measure_element(s.elements[k]);
     if (!shape.is_height_field || !shape.stands_on_base) {
-      return error_in(ErrorCode::InvalidArgument, o.swatch.string(),
+      return error_in(ErrorCode::InvalidArgument, path.string(),
                       "element " + std::to_string(k) + " (" + std::to_string(shape.triangle_count) + " triangles) " +
                           (shape.stands_on_base ? "is not a height field over the base (a vertical line meets its top "
                                                   "twice, or a face points down off the base)"
@@ -110,6 +112,8 @@ Result<Swatch> load_swatch(const ElementsOptions& o) {
   }
   return s;
 }
+
+namespace {
 
 Frame frame_of(const PlannedRegion& r) { return {r.u, r.v, r.normal}; }
 
@@ -183,7 +187,11 @@ class DieQuilter {
       : o_(o), store_(store), plan_(plan), swatch_(swatch), prepared_(prepared),
         spacing_(element_spacing_mm(swatch)), index_(8 * spacing_) {
     shapes_.assign(swatch.elements.begin(), swatch.elements.end());
-    for (const SwatchElement& e : swatch.elements) height_max_ = std::max(height_max_, measure_element(e).height_mm);
+    for (const SwatchElement& e : swatch.elements) {
+      const ElementShape shape = measure_element(e);
+      height_max_ = std::max(height_max_, shape.height_mm);
+      swatch_centres_.push_back(shape.centre);
+    }
     window_area_ = o.patch_area_mm2 > 0 ? o.patch_area_mm2 : 100 * spacing_ * spacing_;
     raster_step_ = spacing_ / 4;
     const double ratio = 1 + o.max_area_distortion;
@@ -201,10 +209,14 @@ class DieQuilter {
     };
     GRAIN_TRY(detail::for_each_tile(arena, store_.tile_count(), one, o_.on_progress, "charts"));
     charts_.assign(plan_.regions.size(), {});
+    chart_tiles_.assign(plan_.regions.size(), {});
     tile_boxes_.resize(tiles.size());
     for (TileId id = 0; id < tiles.size(); ++id) {
       tile_boxes_[id] = tiles[id].box;
-      for (const auto& [chart, box] : tiles[id].charts) charts_[chart].add(box);
+      for (const auto& [chart, box] : tiles[id].charts) {
+        charts_[chart].add(box);
+        chart_tiles_[chart].push_back(id);
+      }
     }
     return {};
   }
@@ -218,7 +230,12 @@ class DieQuilter {
     detail::PhaseProgress progress(o_.on_progress, "elements", order.size(), "charts");
     for (std::uint32_t c : order) {
       if (o_.is_cancelled && o_.is_cancelled()) return Error{ErrorCode::Cancelled, "elements stage cancelled"};
-      if (!charts_[c].space.empty()) GRAIN_TRY(quilt_chart_of(c));
+      // A chart smaller than one synthesis cell holds no element of its own (its neighbours' may reach over it).
+      if (charts_[c].space.empty() || plan_.regions[c].area_mm2 < prepared_.cell_mm() * prepared_.cell_mm()) {
+        ++charts_skipped_;
+      } else {
+        GRAIN_TRY(quilt_chart_of(c));
+      }
       progress.advance();
     }
     progress.finish();
@@ -255,16 +272,34 @@ class DieQuilter {
       figures.tile_entries += per_tile[id].size();
       GRAIN_TRY(elements_detail::write_tile_elements(dir, id, per_tile[id]));
     }
+    if (!o_.elements_out.empty()) GRAIN_TRY(write_review_meshes());
     figures.shapes = shapes_.size();
     figures.swatch_elements = swatch_.elements.size();
     figures.element_spacing_mm = spacing_;
     figures.window_area_mm2 = window_area_;
     figures.charts = charts_used_;
+    figures.charts_skipped = charts_skipped_;
     figures.charts_with_elements = charts_with_elements_;
     figures.quilting = report_;
     figures.area_distortion_max = distortion_max_;
     figures.footprint_within_5pct = placed_.empty() ? 0 : static_cast<double>(footprint_ok_) / static_cast<double>(placed_.size());
     return {};
+  }
+
+  // Every placed element in space: x u + y v + (depth under its centre + z) n of its chart.
+  Status write_review_meshes() const {
+    std::vector<SwatchElement> meshes;
+    meshes.reserve(placed_.size());
+    for (const Placed& p : placed_) {
+      const Frame f = frame_of(plan_.regions[p.chart]);
+      SwatchElement e;
+      e.triangles = shapes_[p.shape].triangles;
+      for (Vec3f v : shapes_[p.shape].positions) {
+        e.positions.push_back(vec_cast<float>(from_frame(f, {v.x + p.t.x, v.y + p.t.y, p.base_depth + v.z})));
+      }
+      meshes.push_back(std::move(e));
+    }
+    return io::write_elements(o_.elements_out, meshes, {"grain elements: placed by mesh quilting over the part"});
   }
 
  private:
@@ -273,7 +308,7 @@ class DieQuilter {
     const PlannedRegion& region = plan_.regions[c];
     const Frame f = frame_of(region);
     const double margin = 2 * spacing_;
-    const std::uint64_t max_cells = o_.memory_budget_bytes / 4 / sizeof(ChartRaster::Cell);
+    const std::uint64_t max_cells = o_.memory_budget_bytes / 8 / sizeof(ChartRaster::Cell);
     auto made = ChartRaster::create(charts_[c].lo - Vec2d{margin, margin}, charts_[c].hi + Vec2d{margin, margin},
                                     raster_step_, max_cells);
     if (!made.ok()) {
@@ -282,13 +317,25 @@ class DieQuilter {
                           "; raise `memory_budget_bytes` or give coarser elements");
     }
     ChartRaster raster = std::move(made).value();
-    for (TileId id = 0; id < store_.tile_count(); ++id) {
-      if (!tile_boxes_[id].meets(reach)) continue;
+    // The charts whose triangles may lie under this one's elements: those whose boxes meet its reach.
+    std::vector<std::uint8_t> wanted(charts_.size(), 0);
+    std::vector<TileId> tiles;
+    for (std::size_t k = 0; k < charts_.size(); ++k) {
+      wanted[k] = !charts_[k].space.empty() && charts_[k].space.meets(reach);
+      if (!wanted[k]) continue;
+      for (const TileId id : chart_tiles_[k]) {
+        if (tile_boxes_[id].meets(reach)) tiles.push_back(id);
+      }
+    }
+    std::sort(tiles.begin(), tiles.end());
+    tiles.erase(std::unique(tiles.begin(), tiles.end()), tiles.end());
+    for (const TileId id : tiles) {
       auto tile = store_.tile(id);
       GRAIN_TRY(tile);
       const Tile& t = *tile.value();
       const auto regions = t.triangle_attribute<std::int32_t>(kRegionStream);
       for (std::size_t i = 0; i < t.triangles.size(); ++i) {
+        if (!wanted[static_cast<std::size_t>((*regions)[i])]) continue;  // checked in range by summarise_tile
         const bool own = (*regions)[i] == static_cast<std::int32_t>(c);
         std::array<Vec3d, 3> p{};
         Box3 b;
@@ -325,6 +372,11 @@ class DieQuilter {
         base.push_back({q.x, q.y});
       }
       n.footprint = convex_hull(std::move(base));
+      if (p.shape < swatch_.elements.size()) {  // a rigid copy: where its swatch element's centre lands here
+        const Vec2d centre = swatch_centres_[p.shape];
+        const Vec3d q = in_frame(f, from_frame(g, {centre.x + p.t.x, centre.y + p.t.y, p.base_depth}));
+        n.source = ElementSource{p.shape, Vec2d{q.x, q.y} - centre};
+      }
       out.push_back(std::move(n));
     }
     return out;
@@ -391,12 +443,14 @@ class DieQuilter {
   double spacing_;
   double height_max_ = 0, window_area_ = 0, raster_step_ = 0, tan_bound_ = 0, cos_bound_ = 0;
   std::vector<ChartBox> charts_;
+  std::vector<std::vector<TileId>> chart_tiles_;  // the tiles holding each chart's triangles, ascending
   std::vector<Box3> tile_boxes_;
   std::vector<SwatchElement> shapes_;  // the swatch's elements, then the merges
+  std::vector<Vec2d> swatch_centres_;  // of the swatch's elements' footprints
   std::vector<Placed> placed_;
   PlacedIndex index_;
   ChartQuiltingReport report_;
-  std::uint64_t charts_used_ = 0, charts_with_elements_ = 0, footprint_ok_ = 0;
+  std::uint64_t charts_used_ = 0, charts_skipped_ = 0, charts_with_elements_ = 0, footprint_ok_ = 0;
   double distortion_max_ = 0;
 };
 
@@ -428,6 +482,8 @@ bool same_run(const ElementsParameters& a, ElementsParameters b) {
 Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
   const auto start = Clock::now();
   GRAIN_TRY(check_options(options));
+  // A quarter of the budget caches tiles, as in the other stages (the cache's count of a tile is its decoded
+  // streams; the allocator's slack and the tiles in use come on top).
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
   if (!store.value().manifest().is_stage_done(std::string(kPlanStage))) {
@@ -436,7 +492,8 @@ Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
   }
   auto parameters = parameters_of(options);
   GRAIN_TRY(parameters);
-  if (store.value().manifest().is_stage_done(std::string(kElementsStage))) {
+  // A review file asked for is written by a run (a done stage has no meshes to give).
+  if (options.elements_out.empty() && store.value().manifest().is_stage_done(std::string(kElementsStage))) {
     auto done = read_elements_record(options.work_dir);
     if (done.ok() && same_run(done.value().parameters, parameters.value())) {
       return ElementsReport{.already_done = true, .record = std::move(done).value()};
@@ -446,7 +503,7 @@ Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
   std::filesystem::remove(elements_detail::elements_record_path(options.work_dir), ec);  // stale until rewritten
   auto plan = read_plan(options.work_dir);
   GRAIN_TRY(plan);
-  auto swatch = load_swatch(options);
+  auto swatch = read_die_swatch(options.swatch, options.scale);
   GRAIN_TRY(swatch);
   auto prepared = PreparedSwatch::create(swatch.value());
   if (!prepared.ok()) return error_in(prepared.error().code, options.swatch.string(), prepared.error().message);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -57,6 +58,10 @@ class ChartRaster {
 struct ChartNeighbour {
   SwatchElement mesh;
   std::vector<Vec2d> footprint;
+  /// For a rigid copy of a swatch element: the translation that puts the swatch element's footprint centre where
+  /// this one's is. The matching then takes the copy at the nearest translation it tries (its field block shared,
+  /// nothing rasterised); the footprint above still keeps new elements clear.
+  std::optional<ElementSource> source;
 };
 
 struct ChartQuiltingOptions {

@@ -49,7 +49,8 @@ struct ElementQuiltingOptions {
   /// The state of the cell [lo, hi]; empty: every cell is quilted. (A patch of a curved surface quilts the cells over
   /// its uncovered part, treats those over covered triangles as done.)
   std::function<CellState(Vec2d lo, Vec2d hi)> cell_state{};
-  /// Elements already in the output, in its coordinates: matched against and kept clear of, not returned.
+  /// Elements already in the output, in its coordinates: matched against and kept clear of (never replaced or merged
+  /// with), not returned.
   std::vector<QuiltedElement> existing{};
 };
 
@@ -66,7 +67,7 @@ struct ElementQuiltingReport {
   // The census of patch elements (§4.3 merging).
   std::uint64_t copied = 0;    ///< no partner: copied
   std::uint64_t replaced = 0;  ///< the output partner lay wholly in the overlap and gave way
-  std::uint64_t kept = 0;      ///< the patch element lay wholly in the overlap and gave way
+  std::uint64_t kept = 0;      ///< the patch element lay wholly in the overlap, or met an existing one: it gave way
   std::uint64_t merged = 0;    ///< both reached out of the overlap: cut and stitched into one element
   std::uint64_t dropped = 0;   ///< could not be placed without touching another element (several partners, or a
                                ///< merge that would touch a third, or a partner that is not a height field)
@@ -95,6 +96,13 @@ class PreparedSwatch {
 
   const Swatch& swatch() const;
   double cell_mm() const;
+  /// The translations the synthesis tries, in its output's coordinates: a × step − origin for whole a (and the same in
+  /// y). An existing rigid copy at one of them shares its swatch element's field block; any other is rasterised.
+  struct TranslationLattice {
+    double step = 0;
+    Vec2d origin;
+  };
+  TranslationLattice lattice() const;
 
   struct Impl;
 

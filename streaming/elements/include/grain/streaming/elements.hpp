@@ -14,6 +14,7 @@
 #include "grain/core/chart_elements.hpp"
 #include "grain/core/displacement.hpp"
 #include "grain/core/status.hpp"
+#include "grain/core/swatch.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/progress.hpp"
 #include "grain/streaming/tile.hpp"
@@ -36,6 +37,10 @@ struct ElementsOptions {
   double tolerance = 0.1;      ///< of the planar synthesis
   double normal_weight = 0.5;  ///< of the planar synthesis
   std::uint64_t seed = 1;
+  /// For review: also write the placed elements as closed meshes in the shell over the part (binary PLY, a face
+  /// property `element`), each on the plane of its chart through the surface under its centre. Held in memory while
+  /// written (about 10 kB an element).
+  std::filesystem::path elements_out;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
   /// Phases "charts" (in "tiles") and "elements" (in "charts").
@@ -59,7 +64,8 @@ struct ElementsFigures {
   std::uint64_t swatch_elements = 0;
   double element_spacing_mm = 0;   ///< of the scaled swatch
   double window_area_mm2 = 0;      ///< as used
-  std::uint64_t charts = 0, charts_with_elements = 0;
+  std::uint64_t charts = 0, charts_with_elements = 0;  ///< charts quilted, and of those the ones given elements
+  std::uint64_t charts_skipped = 0;  ///< smaller than one synthesis cell (their neighbours' elements may reach over)
   ChartQuiltingReport quilting;    ///< summed over the charts
   std::uint64_t shapes = 0;        ///< height images stored: the swatch's elements and the merges
   std::uint64_t tile_entries = 0;  ///< instances written to tiles (an element near a tile border is in several)
@@ -80,15 +86,19 @@ struct ElementsReport {
   ElementsRecord record;
 };
 
+/// The swatch at `path` scaled by `scale`, every element checked to be a height field standing on z = 0 (what the bake
+/// needs). Errors: those of read_swatch(); InvalidArgument naming the file and the first element that is not.
+Result<Swatch> read_die_swatch(const std::filesystem::path& path, double scale);
+
 /// Quilts the swatch over the part: charts (the label's regions, in the plan's order) one after another, each as a
 /// raster of its own triangles and its neighbours' within the distortion bound (paged in from the tiles over its box),
 /// quilted with the elements of the charts before it as output already there (quilt_chart()). Writes the element
 /// shapes, each tile's instances (those whose box meets the tile's) and DIR/tiles/elements.json; marks the stage.
 /// Deterministic: the same folder contents and options give the same files at any thread count and tile size.
-/// Memory: the cache (a quarter of the budget), one chart's raster and synthesis, the placed elements (about 100 B
+/// Memory: the cache (half the budget), one chart's raster (at most an eighth) and synthesis, the placed elements (about 100 B
 /// each, with the swatch's and the merges' meshes).
 /// Errors: InvalidArgument (options, a folder without plan, a swatch element that is not a height field, naming it),
-/// those of read_swatch() and the tiles, TooLarge (a chart's raster beyond a quarter of the budget), Cancelled.
+/// those of read_swatch() and the tiles, TooLarge (a chart's raster beyond an eighth of the budget), Cancelled.
 Result<ElementsReport> quilt_die_elements(const ElementsOptions& options);
 
 /// DIR/tiles/elements.json. Errors: Io, Malformed naming the key.
