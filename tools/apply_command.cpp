@@ -38,8 +38,9 @@ void print_summary(const std::string& work, const streaming::ApplyReport& r, con
     std::printf("  draft rule off: full depth everywhere\n");
   }
   if (r.parameters.elements_hash != 0) {
-    std::printf("  elements baked (%s): %llu vertices under elements\n",
-                std::string(element_blend_name(r.parameters.element_blend)).c_str(), u(f.element_vertices));
+    std::printf("  elements baked (%s): %llu vertices under elements, %llu of them lowered by the draft rule\n",
+                std::string(element_blend_name(r.parameters.element_blend)).c_str(), u(f.element_vertices),
+                u(f.element_reduced_vertices));
   }
   print_seam_excess(r.seam_excess);
   std::printf("  resources: %s\n", describe(figures).c_str());

@@ -280,6 +280,11 @@ ordered_json output_json(const RunArgs& args, const streaming::MergeReport& m,
           {"area_mm2", f.area_mm2},
           {"reduced_depth_area_mm2", f.reduced_area_mm2},
           {"reduced_depth_vertices", f.reduced_vertices},
+          {"element_vertices", f.element_vertices},
+          {"element_reduced_vertices", f.element_reduced_vertices},
+          {"element_blend", m.parameters.elements_hash != 0
+                                ? ordered_json(std::string(element_blend_name(m.parameters.element_blend)))
+                                : ordered_json(nullptr)},
           {"depth_mm", m.parameters.depth_mm},
           {"base", std::string(grain_base_name(m.parameters.base))},
           {"invert", m.parameters.invert},

@@ -98,7 +98,8 @@ DisplacedVertex displace_vertex_with_element(const DisplacementRule& rule, Vec3f
   double offset = grain + element;
   if (blend == ElementBlend::Union) offset = rule.invert ? std::min(grain, element) : std::max(grain, element);
   const Vec3d moved = vec_cast<double>(position) + n * offset;
-  return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm || allowed < element_mm};
+  return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm || allowed < element_mm,
+          allowed < element_mm};
 }
 
 }  // namespace grain

@@ -102,6 +102,7 @@ void ApplyFigures::add(const ApplyFigures& other) {
   offset_sum_mm += other.offset_sum_mm;
   reduced_vertices += other.reduced_vertices;
   element_vertices += other.element_vertices;
+  element_reduced_vertices += other.element_reduced_vertices;
   area_mm2 += other.area_mm2;
   reduced_area_mm2 += other.reduced_area_mm2;
   seam.add(other.seam);
@@ -294,6 +295,7 @@ ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>&
     f.offset_sum_mm += offset;
     f.reduced_vertices += displaced[v].reduced ? 1 : 0;
     f.element_vertices += heights[v].on_element ? 1 : 0;
+    f.element_reduced_vertices += displaced[v].element_reduced ? 1 : 0;
   }
   if (f.vertices == 0) f.offset_min_mm = f.offset_max_mm = 0;
   return f;

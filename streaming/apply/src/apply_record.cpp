@@ -53,6 +53,7 @@ ordered_json figures_json(const ApplyFigures& f) {
           {"offset_sum_mm", f.offset_sum_mm},
           {"reduced_vertices", f.reduced_vertices},
           {"element_vertices", f.element_vertices},
+          {"element_reduced_vertices", f.element_reduced_vertices},
           {"area_mm2", f.area_mm2},
           {"reduced_area_mm2", f.reduced_area_mm2},
           {"seam", seam_json(f.seam)}};
@@ -104,7 +105,7 @@ Result<ApplyFigures> read_figures(const Reader& in, const ordered_json& root) {
   f.tiles = 1;
   GRAIN_TRY(in.fields<std::uint64_t>(j, at, {
       {"vertices", &f.vertices}, {"triangles", &f.triangles}, {"reduced_vertices", &f.reduced_vertices},
-      {"element_vertices", &f.element_vertices}}));
+      {"element_vertices", &f.element_vertices}, {"element_reduced_vertices", &f.element_reduced_vertices}}));
   GRAIN_TRY(in.fields<double>(j, at, {
       {"offset_min_mm", &f.offset_min_mm}, {"offset_max_mm", &f.offset_max_mm}, {"offset_sum_mm", &f.offset_sum_mm},
       {"area_mm2", &f.area_mm2}, {"reduced_area_mm2", &f.reduced_area_mm2}}));

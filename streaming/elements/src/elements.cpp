@@ -107,7 +107,7 @@ Result<Swatch> read_die_swatch(const std::filesystem::path& path, double scale) 
                           (shape.stands_on_base ? "is not a height field over the base (a vertical line meets its top "
                                                   "twice, or a face points down off the base)"
                                                 : "does not stand on the base z = 0") +
-                          ": the die's displacement can bake only height fields; `grain inspect --swatch` lists them");
+                          ": the die's displacement can bake only height fields (grain inspect --swatch lists them)");
     }
   }
   return s;

@@ -437,7 +437,7 @@ TEST_F(ApplyParts, TheTileRecordsAreReadStrictlyNamingTheFileAndKeyAndABrokenOne
   const std::string good = test::read_bytes(record);
   ASSERT_TRUE(read_applied_record(path("strict"), 0).ok());
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed records).
-  const RecordEdit edits[] = {{"\"version\": 2", "\"version\": 7", "version"},
+  const RecordEdit edits[] = {{"\"version\": 3", "\"version\": 7", "version"},
                               {"\"tile\": 0", "\"tile\": 3", "tile"},
                               {"\"plan_hash\": \"", "\"plan_hash\": \"q", "plan_hash"},
                               {"\"base\": \"", "\"base\": \"x", "base"},
@@ -447,6 +447,9 @@ TEST_F(ApplyParts, TheTileRecordsAreReadStrictlyNamingTheFileAndKeyAndABrokenOne
                               {"\"invert\": ", "\"invert\": 0, \"x\": ", "invert"},
                               {"\"border_edges\": ", "\"border_edges\": -", "border_edges"},
                               {"\"seam\": {", "\"seam\": 3, \"s\": {", "seam"},
+                              {"\"elements_hash\": \"", "\"elements_hash\": \"q", "elements_hash"},
+                              {"\"element_blend\": \"", "\"element_blend\": \"x", "element_blend"},
+                              {"\"element_vertices\": ", "\"element_vertices\": -", "element_vertices"},
                               {"{", "[", "invalid JSON"}};
   expect_each_edit_refused(record, good, edits, "000000.json", [&] { return read_applied_record(path("strict"), 0); });
   // A broken record means the tile is not done: apply does it again.

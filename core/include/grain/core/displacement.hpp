@@ -50,6 +50,7 @@ struct DisplacedVertex {
   Vec3f position;        ///< p + n̂ × offset, computed in double and rounded once
   float offset_mm = 0;   ///< the signed offset applied along n̂ (0 for a zero normal)
   bool reduced = false;  ///< the draft limit lowered the depth here
+  bool element_reduced = false;  ///< it lowered an element's height here (displace_vertex_with_element)
 };
 
 /// Moves `position` along the unit direction of `normal` by allowed_depth × (h' − base), h' = invert ? 1 − h : h.

@@ -95,6 +95,7 @@ struct ApplyFigures {
   double offset_min_mm = 0, offset_max_mm = 0, offset_sum_mm = 0;
   std::uint64_t reduced_vertices = 0;  ///< vertices whose depth the draft limit lowered
   std::uint64_t element_vertices = 0;  ///< vertices under a quilted element (its height there > 0)
+  std::uint64_t element_reduced_vertices = 0;  ///< of those, where the draft rule lowered the element's height
   double area_mm2 = 0;                 ///< of the triangles before displacement
   double reduced_area_mm2 = 0;         ///< of the triangles with a corner of lowered depth
   SeamEdgeCounts seam;
