@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The demo: installs what the build needs, builds grain, makes the built-in demo part and grain, and runs the main job
-# with grain run; then quilts a generated swatch of studs on a plane (mesh quilting). Outputs go to out/demo/ (or the
-# folder given):
+# with grain run; then quilts a generated swatch of studs on a plane and over the panel (mesh quilting). Outputs go to
+# out/demo/ (or the folder given):
 # scripts/demo.sh [OUT_DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -31,7 +31,15 @@ echo "== mesh quilting on a plane: a swatch of studs quilted over 60 x 40 mm, ev
 "$grain" inspect "$out/studs_quilted.ply"
 
 echo
+echo "== mesh quilting over the die: the same studs quilted over the panel and baked into its grain (grain run --swatch)"
+rm -f "$out/panel_studs.stl"
+"$grain" run "$out/panel.stl" -o "$out/panel_studs.stl" --swatch "$out/studs_swatch.ply" --memory 1G \
+  --report "$out/report_studs.json" --preview "$out/preview_studs.png" --elements-out "$out/panel_studs_elements.ply"
+
+echo
 echo "grained demo part: $out/panel_grained.stl (binary STL, the built-in leather 0.1 mm deep, draft-aware on the walls)"
 echo "report:            $out/report.json (per stage time and memory, the regions, seam figures, displacement)"
 echo "preview:           $out/preview.png (shaded from the ejection direction: look for seams in the grain; --preview-overlay marks them)"
 echo "quilted elements:  $out/studs_quilted.ply (binary PLY, a face property 'element'; $out/studs_quilted.json: matching, census)"
+echo "studs on the die:  $out/panel_studs.stl (the panel grained with leather and studs; $out/preview_studs.png;"
+echo "                   $out/report_studs.json: 'elements' gives placed, merged, refused and the distortion)"
