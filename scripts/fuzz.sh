@@ -25,7 +25,8 @@ for target in stl ply obj swatch image tile record; do
 done
 # A swatch is read from any PLY: the PLY seeds seed the swatch reader too.
 cp -R "$corpus/ply/." "$corpus/swatch/"
-# The JSON records of a small planned and applied work folder seed the record reader (when the Release tool exists).
+# The records of a small planned, quilted and applied work folder seed the record reader (when the Release tool
+# exists).
 grain=$root/build/release/tools/grain
 if [ -x "$grain" ]; then
   seed=$fuzz/record_seed
@@ -36,8 +37,11 @@ if [ -x "$grain" ]; then
      "$grain" normals --work "$seed/w" --memory 64M >/dev/null 2>&1 &&
      "$grain" plan --work "$seed/w" --texture "$seed/grain.png" --pixel-size 0.5 --loops 5 --blend-loops 1 \
        --memory 64M >/dev/null 2>&1 &&
-     "$grain" apply --work "$seed/w" --memory 64M >/dev/null 2>&1; then
-    for f in manifest.json tiles/normals.json tiles/regions.json tiles/plan.json tiles/applied/000000.json; do
+     "$grain" gen swatch --kind domes --pitch 3 -o "$seed/domes.ply" >/dev/null &&
+     "$grain" elements --work "$seed/w" --swatch "$seed/domes.ply" --memory 64M >/dev/null 2>&1 &&
+     "$grain" apply --work "$seed/w" --elements --memory 64M >/dev/null 2>&1; then
+    for f in manifest.json tiles/normals.json tiles/regions.json tiles/plan.json tiles/applied/000000.json \
+             tiles/elements.json tiles/elements/shapes.bin tiles/elements/000000.bin; do
       cp "$seed/w/$f" "$corpus/record/$(basename "$f")"
     done
   fi

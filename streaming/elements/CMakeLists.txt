@@ -5,3 +5,4 @@ grain_add_streaming_library(elements
     src/element_files.cpp
   PUBLIC_LIBS grain::plan
   PRIVATE_LIBS grain::io TBB::tbb)
+grain_fuzz_coverage(grain_elements SOURCES src/element_files.cpp)

@@ -1,5 +1,6 @@
-// libFuzzer target: the strict readers of a work folder's JSON records (manifest.json, tiles/normals.json,
-// tiles/regions.json, tiles/plan.json, tiles/applied/NNNNNN.json) over arbitrary bytes; each must refuse or accept,
+// libFuzzer target: the strict readers of a work folder's records (manifest.json, tiles/normals.json,
+// tiles/regions.json, tiles/plan.json, tiles/applied/NNNNNN.json, tiles/elements.json) and of the elements stage's
+// binaries (tiles/elements/shapes.bin, tiles/elements/NNNNNN.bin) over arbitrary bytes; each must refuse or accept,
 // never crash.
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "grain/streaming/apply.hpp"
+#include "grain/streaming/elements.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
@@ -24,6 +26,7 @@ const std::filesystem::path& scratch() {
     std::string pattern = (std::filesystem::temp_directory_path() / "grain_record_fuzz_XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr) std::abort();
     std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles" / "applied");
+    std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles" / "elements");
     return std::filesystem::path(pattern);
   }();
   return dir;
@@ -49,5 +52,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)s::read_regions(dir);
   (void)s::read_plan(dir);
   (void)s::read_applied_record(dir, 0);
+  write(s::tiles_dir(dir) / "elements.json", data, size);
+  write(s::tiles_dir(dir) / "elements" / "shapes.bin", data, size);
+  write(s::tiles_dir(dir) / "elements" / "000000.bin", data, size);
+  (void)s::read_elements_record(dir);
+  (void)s::read_element_shapes(dir);
+  (void)s::read_tile_elements(dir, 0);
   return 0;
 }

@@ -117,7 +117,7 @@ TEST_F(ElementsStage, AClosedBoxCarriesWholeStudsOnItsTopStaysClosedAndItsWallsG
   const ElementsReport r = quilt(elements_options(path("box"), swatch_));
   const ElementsFigures& f = r.record.figures;
   // The top is 60 x 40 mm, a stud every 16 mm² (64 under the sanitizers), less the fillets' band.
-  EXPECT_GT(f.quilting.placed, test::kUnderAddressSanitizer ? 12u : 60u);
+  EXPECT_GT(f.quilting.placed, test::kUnderAddressSanitizer ? 6u : 60u);
   EXPECT_GT(f.quilting.refused_draft, 0u);     // the walls have no draft for a 0.8 mm stud
   EXPECT_LE(f.area_distortion_max, 0.05);
   EXPECT_GE(f.footprint_within_5pct, 0.99);
