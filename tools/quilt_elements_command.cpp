@@ -33,6 +33,7 @@ struct QuiltElementsArgs {
   double patch_area_mm2 = SurfaceQuiltingOptions{}.patch_area_mm2;
   double max_area_distortion = SurfaceQuiltingOptions{}.max_area_distortion;
   double crease_angle_deg = SurfaceQuiltingOptions{}.crease_angle_deg;
+  bool deform = false;
 };
 
 using nlohmann::ordered_json;
@@ -60,8 +61,9 @@ ordered_json report_json(const QuiltElementsArgs& args, const ElementQuiltingRes
                         {"chosen_mean", r.chosen_mismatch_mean},
                         {"random_mean", r.random_mismatch_mean},
                         {"chosen_over_random", ratio}}},
+          {"deform", args.deform},
           {"census", {{"copied", r.copied}, {"replaced", r.replaced}, {"kept", r.kept}, {"merged", r.merged},
-                      {"dropped", r.dropped}}},
+                      {"aligned", r.aligned}, {"dropped", r.dropped}}},
           {"elements", result.elements.size()},
           {"density", {{"swatch_per_mm2", r.swatch_density_per_mm2},
                        {"output_per_mm2", r.output_density_per_mm2},
@@ -125,6 +127,7 @@ int run_on_surface(const QuiltElementsArgs& args, const Swatch& swatch, std::chr
                                                          .tolerance = args.tolerance,
                                                          .normal_weight = args.normal_weight,
                                                          .seed = args.seed,
+                                                         .deform = args.deform,
                                                          .is_cancelled = stop_requested});
   if (!result.ok()) return report_error(result.error());
   // The meshes move to the file (a copy would double the memory); the report needs only the measures.
@@ -170,6 +173,7 @@ int run_quilt_elements(const QuiltElementsArgs& args) {
                                                 .tolerance = args.tolerance,
                                                 .normal_weight = args.normal_weight,
                                                 .seed = args.seed,
+                                                .deform = args.deform,
                                                 .is_cancelled = stop_requested});
   if (!result.ok()) return report_error(result.error());
   Swatch out{{}, {0, 0}, {size.value().first, size.value().second}};
@@ -241,6 +245,7 @@ void register_quilt_elements(CLI::App& app, Action& action) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed; the same seed gives the same bytes")->capture_default_str();
+  cmd->add_flag("--deform", args->deform, kDeformHelp);
   cmd->add_option("--report", args->report,
                   "JSON report: mismatches of the chosen and of random translations, the element census, densities, "
                   "each element's sources");

@@ -223,6 +223,7 @@ void add_elements_options(CLI::App* cmd, ElementsArgs& args, bool swatch_require
       ->capture_default_str();
   cmd->add_option("--elements-out", args.elements_out,
                   "For review: also write the placed elements as closed meshes over the part (binary PLY)");
+  cmd->add_flag("--deform", args.deform, kDeformHelp);
 }
 
 streaming::ElementsOptions elements_options(const ElementsArgs& args) {
@@ -232,6 +233,7 @@ streaming::ElementsOptions elements_options(const ElementsArgs& args) {
   o.patch_area_mm2 = args.patch_area_mm2;
   o.max_area_distortion = args.max_area_distortion;
   o.elements_out = args.elements_out;
+  o.deform = args.deform;
   return o;
 }
 

@@ -71,9 +71,10 @@ struct ElementsArgs {
   double patch_area_mm2 = 0.0;
   double max_area_distortion = 0.05;
   std::string elements_out;
+  bool deform = false;
 };
 /// --swatch (required when `swatch_required`), --scale (`grain run`: --swatch-scale), --patch-area,
-/// --max-area-distortion and --elements-out.
+/// --max-area-distortion, --elements-out and --deform.
 void add_elements_options(CLI::App* cmd, ElementsArgs& args, bool swatch_required);
 /// The stage options (work folder, memory, seed, draft rule and callbacks left to the caller).
 streaming::ElementsOptions elements_options(const ElementsArgs& args);
@@ -81,8 +82,13 @@ streaming::ElementsOptions elements_options(const ElementsArgs& args);
 std::string describe_elements(const streaming::ElementsRecord& record);
 /// The words --help and the README give the patent-claimed alignment step (Zhou 2006 §4.3), not built.
 inline constexpr const char* kDeformNote =
-    "Zhou et al.'s alignment of corresponding elements by a local deformation (claimed by US 7,800,627) is not "
-    "built: corresponding elements are merged by a cut or one gives way";
+    "--deform: Zhou et al.'s alignment of corresponding elements before they are merged is claimed by US 7,800,627 "
+    "(filed 2007, probably in force until mid-2027), so it is off by default; without it corresponding elements are "
+    "cut and merged as they lie, or one gives way";
+/// The help of --deform.
+inline constexpr const char* kDeformHelp =
+    "Align corresponding elements before merging them (Zhou 2006 §4.3: here the patch element is moved and scaled so "
+    "its footprint's centre and area match its partner's); claimed by US 7,800,627, off by default";
 
 /// --tiles TEXT of apply and run: "A-B", "A" or a part "K/N" (streaming::parse_tile_part) into options.tiles or
 /// options.part; empty text leaves all tiles. Errors: InvalidArgument naming `tiles`.

@@ -90,6 +90,7 @@ void ChartQuiltingReport::add(const ChartQuiltingReport& o) {
   planar_elements += o.planar_elements;
   placed += o.placed;
   merged += o.merged;
+  aligned += o.aligned;
   refused_outside += o.refused_outside;
   refused_distortion += o.refused_distortion;
   refused_draft += o.refused_draft;
@@ -328,6 +329,7 @@ class ChartQuilter {
                                   .tolerance = options_.tolerance,
                                   .normal_weight = options_.normal_weight,
                                   .seed = rng.next(),
+                                  .deform = options_.deform,
                                   .is_cancelled = options_.is_cancelled,
                                   .cell_state = cell_state,
                                   .existing = existing_near(lo, hi)};
@@ -337,6 +339,7 @@ class ChartQuilter {
     ++r.windows;
     const ElementQuiltingReport& q = quilted.value().report;
     r.matched_steps += q.matched_steps;
+    r.aligned += q.aligned;
     r.chosen_mismatch_sum += q.chosen_mismatch_mean * static_cast<double>(q.matched_steps);
     r.random_mismatch_sum += q.random_mismatch_mean * static_cast<double>(q.matched_steps);
     for (QuiltedElement& e : quilted.value().elements) place(std::move(e), lo, w);

@@ -208,4 +208,16 @@ Result<SwatchElement> merge_elements(const SwatchElement& old_element, const Swa
   return mesh_height_pixels(g, top, min_height);
 }
 
+SwatchElement aligned_to(const SwatchElement& moving, const SwatchElement& target) {
+  const ElementShape m = measure_element(moving), t = measure_element(target);
+  if (!(m.footprint_area_mm2 > 0) || !(t.footprint_area_mm2 > 0)) return moving;
+  const double k = std::sqrt(t.footprint_area_mm2 / m.footprint_area_mm2);
+  SwatchElement out = moving;
+  for (Vec3f& p : out.positions) {
+    p.x = static_cast<float>(t.centre.x + (static_cast<double>(p.x) - m.centre.x) * k);
+    p.y = static_cast<float>(t.centre.y + (static_cast<double>(p.y) - m.centre.y) * k);
+  }
+  return out;
+}
+
 }  // namespace grain::element_detail

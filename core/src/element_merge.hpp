@@ -16,4 +16,9 @@ namespace grain::element_detail {
 Result<SwatchElement> merge_elements(const SwatchElement& old_element, const SwatchElement& new_element,
                                      int pixels_across = 20);
 
+/// `moving` aligned to `target` for the merge (Zhou 2006 §4.3's alignment, claimed by US 7,800,627; used only with
+/// ElementQuiltingOptions::deform): moved and scaled in the plane about its footprint's centre so that centre and the
+/// footprint's area become the target's; heights kept. An element without footprint area is returned as it is.
+SwatchElement aligned_to(const SwatchElement& moving, const SwatchElement& target);
+
 }  // namespace grain::element_detail

@@ -595,7 +595,9 @@ Status ElementQuilter::resolve(Measured p, const std::vector<CellIndex>& overlap
     ++report_.dropped;
     return {};
   }
-  auto mesh = element_detail::merge_elements(placed_[o].element.mesh, p.element.mesh);
+  const bool align = options_.deform;
+  auto mesh = element_detail::merge_elements(
+      placed_[o].element.mesh, align ? element_detail::aligned_to(p.element.mesh, placed_[o].element.mesh) : p.element.mesh);
   if (!mesh.ok() && mesh.error().code == ErrorCode::InvalidArgument) {  // the hulls meet where the tops do not
     ++report_.dropped;
     return {};
@@ -609,6 +611,7 @@ Status ElementQuilter::resolve(Measured p, const std::vector<CellIndex>& overlap
     return {};
   }
   ++report_.merged;
+  report_.aligned += align ? 1 : 0;
   remove(o);
   insert(std::move(m));
   return {};

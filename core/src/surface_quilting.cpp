@@ -205,6 +205,7 @@ Status SurfaceQuilter::quilt_patch(std::uint32_t seed) {
                                           .tolerance = options_.tolerance,
                                           .normal_weight = options_.normal_weight,
                                           .seed = rng.next(),
+                                          .deform = options_.deform,
                                           .is_cancelled = options_.is_cancelled,
                                           .cell_state = cell_state,
                                           .existing = std::move(existing)};

@@ -152,6 +152,39 @@ TEST(ElementMerge, TwoOverlappingElementsBecomeOneClosedHeightFieldOverTheirUnio
   EXPECT_GT(m.height_mm, 0.8 * std::min(sa.height_mm, sb.height_mm));
 }
 
+// --deform (patent-claimed, off by default): a pair is aligned before its merge, its footprint's centre and area
+// becoming its partner's; without it nothing is aligned.
+TEST(ElementMerge, AlignmentMovesAndScalesTheFootprintOntoThePartnersAndKeepsTheHeights) {
+  const Swatch swatch = test_swatch(SwatchKind::Domes);
+  const SwatchElement& target = swatch.elements[0];
+  const SwatchElement moving = moved_copy(swatch.elements[1], {0.3, -0.2});
+  const SwatchElement aligned = element_detail::aligned_to(moving, target);
+  const ElementShape a = measure_element(aligned), t = measure_element(target), m = measure_element(moving);
+  EXPECT_NEAR(a.centre.x, t.centre.x, 1e-4);
+  EXPECT_NEAR(a.centre.y, t.centre.y, 1e-4);
+  EXPECT_NEAR(a.footprint_area_mm2, t.footprint_area_mm2, 1e-3 * t.footprint_area_mm2);
+  EXPECT_EQ(a.height_mm, m.height_mm);
+  EXPECT_TRUE(a.is_closed);
+}
+
+TEST(ElementQuilting, DeformAlignsEveryMergedPairAndIsOffByDefault) {
+  const Swatch swatch = test::kUnderAddressSanitizer ? small_swatch(SwatchKind::Domes) : test_swatch(SwatchKind::Domes);
+  const Vec2d size = test::kUnderAddressSanitizer ? Vec2d{10, 8} : Vec2d{32, 24};
+  EXPECT_FALSE(ElementQuiltingOptions{}.deform);
+  const ElementQuiltingResult off = quilt(swatch, size, 3);
+  EXPECT_EQ(off.report.aligned, 0u);
+  auto on = quilt_elements(swatch, {.size = size, .seed = 3, .deform = true, .is_cancelled = {}});
+  ASSERT_TRUE(on.ok()) << on.error().message;
+  EXPECT_EQ(on.value().report.aligned, on.value().report.merged);
+  for (std::size_t a = 0; a < on.value().elements.size(); ++a) {
+    const ElementShape sa = measure_element(on.value().elements[a].mesh);
+    EXPECT_TRUE(sa.is_closed);
+    for (std::size_t b = a + 1; b < on.value().elements.size(); ++b) {
+      EXPECT_FALSE(convex_polygons_overlap(sa.footprint, measure_element(on.value().elements[b].mesh).footprint));
+    }
+  }
+}
+
 TEST(ElementMerge, RefusesElementsThatDoNotMeet) {
   const Swatch swatch = test_swatch(SwatchKind::Studs);
   const auto r = element_detail::merge_elements(swatch.elements[0], moved_copy(swatch.elements[0], {50, 0}));

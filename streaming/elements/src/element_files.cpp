@@ -101,6 +101,7 @@ ordered_json parameters_json(const ElementsParameters& p) {
           {"tolerance", p.tolerance},
           {"normal_weight", p.normal_weight},
           {"seed", p.seed},
+          {"deform", p.deform},
           {"plan_hash", detail::hex64(p.plan_hash)}};
 }
 
@@ -117,6 +118,7 @@ ordered_json figures_json(const ElementsFigures& f) {
           {"planar_elements", q.planar_elements},
           {"placed", q.placed},
           {"merged", q.merged},
+          {"aligned", q.aligned},
           {"refused_outside", q.refused_outside},
           {"refused_distortion", q.refused_distortion},
           {"refused_draft", q.refused_draft},
@@ -219,6 +221,7 @@ Result<ElementsRecord> read_elements_record(const std::filesystem::path& work_di
                                                 {"tolerance", &q.tolerance}, {"normal_weight", &q.normal_weight}}));
   GRAIN_TRY(in.fields<std::optional<double>>(p, "parameters", {{"draft_deg_per_mm", &q.draft_deg_per_mm}}));
   GRAIN_TRY(in.fields<std::uint64_t>(p, "parameters", {{"seed", &q.seed}}));
+  GRAIN_TRY(in.fields<bool>(p, "parameters", {{"deform", &q.deform}}));
   auto figures = in.member(root, "", "figures");
   GRAIN_TRY(figures);
   const ordered_json& f = *figures.value();
@@ -227,7 +230,7 @@ Result<ElementsRecord> read_elements_record(const std::filesystem::path& work_di
   GRAIN_TRY(in.fields<std::uint64_t>(f, "figures", {
       {"swatch_elements", &g.swatch_elements}, {"charts", &g.charts}, {"charts_with_elements", &g.charts_with_elements},
       {"charts_skipped", &g.charts_skipped},
-      {"windows", &c.windows}, {"planar_elements", &c.planar_elements}, {"placed", &c.placed}, {"merged", &c.merged},
+      {"windows", &c.windows}, {"planar_elements", &c.planar_elements}, {"placed", &c.placed}, {"merged", &c.merged}, {"aligned", &c.aligned},
       {"refused_outside", &c.refused_outside}, {"refused_distortion", &c.refused_distortion},
       {"refused_draft", &c.refused_draft}, {"refused_uneven", &c.refused_uneven}, {"collided", &c.collided},
       {"matched_steps", &c.matched_steps}, {"shapes", &g.shapes}, {"tile_entries", &g.tile_entries}}));
@@ -327,12 +330,42 @@ Result<std::vector<ElementInstance>> read_tile_elements(const std::filesystem::p
 
 ElementLookup::ElementLookup(std::span<const PlannedRegion> charts, std::span<const ElementHeightImage> shapes,
                              std::vector<ElementInstance> instances)
-    : charts_(charts), shapes_(shapes), instances_(std::move(instances)) {}
+    : charts_(charts), shapes_(shapes), instances_(std::move(instances)) {
+  if (instances_.empty()) return;
+  Vec2d lo{instances_[0].box_min.x, instances_[0].box_min.y}, hi = lo;
+  double side = 0;
+  for (const ElementInstance& e : instances_) {
+    lo = {std::min(lo.x, double{e.box_min.x}), std::min(lo.y, double{e.box_min.y})};
+    hi = {std::max(hi.x, double{e.box_max.x}), std::max(hi.y, double{e.box_max.y})};
+    side = std::max({side, double{e.box_max.x} - e.box_min.x, double{e.box_max.y} - e.box_min.y});
+  }
+  // Cells as large as the largest box, at most 2^20 of them: each box meets at most four.
+  cell_ = std::max({side, (hi.x - lo.x) / 1024, (hi.y - lo.y) / 1024, 1e-3});
+  origin_ = lo;
+  nx_ = static_cast<std::int64_t>((hi.x - lo.x) / cell_) + 1;
+  ny_ = static_cast<std::int64_t>((hi.y - lo.y) / cell_) + 1;
+  buckets_.resize(static_cast<std::size_t>(nx_ * ny_));
+  const auto index = [&](double v, double o, std::int64_t n) {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>((v - o) / cell_), 0, n - 1);
+  };
+  for (std::uint32_t k = 0; k < instances_.size(); ++k) {
+    const ElementInstance& e = instances_[k];
+    for (std::int64_t j = index(e.box_min.y, lo.y, ny_); j <= index(e.box_max.y, lo.y, ny_); ++j) {
+      for (std::int64_t i = index(e.box_min.x, lo.x, nx_); i <= index(e.box_max.x, lo.x, nx_); ++i) {
+        buckets_[static_cast<std::size_t>(j * nx_ + i)].push_back(k);
+      }
+    }
+  }
+}
 
 double ElementLookup::height_at(Vec3f p, Vec3f normal) const {
   double best = 0;
+  if (buckets_.empty()) return best;
+  const auto fi = std::floor((p.x - origin_.x) / cell_), fj = std::floor((p.y - origin_.y) / cell_);
+  if (!(fi >= 0) || !(fj >= 0) || fi >= static_cast<double>(nx_) || fj >= static_cast<double>(ny_)) return best;
   const Vec3d q = vec_cast<double>(p), n = normalized(vec_cast<double>(normal));
-  for (const ElementInstance& e : instances_) {
+  for (const std::uint32_t k : buckets_[static_cast<std::size_t>(fj) * static_cast<std::size_t>(nx_) + static_cast<std::size_t>(fi)]) {
+    const ElementInstance& e = instances_[k];
     if (p.x < e.box_min.x || p.y < e.box_min.y || p.z < e.box_min.z || p.x > e.box_max.x || p.y > e.box_max.y ||
         p.z > e.box_max.z) {
       continue;

@@ -395,6 +395,7 @@ class DieQuilter {
                                 .tolerance = o_.tolerance,
                                 .normal_weight = o_.normal_weight,
                                 .seed = rng.next(),
+                                .deform = o_.deform,
                                 .is_cancelled = o_.is_cancelled});
     if (!quilted.ok()) {
       return error_in(quilted.error().code, store_.work_dir().string(), "chart " + std::to_string(c) + ": " + quilted.error().message);
@@ -468,6 +469,7 @@ Result<ElementsParameters> parameters_of(const ElementsOptions& o) {
                             .tolerance = o.tolerance,
                             .normal_weight = o.normal_weight,
                             .seed = o.seed,
+                            .deform = o.deform,
                             .plan_hash = plan_hash.value()};
 }
 

@@ -73,6 +73,7 @@ struct ChartQuiltingOptions {
   double tolerance = 0.1;      ///< of the planar synthesis
   double normal_weight = 0.5;  ///< of the planar synthesis
   std::uint64_t seed = 1;
+  bool deform = false;  ///< of the planar synthesis (ElementQuiltingOptions::deform; patent-claimed, off by default)
   std::function<bool()> is_cancelled{};
 };
 
@@ -91,6 +92,7 @@ struct ChartQuiltingReport {
   std::uint64_t planar_elements = 0;   ///< made by the windows' syntheses and centred in their window
   std::uint64_t placed = 0;
   std::uint64_t merged = 0;            ///< placed elements that are merges
+  std::uint64_t aligned = 0;           ///< pairs aligned before their merge (the syntheses', options.deform)
   std::uint64_t refused_outside = 0;   ///< part of the footprint over no surface (the part's edge, a crease)
   std::uint64_t refused_distortion = 0;
   std::uint64_t refused_draft = 0;     ///< taller than the draft rule allows somewhere under it

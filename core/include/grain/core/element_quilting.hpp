@@ -44,6 +44,10 @@ struct ElementQuiltingOptions {
   double tolerance = 0.1;
   double normal_weight = 0.5;  ///< weight of the normal difference against the squared distance in the mismatch
   std::uint64_t seed = 1;
+  /// Zhou 2006 §4.3's alignment of corresponding elements before they are merged, claimed by US 7,800,627 (filed
+  /// 2007, probably in force until mid-2027): off by default. Here the patch element is moved and scaled in the plane
+  /// (heights kept) so its footprint's centre and area match its partner's, then the two are cut and merged as without.
+  bool deform = false;
   /// Asked once per cell; true stops the synthesis with Cancelled.
   std::function<bool()> is_cancelled{};
   /// The state of the cell [lo, hi]; empty: every cell is quilted. (A patch of a curved surface quilts the cells over
@@ -69,6 +73,7 @@ struct ElementQuiltingReport {
   std::uint64_t replaced = 0;  ///< the output partner lay wholly in the overlap and gave way
   std::uint64_t kept = 0;      ///< the patch element lay wholly in the overlap, or met an existing one: it gave way
   std::uint64_t merged = 0;    ///< both reached out of the overlap: cut and stitched into one element
+  std::uint64_t aligned = 0;   ///< of the pairs merged, those aligned first (options.deform)
   std::uint64_t dropped = 0;   ///< could not be placed without touching another element (several partners, or a
                                ///< merge that would touch a third, or a partner that is not a height field)
   /// Elements per mm², of those centred at least one element spacing inside the swatch's base and the output's

@@ -23,6 +23,7 @@ struct SurfaceQuiltingOptions {
   double tolerance = 0.1;
   double normal_weight = 0.5;  ///< of the planar synthesis
   std::uint64_t seed = 1;
+  bool deform = false;  ///< of the planar synthesis (ElementQuiltingOptions::deform; patent-claimed, off by default)
   std::function<bool()> is_cancelled{};  ///< asked once per patch
 };
 

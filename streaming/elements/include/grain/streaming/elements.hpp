@@ -37,6 +37,9 @@ struct ElementsOptions {
   double tolerance = 0.1;      ///< of the planar synthesis
   double normal_weight = 0.5;  ///< of the planar synthesis
   std::uint64_t seed = 1;
+  /// Zhou 2006 §4.3's alignment of corresponding elements before a merge (ElementQuiltingOptions::deform), claimed by
+  /// US 7,800,627: off by default.
+  bool deform = false;
   /// For review: also write the placed elements as closed meshes in the shell over the part (binary PLY, a face
   /// property `element`), each on the plane of its chart through the surface under its centre. Held in memory while
   /// written (about 10 kB an element).
@@ -56,6 +59,7 @@ struct ElementsParameters {
   std::optional<double> draft_deg_per_mm;
   double tolerance = 0.1, normal_weight = 0.5;
   std::uint64_t seed = 1;
+  bool deform = false;
   std::uint64_t plan_hash = 0;  ///< hash_file_contents() of plan.json
   friend bool operator==(const ElementsParameters&, const ElementsParameters&) = default;
 };
@@ -134,6 +138,11 @@ class ElementLookup {
   std::span<const PlannedRegion> charts_;
   std::span<const ElementHeightImage> shapes_;
   std::vector<ElementInstance> instances_;
+  // The instances bucketed by their boxes on a square grid of (x, y), so a vertex meets only those over it.
+  double cell_ = 1;
+  Vec2d origin_;
+  std::int64_t nx_ = 0, ny_ = 0;
+  std::vector<std::vector<std::uint32_t>> buckets_;
 };
 
 }  // namespace grain::streaming
