@@ -37,7 +37,7 @@ if [ -x "$grain" ]; then
      "$grain" normals --work "$seed/w" --memory 64M >/dev/null 2>&1 &&
      "$grain" plan --work "$seed/w" --texture "$seed/grain.png" --pixel-size 0.5 --loops 5 --blend-loops 1 \
        --memory 64M >/dev/null 2>&1 &&
-     "$grain" gen swatch --kind domes --pitch 3 -o "$seed/domes.ply" >/dev/null &&
+     "$grain" gen swatch --kind domes --pitch 5 -o "$seed/domes.ply" >/dev/null &&
      "$grain" elements --work "$seed/w" --swatch "$seed/domes.ply" --memory 64M >/dev/null 2>&1 &&
      "$grain" apply --work "$seed/w" --elements --memory 64M >/dev/null 2>&1; then
     for f in manifest.json tiles/normals.json tiles/regions.json tiles/plan.json tiles/applied/000000.json \

@@ -2,6 +2,7 @@
 // from the tiles over its box and its quilting, then the shapes and each tile's instances written.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -20,6 +21,7 @@ namespace grain::streaming {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr double kMinEdgesPerElement = 2;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct Box3 {
@@ -501,14 +503,24 @@ Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
       return ElementsReport{.already_done = true, .record = std::move(done).value()};
     }
   }
-  std::error_code ec;
-  std::filesystem::remove(elements_detail::elements_record_path(options.work_dir), ec);  // stale until rewritten
   auto plan = read_plan(options.work_dir);
   GRAIN_TRY(plan);
   auto swatch = read_die_swatch(options.swatch, options.scale);
   GRAIN_TRY(swatch);
+  // An element a few mesh edges across cannot be carried by the displaced vertices (and its windows would be many).
+  const double spacing = element_spacing_mm(swatch.value()), edge = plan.value().totals.typical_edge_mm;
+  if (edge > 0 && spacing < kMinEdgesPerElement * edge) {
+    char message[256];
+    std::snprintf(message, sizeof message,
+                  "its element spacing, %.4g mm after `scale`, is under %g of the part's %.4g mm mesh edges: the mesh "
+                  "cannot carry the elements; refine the part (grain ingest --edge) or scale the swatch up",
+                  spacing, kMinEdgesPerElement, edge);
+    return error_in(ErrorCode::InvalidArgument, options.swatch.string(), message);
+  }
   auto prepared = PreparedSwatch::create(swatch.value());
   if (!prepared.ok()) return error_in(prepared.error().code, options.swatch.string(), prepared.error().message);
+  std::error_code ec;
+  std::filesystem::remove(elements_detail::elements_record_path(options.work_dir), ec);  // stale until rewritten
   DieQuilter quilter(options, store.value(), plan.value(), swatch.value(), prepared.value());
   tbb::task_arena arena(detail::tiles_in_flight(store.value(), options.memory_budget_bytes / 4, 16));
   auto phase = Clock::now();

@@ -203,6 +203,16 @@ TEST_F(ElementsStage, RefusesASwatchElementThatIsNotAHeightFieldNamingIt) {
   EXPECT_NE(r.error().message.find("element 1 "), std::string::npos) << r.error().message;
 }
 
+TEST_F(ElementsStage, RefusesElementsTooSmallForTheMesh) {
+  ElementsOptions o = elements_options(path("box"), swatch_);
+  o.scale = 0.05;  // studs 0.2 mm apart on a mesh of 1 mm edges (2 mm under the sanitizers)
+  auto r = quilt_die_elements(o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(r.error().message.find("mesh edges"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("studs.ply"), std::string::npos) << r.error().message;
+}
+
 TEST_F(ElementsStage, ApplyRefusesElementsTheFolderHasNot) {
   ScratchDir dir;
   write_stl(dir / "plate.stl", flat_grid(20, 20, 1.0f));

@@ -101,7 +101,8 @@ Result<Swatch> read_die_swatch(const std::filesystem::path& path, double scale);
 /// Deterministic: the same folder contents and options give the same files at any thread count and tile size.
 /// Memory: the cache (half the budget), one chart's raster (at most an eighth) and synthesis, the placed elements (about 100 B
 /// each, with the swatch's and the merges' meshes).
-/// Errors: InvalidArgument (options, a folder without plan, a swatch element that is not a height field, naming it),
+/// Errors: InvalidArgument (options, a folder without plan, a swatch element that is not a height field, naming it, a
+/// swatch whose element spacing is under 2 of the part's typical mesh edges),
 /// those of read_swatch() and the tiles, TooLarge (a chart's raster beyond an eighth of the budget), Cancelled.
 Result<ElementsReport> quilt_die_elements(const ElementsOptions& options);
 
