@@ -237,10 +237,6 @@ streaming::ElementsOptions elements_options(const ElementsArgs& args) {
   return o;
 }
 
-Result<ElementBlend> element_blend(const ApplyArgs& args) {
-  auto blend = parse_element_blend(args.element_blend);
-  if (!blend.ok()) return error_in(ErrorCode::InvalidArgument, "--element-blend", blend.error().message);
-  return blend;
-}
+Result<ElementBlend> element_blend(const ApplyArgs& args) { return parse_element_blend(args.element_blend); }
 
 }  // namespace grain::tools

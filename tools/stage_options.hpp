@@ -62,7 +62,7 @@ struct ApplyArgs {
 void add_apply_options(CLI::App* cmd, ApplyArgs& args);
 /// The displacement rule (its ejection direction is the plan's). Errors: InvalidArgument naming the option.
 Result<DisplacementRule> displacement_rule(const ApplyArgs& args);
-/// Errors: InvalidArgument naming --element-blend.
+/// Errors: InvalidArgument naming `element_blend` (printed as --element-blend).
 Result<ElementBlend> element_blend(const ApplyArgs& args);
 
 struct ElementsArgs {

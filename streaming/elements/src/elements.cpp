@@ -494,6 +494,8 @@ Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
     return stage_missing_in(ErrorCode::InvalidArgument, options.work_dir.string(), "the plan stage has not finished",
                             kPlanStage);
   }
+  auto swatch = read_die_swatch(options.swatch, options.scale);  // first: a missing or bad swatch is named as such
+  GRAIN_TRY(swatch);
   auto parameters = parameters_of(options);
   GRAIN_TRY(parameters);
   // A review file asked for is written by a run (a done stage has no meshes to give).
@@ -505,8 +507,6 @@ Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
   }
   auto plan = read_plan(options.work_dir);
   GRAIN_TRY(plan);
-  auto swatch = read_die_swatch(options.swatch, options.scale);
-  GRAIN_TRY(swatch);
   // An element a few mesh edges across cannot be carried by the displaced vertices (and its windows would be many).
   const double spacing = element_spacing_mm(swatch.value()), edge = plan.value().totals.typical_edge_mm;
   if (edge > 0 && spacing < kMinEdgesPerElement * edge) {
