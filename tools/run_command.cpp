@@ -317,7 +317,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
   };
   const ordered_json plan = record_json(streaming::plan_path(record.work));
   const ordered_json elements =
-      args.elements.swatch.empty() ? ordered_json(nullptr) : record_json(streaming::tiles_dir(record.work) / "elements.json");
+      args.elements.swatch.empty() ? ordered_json(nullptr) : record_json(streaming::elements_record_path(record.work));
   const ordered_json root = {
       {"grain_report", 1},
       {"input", args.input},

@@ -81,10 +81,6 @@ const ChartRaster::Cell* ChartRaster::at(Vec2d p) const {
   return &cell(static_cast<std::int64_t>(fx), static_cast<std::int64_t>(fy));
 }
 
-std::uint64_t ChartRaster::own_cells() const {
-  return static_cast<std::uint64_t>(std::count_if(cells_.begin(), cells_.end(), [](const Cell& c) { return c.own; }));
-}
-
 void ChartQuiltingReport::add(const ChartQuiltingReport& o) {
   windows += o.windows;
   planar_elements += o.planar_elements;
@@ -181,14 +177,6 @@ struct Windows {
   }
 };
 
-SwatchElement moved(const SwatchElement& e, Vec2d by) {
-  SwatchElement out = e;
-  for (Vec3f& p : out.positions) {
-    p.x = static_cast<float>(static_cast<double>(p.x) + by.x);
-    p.y = static_cast<float>(static_cast<double>(p.y) + by.y);
-  }
-  return out;
-}
 
 // What the surface under a footprint is like, from the raster's cells whose centres it holds (at least the one under
 // its centre).
@@ -296,14 +284,14 @@ class ChartQuilter {
       if (n.source && n.source->element < swatch_.swatch().elements.size()) {
         const Vec2d t = n.source->translation + back;
         const Vec2d at{snapped(t.x, lattice.origin.x), snapped(t.y, lattice.origin.y)};
-        out.push_back({moved(swatch_.swatch().elements[n.source->element], at), {{n.source->element, at}}});
+        out.push_back({translated_element(swatch_.swatch().elements[n.source->element], at), {{n.source->element, at}}});
       } else {
-        out.push_back({moved(n.mesh, back), {}});
+        out.push_back({translated_element(n.mesh, back), {}});
       }
     }
     for (const ChartElement& e : result_.elements) {
       if (!near(e.shape.footprint)) continue;
-      QuiltedElement q{moved(e.element.mesh, back), e.element.sources};
+      QuiltedElement q{translated_element(e.element.mesh, back), e.element.sources};
       for (ElementSource& s : q.sources) s.translation = s.translation + back;
       out.push_back(std::move(q));
     }
@@ -347,7 +335,7 @@ class ChartQuilter {
   }
 
   void place(QuiltedElement e, Vec2d lo, std::int64_t w) {
-    e.mesh = moved(e.mesh, lo);
+    e.mesh = translated_element(e.mesh, lo);
     for (ElementSource& s : e.sources) s.translation = s.translation + lo;
     ElementShape shape = measure_element(e.mesh);
     if (windows_.index_of(shape.centre) != w) return;  // spilled out of its window: another window's to place

@@ -64,13 +64,7 @@ double allowed_depth_mm(const DisplacementRule& rule, Vec3d normal) {
 }
 
 DisplacedVertex displace_vertex(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height) {
-  const Vec3d n = normalized(vec_cast<double>(normal));
-  if (!(norm(n) > 0) || !std::isfinite(n.x + n.y + n.z)) return {position, 0.0f, false};
-  const double depth = allowed_depth_mm(rule, n);
-  const double h = rule.invert ? 1.0 - height : height;
-  const double offset = depth * (h - grain_base_value(rule.base));
-  const Vec3d moved = vec_cast<double>(position) + n * offset;
-  return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm};
+  return displace_vertex_with_element(rule, position, normal, height, 0.0, ElementBlend::Union);
 }
 
 std::string_view element_blend_name(ElementBlend blend) { return blend == ElementBlend::Add ? "add" : "union"; }
@@ -86,20 +80,26 @@ Result<ElementBlend> parse_element_blend(std::string_view name) {
 
 DisplacedVertex displace_vertex_with_element(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height,
                                              double element_mm, ElementBlend blend) {
-  if (!(element_mm > 0)) return displace_vertex(rule, position, normal, height);
   const Vec3d n = normalized(vec_cast<double>(normal));
   if (!(norm(n) > 0) || !std::isfinite(n.x + n.y + n.z)) return {position, 0.0f, false};
   const double depth = allowed_depth_mm(rule, n);
   const double h = rule.invert ? 1.0 - height : height;
-  const double grain = depth * (h - grain_base_value(rule.base));
-  const double allowed = rule.draft_deg_per_mm ? draft_angle_deg(n, rule.eject) / *rule.draft_deg_per_mm
-                                               : std::numeric_limits<double>::infinity();
-  const double element = std::min(element_mm, allowed) * (rule.invert ? -1.0 : 1.0);
-  double offset = grain + element;
-  if (blend == ElementBlend::Union) offset = rule.invert ? std::min(grain, element) : std::max(grain, element);
+  double offset = depth * (h - grain_base_value(rule.base));
+  bool element_reduced = false;
+  if (element_mm > 0) {
+    const double allowed = rule.draft_deg_per_mm ? draft_angle_deg(n, rule.eject) / *rule.draft_deg_per_mm
+                                                 : std::numeric_limits<double>::infinity();
+    element_reduced = allowed < element_mm;
+    const double element = std::min(element_mm, allowed) * (rule.invert ? -1.0 : 1.0);
+    if (blend == ElementBlend::Add) {
+      offset += element;
+    } else {
+      offset = rule.invert ? std::min(offset, element) : std::max(offset, element);
+    }
+  }
   const Vec3d moved = vec_cast<double>(position) + n * offset;
-  return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm || allowed < element_mm,
-          allowed < element_mm};
+  return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm || element_reduced,
+          element_reduced};
 }
 
 }  // namespace grain

@@ -66,14 +66,6 @@ void shift(ElementShape& shape, Vec2d t) {
   for (Vec2d& p : shape.footprint) p = p + t;
 }
 
-SwatchElement moved(const SwatchElement& e, Vec2d t) {
-  SwatchElement out = e;
-  for (Vec3f& p : out.positions) {
-    p.x = static_cast<float>(static_cast<double>(p.x) + t.x);
-    p.y = static_cast<float>(static_cast<double>(p.y) + t.y);
-  }
-  return out;
-}
 
 // The sizes that follow from the swatch: cell, voxel steps, clamp distance.
 struct Scales {
@@ -345,7 +337,7 @@ Measured ElementQuilter::copy_of(std::uint32_t id, std::int64_t a, std::int64_t 
   const Measured& part = m_.parts[id];
   const Vec2d t = translation(a, b);
   Measured m;
-  m.element = {moved(m_.swatch.elements[id], t), {{id, t}}};
+  m.element = {translated_element(m_.swatch.elements[id], t), {{id, t}}};
   m.shape = part.shape;
   shift(m.shape, t);
   m.samples = part.samples;

@@ -219,6 +219,15 @@ double element_spacing_mm(const Swatch& swatch) {
   return std::sqrt(swatch.size.x * swatch.size.y / static_cast<double>(swatch.elements.size()));
 }
 
+SwatchElement translated_element(const SwatchElement& element, Vec2d by) {
+  SwatchElement out = element;
+  for (Vec3f& p : out.positions) {
+    p.x = static_cast<float>(static_cast<double>(p.x) + by.x);
+    p.y = static_cast<float>(static_cast<double>(p.y) + by.y);
+  }
+  return out;
+}
+
 WeldedMesh swatch_mesh(const Swatch& swatch) {
   WeldedMesh mesh;
   for (const SwatchElement& e : swatch.elements) {

@@ -47,7 +47,7 @@ TEST(ChartRaster, IsTheSameWhateverTheOrderOfItsTriangles) {
   std::reverse(triangles.begin(), triangles.end());
   for (auto& t : triangles) std::rotate(t.begin(), t.begin() + 1, t.end());
   const ChartRaster b = raster_of(triangles, {-1, -1}, {11, 9}, 0.25);
-  std::uint64_t covered = 0;
+  std::uint64_t covered = 0, own = 0;
   for (std::int64_t j = 0; j < a.ny(); ++j) {
     for (std::int64_t i = 0; i < a.nx(); ++i) {
       const ChartRaster::Cell &x = a.cell(i, j), &y = b.cell(i, j);
@@ -55,10 +55,11 @@ TEST(ChartRaster, IsTheSameWhateverTheOrderOfItsTriangles) {
       EXPECT_EQ(x.depth_max, y.depth_max);
       EXPECT_EQ(x.own, y.own);
       covered += x.covered();
+      own += x.own;
     }
   }
   EXPECT_EQ(covered, 40u * 32u);  // the cells whose centres lie in [0, 10] x [0, 8]
-  EXPECT_EQ(a.own_cells(), covered);
+  EXPECT_EQ(own, covered);
   const ChartRaster::Cell* c = a.at({5.1, 4.1});
   ASSERT_NE(c, nullptr);
   EXPECT_NEAR(c->depth_min, 0.1 * 5.125, 1e-5);  // the plane's depth at the cell centre

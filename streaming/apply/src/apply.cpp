@@ -424,7 +424,7 @@ Result<std::uint64_t> elements_hash(const ApplyOptions& o, const TileStore& stor
     return error_in(ErrorCode::InvalidArgument, o.work_dir.string(),
                     "the elements were quilted on another plan; run grain elements again");
   }
-  return hash_file_contents(tiles_dir(o.work_dir) / "elements.json");
+  return hash_file_contents(elements_record_path(o.work_dir));
 }
 
 Result<ApplyParameters> apply_parameters(const ApplyOptions& o, const TileStore& store, const PlanRecord& plan) {

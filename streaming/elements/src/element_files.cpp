@@ -138,10 +138,6 @@ ordered_json figures_json(const ElementsFigures& f) {
 
 namespace elements_detail {
 
-std::filesystem::path elements_dir(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "elements"; }
-std::filesystem::path elements_record_path(const std::filesystem::path& work_dir) {
-  return tiles_dir(work_dir) / "elements.json";
-}
 std::filesystem::path shapes_path(const std::filesystem::path& work_dir) { return elements_dir(work_dir) / "shapes.bin"; }
 std::filesystem::path tile_elements_path(const std::filesystem::path& work_dir, TileId id) {
   return elements_dir(work_dir) / (tile_number(id) + ".bin");
@@ -197,7 +193,7 @@ Status write_tile_elements(const std::filesystem::path& work_dir, TileId id, std
 }  // namespace elements_detail
 
 Result<ElementsRecord> read_elements_record(const std::filesystem::path& work_dir) {
-  const std::filesystem::path path = elements_detail::elements_record_path(work_dir);
+  const std::filesystem::path path = elements_record_path(work_dir);
   auto parsed = detail::read_versioned_record(path, "the elements record", kRecordVersion);
   GRAIN_TRY(parsed);
   const ordered_json& root = parsed.value();

@@ -9,10 +9,7 @@
 
 namespace grain::streaming::elements_detail {
 
-/// DIR/tiles/elements: shapes.bin and one NNNNNN.bin of instances per tile.
-std::filesystem::path elements_dir(const std::filesystem::path& work_dir);
-/// DIR/tiles/elements.json.
-std::filesystem::path elements_record_path(const std::filesystem::path& work_dir);
+/// In elements_dir() (work_folder.hpp).
 std::filesystem::path shapes_path(const std::filesystem::path& work_dir);
 std::filesystem::path tile_elements_path(const std::filesystem::path& work_dir, TileId id);
 

@@ -70,7 +70,6 @@ struct Placed {
 Status check_options(const ElementsOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (o.swatch.empty()) return error_in(ErrorCode::InvalidArgument, "`swatch`", "is required");
-  if (!(o.scale > 0) || !std::isfinite(o.scale)) return error_in(ErrorCode::InvalidArgument, "`scale`", "must be positive");
   if (!(o.patch_area_mm2 >= 0) || !std::isfinite(o.patch_area_mm2)) {
     return error_in(ErrorCode::InvalidArgument, "`patch_area_mm2`", "must be 0 (from the swatch) or positive");
   }
@@ -147,20 +146,23 @@ Result<TileSummary> summarise_tile(TileStore& store, const PlanRecord& plan, Til
   return s;
 }
 
-// Placed elements bucketed by their boxes on a grid of space, for the charts after theirs.
-class PlacedIndex {
+// Boxes (of placed elements, of tiles) bucketed on a grid of space, numbered in the order added.
+class BoxIndex {
  public:
-  explicit PlacedIndex(double cell) : cell_(cell) {}
-  void add(std::uint32_t id, const Box3& b) {
-    for_cells(b, [&](std::int64_t key) { cells_[key].push_back(id); });
+  explicit BoxIndex(double cell) : cell_(cell) {}
+  void add(const Box3& b) {
+    const auto id = static_cast<std::uint32_t>(boxes_.size());
+    boxes_.push_back(b);
+    if (!b.empty()) for_cells(b, [&](std::int64_t key) { cells_[key].push_back(id); });
   }
-  std::vector<std::uint32_t> near(const Box3& b, const std::vector<Placed>& placed) const {
+  /// The ids of the boxes that meet b, ascending.
+  std::vector<std::uint32_t> near(const Box3& b) const {
     std::vector<std::uint32_t> out;
     for_cells(b, [&](std::int64_t key) {
       const auto it = cells_.find(key);
       if (it == cells_.end()) return;
       for (std::uint32_t id : it->second) {
-        if (placed[id].box.meets(b)) out.push_back(id);
+        if (boxes_[id].meets(b)) out.push_back(id);
       }
     });
     std::sort(out.begin(), out.end());
@@ -179,6 +181,7 @@ class PlacedIndex {
     }
   }
   double cell_;
+  std::vector<Box3> boxes_;
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> cells_;
 };
 
@@ -247,9 +250,9 @@ class DieQuilter {
   Status write(ElementsFigures& figures) {
     const std::filesystem::path& dir = store_.work_dir();
     std::error_code ec;
-    std::filesystem::remove_all(elements_detail::elements_dir(dir), ec);
-    std::filesystem::create_directories(elements_detail::elements_dir(dir), ec);
-    if (ec) return io_error(elements_detail::elements_dir(dir), "cannot create the folder", ec.value());
+    std::filesystem::remove_all(elements_dir(dir), ec);
+    std::filesystem::create_directories(elements_dir(dir), ec);
+    if (ec) return io_error(elements_dir(dir), "cannot create the folder", ec.value());
     std::vector<ElementHeightImage> images;
     for (const SwatchElement& e : shapes_) {
       auto image = element_height_image(e, spacing_ / 64);
@@ -258,17 +261,12 @@ class DieQuilter {
     }
     GRAIN_TRY(elements_detail::write_element_shapes(dir, images));
     std::vector<std::vector<ElementInstance>> per_tile(store_.tile_count());
-    PlacedIndex tiles(8 * spacing_);
-    // Tiles are few; bucket their boxes the same way and meet each element with those near it.
-    std::vector<Placed> tile_records(store_.tile_count());
-    for (TileId id = 0; id < store_.tile_count(); ++id) {
-      tile_records[id].box = tile_boxes_[id];
-      if (!tile_boxes_[id].empty()) tiles.add(id, tile_boxes_[id]);
-    }
+    BoxIndex tiles(8 * spacing_);
+    for (const Box3& box : tile_boxes_) tiles.add(box);
     for (const Placed& p : placed_) {
       const ElementInstance e{p.chart, p.shape, p.t.x, p.t.y, p.depth_lo, p.depth_hi,
                               vec_cast<float>(p.box.lo), vec_cast<float>(p.box.hi)};
-      for (std::uint32_t id : tiles.near(p.box, tile_records)) per_tile[id].push_back(e);
+      for (std::uint32_t id : tiles.near(p.box)) per_tile[id].push_back(e);
     }
     for (TileId id = 0; id < store_.tile_count(); ++id) {
       figures.tile_entries += per_tile[id].size();
@@ -361,23 +359,24 @@ class DieQuilter {
   std::vector<ChartNeighbour> neighbours_of(std::uint32_t c, const Box3& reach) const {
     const Frame f = frame_of(plan_.regions[c]);
     std::vector<ChartNeighbour> out;
-    for (std::uint32_t id : index_.near(reach, placed_)) {
+    for (std::uint32_t id : index_.near(reach)) {
       const Placed& p = placed_[id];
       const Frame g = frame_of(plan_.regions[p.chart]);
+      const bool rigid = p.shape < swatch_.elements.size();
       ChartNeighbour n;
-      n.mesh.triangles = shapes_[p.shape].triangles;
       std::vector<Vec2d> base;
       for (Vec3f v : shapes_[p.shape].positions) {
-        const Vec3d world = from_frame(g, {v.x + p.t.x, v.y + p.t.y, p.base_depth});
-        const Vec3d q = in_frame(f, world);
-        n.mesh.positions.push_back({static_cast<float>(q.x), static_cast<float>(q.y), v.z});
+        const Vec3d q = in_frame(f, from_frame(g, {v.x + p.t.x, v.y + p.t.y, p.base_depth}));
         base.push_back({q.x, q.y});
+        if (!rigid) n.mesh.positions.push_back({static_cast<float>(q.x), static_cast<float>(q.y), v.z});
       }
       n.footprint = convex_hull(std::move(base));
-      if (p.shape < swatch_.elements.size()) {  // a rigid copy: where its swatch element's centre lands here
+      if (rigid) {  // matched as its swatch element where that one's centre lands here; no mesh needed
         const Vec2d centre = swatch_centres_[p.shape];
         const Vec3d q = in_frame(f, from_frame(g, {centre.x + p.t.x, centre.y + p.t.y, p.base_depth}));
         n.source = ElementSource{p.shape, Vec2d{q.x, q.y} - centre};
+      } else {
+        n.mesh.triangles = shapes_[p.shape].triangles;
       }
       out.push_back(std::move(n));
     }
@@ -433,8 +432,7 @@ class DieQuilter {
     p.box = p.box.grown(1e-3);
     distortion_max_ = std::max(distortion_max_, e.area_distortion);
     footprint_ok_ += std::abs(e.footprint_area_ratio - 1) <= 0.05;
-    const auto id = static_cast<std::uint32_t>(placed_.size());
-    index_.add(id, p.box);
+    index_.add(p.box);  // numbered as placed_
     placed_.push_back(p);
   }
 
@@ -451,7 +449,7 @@ class DieQuilter {
   std::vector<SwatchElement> shapes_;  // the swatch's elements, then the merges
   std::vector<Vec2d> swatch_centres_;  // of the swatch's elements' footprints
   std::vector<Placed> placed_;
-  PlacedIndex index_;
+  BoxIndex index_;  // of placed_
   ChartQuiltingReport report_;
   std::uint64_t charts_used_ = 0, charts_skipped_ = 0, charts_with_elements_ = 0, footprint_ok_ = 0;
   double distortion_max_ = 0;
@@ -520,7 +518,7 @@ Result<ElementsReport> quilt_die_elements(const ElementsOptions& options) {
   auto prepared = PreparedSwatch::create(swatch.value());
   if (!prepared.ok()) return error_in(prepared.error().code, options.swatch.string(), prepared.error().message);
   std::error_code ec;
-  std::filesystem::remove(elements_detail::elements_record_path(options.work_dir), ec);  // stale until rewritten
+  std::filesystem::remove(elements_record_path(options.work_dir), ec);  // stale until rewritten
   DieQuilter quilter(options, store.value(), plan.value(), swatch.value(), prepared.value());
   tbb::task_arena arena(detail::tiles_in_flight(store.value(), options.memory_budget_bytes / 4, 16));
   auto phase = Clock::now();

@@ -22,6 +22,10 @@ std::filesystem::path normals_record_path(const std::filesystem::path& work_dir)
 }
 std::filesystem::path regions_path(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "regions.json"; }
 std::filesystem::path plan_path(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "plan.json"; }
+std::filesystem::path elements_dir(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "elements"; }
+std::filesystem::path elements_record_path(const std::filesystem::path& work_dir) {
+  return tiles_dir(work_dir) / "elements.json";
+}
 std::filesystem::path applied_dir(const std::filesystem::path& work_dir) { return tiles_dir(work_dir) / "applied"; }
 std::filesystem::path crease_field_path(const std::filesystem::path& work_dir) {
   return tiles_dir(work_dir) / "creases.bin";

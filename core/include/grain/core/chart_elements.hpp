@@ -44,7 +44,6 @@ class ChartRaster {
   /// The cell holding p; nullptr outside the raster.
   const Cell* at(Vec2d p) const;
   const Cell& cell(std::int64_t i, std::int64_t j) const { return cells_[static_cast<std::size_t>(j * nx_ + i)]; }
-  std::uint64_t own_cells() const;
 
  private:
   Vec2d origin_;
@@ -53,10 +52,10 @@ class ChartRaster {
   std::vector<Cell> cells_;
 };
 
-/// An element already on the die, in the chart's coordinates: its mesh (x, y in the plane, z the height over the
-/// surface) for matching, its footprint hull for keeping clear.
+/// An element already on the die, in the chart's coordinates: its footprint hull for keeping clear, and for matching
+/// either its swatch source or (a merge) its mesh (x, y in the plane, z the height over the surface).
 struct ChartNeighbour {
-  SwatchElement mesh;
+  SwatchElement mesh;  ///< empty when `source` is given
   std::vector<Vec2d> footprint;
   /// For a rigid copy of a swatch element: the translation that puts the swatch element's footprint centre where
   /// this one's is. The matching then takes the copy at the nearest translation it tries (its field block shared,

@@ -92,6 +92,8 @@ Result<Swatch> swatch_from_mesh(const WeldedMesh& mesh);
 
 /// The spacing of a swatch's elements: sqrt(base area / element count), mm.
 double element_spacing_mm(const Swatch& swatch);
+/// `element` moved by `by` in the base plane (each coordinate computed in double, rounded once to float).
+SwatchElement translated_element(const SwatchElement& element, Vec2d by);
 
 // --- generated swatches (`grain gen swatch`) -------------------------------------------------------------------------
 

@@ -116,7 +116,6 @@ struct ElementInstance {
   double tx = 0, ty = 0;
   float depth_lo = 0, depth_hi = 0;
   Vec3f box_min, box_max;  ///< the 3D box it can displace vertices in
-  friend bool operator==(const ElementInstance&, const ElementInstance&) = default;
 };
 
 /// The shapes' height images (DIR/tiles/elements/shapes.bin). Errors: Io, Malformed naming the file and offset.
@@ -133,7 +132,6 @@ class ElementLookup {
   /// The largest height (mm, >= 0) of an instance whose box holds p, whose chart's normal is within 60° of `normal`
   /// and whose surface depth range holds p; 0 off every element. Every instance is checked for the boxes holding p.
   double height_at(Vec3f p, Vec3f normal) const;
-  std::size_t size() const { return instances_.size(); }
 
  private:
   std::span<const PlannedRegion> charts_;

@@ -23,6 +23,10 @@ std::filesystem::path normals_record_path(const std::filesystem::path& work_dir)
 std::filesystem::path regions_path(const std::filesystem::path& work_dir);
 /// DIR/tiles/plan.json: the plan stage's record.
 std::filesystem::path plan_path(const std::filesystem::path& work_dir);
+/// DIR/tiles/elements: the elements stage's shapes (shapes.bin) and each tile's instances (NNNNNN.bin).
+std::filesystem::path elements_dir(const std::filesystem::path& work_dir);
+/// DIR/tiles/elements.json: the elements stage's record.
+std::filesystem::path elements_record_path(const std::filesystem::path& work_dir);
 /// DIR/tiles/applied: the displaced tiles (NNNNNN.tile, the tile codec) and their records (NNNNNN.json). Inside
 /// DIR/tiles, so a new ingest drops them; a new plan makes them stale (the plan's hash is in every record).
 std::filesystem::path applied_dir(const std::filesystem::path& work_dir);
