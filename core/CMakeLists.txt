@@ -43,6 +43,7 @@ add_library(grain_core
   src/conformal_map.cpp
   src/surface_quilting.cpp
   src/chart_elements.cpp
+  src/pull_direction.cpp
 )
 add_library(grain::core ALIAS grain_core)
 set_target_properties(grain_core PROPERTIES EXPORT_NAME core)

@@ -45,6 +45,7 @@ void print_summary(const LabelCommandArgs& args, const streaming::RegionsRecord&
               charts ? "atoms" : "same-bin components", u(t.merged_regions), u(t.split_regions),
               bin_spec_name(r.parameters.bins).c_str(), r.bin_count,
               std::string(streaming::projection_rule_name(r.parameters.projection)).c_str());
+  if (r.pull) std::printf("  %s\n", describe_pull(*r.pull).c_str());
   std::printf("  borders %.1f mm, %.1f mm of it along creases (> %.0f°)\n", t.border_length_mm,
               t.crease_border_length_mm, r.parameters.crease_angle_deg);
   std::printf("  elongation (one direction): largest bound %.3f %%, largest measured %s\n", worst_bound,

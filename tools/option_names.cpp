@@ -27,6 +27,7 @@ constexpr OptionFlag kOptionFlags[] = {
     {"max_elongation_percent", "--max-elongation"},
     {"bins", "--bins"},
     {"eject", "--eject"},
+    {"eject_auto_draft_deg", "--eject-draft"},
     {"projection", "--projection"},
     {"min_region_area_mm2", "--min-region-area"},
     {"max_extent_mm", "--max-extent"},

@@ -155,23 +155,42 @@ Status run_normals(const RunArgs& args, std::uint64_t memory, RunRecord& record)
   });
 }
 
+// The plan's options as run gives them: --eject auto without --eject-draft takes the draft of --depth under
+// --draft-rule (none when the rule is off).
+Result<streaming::PlanOptions> run_plan_options(const RunArgs& args) {
+  auto o = plan_options(args.plan);
+  GRAIN_TRY(o);
+  std::optional<double>& draft = o.value().label.eject_auto_draft_deg;
+  if (draft && !args.plan.label.eject_draft_deg) {
+    auto rule = displacement_rule(args.apply);
+    GRAIN_TRY(rule);
+    draft = rule.value().draft_deg_per_mm ? rule.value().depth_mm * *rule.value().draft_deg_per_mm : 0.0;
+    if (!(*draft < 90)) {
+      return error_in(ErrorCode::InvalidArgument, "--eject auto",
+                      "needs a draft under 90 degrees, and --depth x --draft-rule is " + std::to_string(*draft));
+    }
+  }
+  return o;
+}
+
 // The label stage on its own, with the plan's label options, so the report times it apart; the plan then finds it
 // done with the same parameters.
 Status run_label(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "label", [&](ProgressDisplay& display) -> Result<bool> {
-    auto o = plan_options(args.plan);
+    auto o = run_plan_options(args);
     GRAIN_TRY(o);
     streaming::LabelOptions label = o.value().label;
     set_run_context(label, record, memory, display);
     auto r = streaming::label_regions(label);
     GRAIN_TRY(r);
+    if (r.value().record.pull) display.note(describe_pull(*r.value().record.pull));
     return r.value().already_done;
   });
 }
 
 Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   return run_stage(args, record, "plan", [&](ProgressDisplay& display) -> Result<bool> {
-    auto o = plan_options(args.plan);
+    auto o = run_plan_options(args);
     GRAIN_TRY(o);
     set_run_context(o.value(), record, memory, display);
     o.value().texture = record.texture;
@@ -316,6 +335,8 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
     return j.is_discarded() ? ordered_json(nullptr) : j;
   };
   const ordered_json plan = record_json(streaming::plan_path(record.work));
+  const ordered_json regions = record_json(streaming::regions_path(record.work));
+  const ordered_json pull = regions.is_object() && regions.contains("pull") ? regions["pull"] : ordered_json(nullptr);
   const ordered_json elements =
       args.elements.swatch.empty() ? ordered_json(nullptr) : record_json(streaming::elements_record_path(record.work));
   const ordered_json root = {
@@ -326,6 +347,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
                    {"pixel_size_mm", record.pixel_size_mm}}},
       {"edge_mm", record.edge_mm},
       {"stages", stages},
+      {"pull", pull},
       {"plan", plan},
       {"elements", elements},
       {"output", record.merged ? output_json(args, *record.merged, record.seam) : ordered_json(nullptr)},
@@ -455,7 +477,7 @@ Result<RunSettings> run_settings(const RunArgs& args) {
   GRAIN_TRY(memory);
   auto rule = displacement_rule(args.apply);
   GRAIN_TRY(rule);
-  GRAIN_TRY(plan_options(args.plan));  // the plan's options are checked before the long stages
+  GRAIN_TRY(run_plan_options(args));  // the plan's options are checked before the long stages
   if (!args.elements.swatch.empty()) {
     GRAIN_TRY(streaming::read_die_swatch(args.elements.swatch, args.elements.scale));
   }

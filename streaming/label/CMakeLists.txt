@@ -7,6 +7,7 @@ grain_add_streaming_library(label
     src/label_frames.cpp
     src/label_write.cpp
     src/label_record.cpp
+    src/label_pull.cpp
   PUBLIC_LIBS grain::tile_store
   PRIVATE_LIBS grain::normals TBB::tbb)
 grain_fuzz_coverage(grain_label SOURCES src/label_record.cpp)

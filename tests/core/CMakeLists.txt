@@ -23,6 +23,7 @@ grain_add_test(grain_core_tests
     # the Gaussian-sphere bins, the smallest enclosing cone, the union-find and the small-region merge of the label
     # stage
     normal_bins_test.cpp
+    pull_direction_test.cpp
     union_find_test.cpp
     id_map_test.cpp
     pair_sort_test.cpp

@@ -19,6 +19,7 @@ grain_add_test(grain_stage_tests
     export/export_test.cpp
     normals/normals_test.cpp
     label/label_test.cpp
+    label/pull_test.cpp
     plan/plan_test.cpp
     apply/apply_test.cpp
     apply/seam_excess_test.cpp

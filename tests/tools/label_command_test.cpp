@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -62,6 +63,32 @@ TEST(LabelCommand, LabelsOnceShowsInInspectAndWritesTheTable) {
   }
 }
 
+// `grain run --eject auto` takes the draft from --depth and --draft-rule (0.03 mm x 60 = 1.8 degrees, which the
+// panel's 3-10 degree walls all have along +z), labels along what it found and records it with the draft classes.
+TEST(LabelCommand, RunWithEjectAutoFindsThePanelsPullAndReportsIt) {
+  ScratchDir dir;
+  const auto part = dir / "panel.stl";
+  auto out = run_grain("gen part --shape panel --edge 3 -o " + quoted(part));
+  ASSERT_EQ(out.exit_code, 0) << out.output;
+  const std::string run = "run " + quoted(part) + " -o " + quoted(dir / "out.stl") + " --work " + quoted(dir / "w") +
+                          " --edge 2 --eject auto --depth 0.03 --memory 256M --stage ";
+  for (const char* stage : {"ingest", "normals", "label"}) {
+    out = run_grain(run + stage);
+    ASSERT_EQ(out.exit_code, 0) << out.output;
+  }
+  EXPECT_NE(out.output.find("--eject auto for 1.8 deg of draft: pull"), std::string::npos) << out.output;
+  std::ifstream table(dir / "w" / "tiles" / "regions.json");
+  const nlohmann::json regions = nlohmann::json::parse(table, nullptr, false);
+  ASSERT_FALSE(regions.is_discarded());
+  const nlohmann::json& pull = regions.at("pull");
+  EXPECT_DOUBLE_EQ(pull.at("required_draft_deg").get<double>(), 1.8);
+  const nlohmann::json& best = pull.at("scored")[0];
+  EXPECT_GT(best.at("direction")[2].get<double>(), std::cos(2.0 * 3.14159265358979 / 180));
+  EXPECT_EQ(pull.at("draft_classes").size(), 8u);
+  EXPECT_DOUBLE_EQ(regions.at("eject_auto_draft_deg").get<double>(), 1.8);
+  EXPECT_EQ(regions.at("eject"), best.at("direction"));
+}
+
 TEST(LabelCommand, BadOptionsExitWithCode2AndNameTheOption) {
   ScratchDir dir;
   const auto work = dir / "w";
@@ -76,6 +103,8 @@ TEST(LabelCommand, BadOptionsExitWithCode2AndNameTheOption) {
                                                      {" --bins cube:4", "--bins"},
                                                      {" --eject 0,0,0", "--eject"},
                                                      {" --eject 1,2", "--eject"},
+                                                     {" --eject-draft 5", "--eject-draft"},
+                                                     {" --eject auto --eject-draft 95", "--eject-draft"},
                                                      {" --projection central", "--projection"},
                                                      {" --min-region-area -1", "--min-region-area"},
                                                      {" --max-extent 0", "--max-extent"},

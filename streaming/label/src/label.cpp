@@ -87,6 +87,9 @@ Status check_options(const LabelOptions& o) {
   if (!(o.crease_angle_deg > 0) || !(o.crease_angle_deg < 180)) {
     return error_in(ErrorCode::InvalidArgument, "`crease_angle_deg`", "must be an angle in (0, 180) degrees");
   }
+  if (o.eject_auto_draft_deg && !(*o.eject_auto_draft_deg >= 0 && *o.eject_auto_draft_deg < 90)) {
+    return error_in(ErrorCode::InvalidArgument, "`eject_auto_draft_deg`", "must be an angle in [0, 90) degrees");
+  }
   if (o.memory_budget_bytes < kMinLabelMemoryBytes) {
     return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64 MiB for the label stage");
   }
@@ -97,7 +100,11 @@ Status check_options(const LabelOptions& o) {
 std::optional<RegionsRecord> finished_record(const TileStore& store, const LabelParameters& parameters) {
   if (!store.manifest().is_stage_done(std::string(kLabelStage))) return std::nullopt;
   auto record = read_regions(store.work_dir());
-  if (!record.ok() || !(record.value().parameters == parameters)) return std::nullopt;
+  if (!record.ok()) return std::nullopt;
+  LabelParameters wanted = parameters;
+  // A searched direction is whatever the search found; the rest must match.
+  if (parameters.eject_auto_draft_deg) wanted.eject = record.value().parameters.eject;
+  if (!(record.value().parameters == wanted)) return std::nullopt;
   return std::move(record).value();
 }
 
@@ -136,14 +143,20 @@ class Phases {
 };
 
 Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const NormalBins& bins,
-                              const LabelParameters& parameters, Clock::time_point start) {
+                              const LabelParameters& parameters, std::optional<PullSearchRecord> pull,
+                              Clock::time_point start) {
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 2, kScratchBytesPerTriangle));
   Context ctx{store, o, bins, arena, {}, {}, {}, std::cos(o.crease_angle_deg * std::numbers::pi / 180.0)};
   LabelReport report;
   RegionsRecord& record = report.record;
   record.parameters = parameters;
+  record.pull = std::move(pull);
   record.bin_count = bins.bin_count();
   Phases phases(o, record);
+  if (record.pull) {
+    record.phase_seconds.emplace_back("pull", record.pull->seconds);
+    if (o.on_phase_done) o.on_phase_done("pull", record.pull->seconds);
+  }
 
   phases.start();
   GRAIN_TRY(gather_ghost_normals(ctx));
@@ -205,8 +218,9 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   const auto start = Clock::now();
   GRAIN_TRY(check_options(options));
   const bool charts = options.regions == RegionMode::Charts;
-  auto bins = NormalBins::create(charts ? chart_atom_bins(options.max_elongation_percent) : options.bins, options.eject);
-  GRAIN_TRY(bins);
+  const BinSpec spec = charts ? chart_atom_bins(options.max_elongation_percent) : options.bins;
+  auto given = NormalBins::create(spec, options.eject);  // the options' errors before any work
+  GRAIN_TRY(given);
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
   if (!store.value().manifest().is_stage_done(std::string(kNormalsStage))) {
@@ -217,14 +231,15 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   GRAIN_TRY(normals);
   LabelParameters parameters;
   parameters.regions = options.regions;
-  parameters.bins = bins.value().spec();
   parameters.max_elongation_percent = options.max_elongation_percent;
   parameters.crease_angle_deg = options.crease_angle_deg;
-  parameters.eject = bins.value().frame().pole;
+  parameters.eject = given.value().frame().pole;
+  parameters.eject_auto_draft_deg = options.eject_auto_draft_deg;
   parameters.projection = charts ? ProjectionRule::Minimax : options.projection;
   parameters.min_region_area_mm2 = options.min_region_area_mm2;
   parameters.max_extent_mm = options.max_extent_mm;
   parameters.smoothing_passes = normals.value().smoothing_passes;
+  parameters.bins = given.value().spec();
   if (auto done = finished_record(store.value(), parameters)) {
     return LabelReport{.already_done = true, .record = std::move(*done)};
   }
@@ -235,8 +250,20 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   // A plan names regions by id: new labels make it meaningless.
   std::filesystem::remove(plan_path(options.work_dir), ec);
   if (ec) return io_error(plan_path(options.work_dir), "cannot remove the plan of the old regions", ec.value());
+  std::optional<PullSearchRecord> pull;
+  if (options.eject_auto_draft_deg) {
+    tbb::task_arena arena(detail::tiles_in_flight(store.value(), options.memory_budget_bytes / 2, 64));
+    auto found = search_pull_direction(store.value(), *options.eject_auto_draft_deg, arena, options.is_cancelled,
+                                       options.on_progress);
+    GRAIN_TRY(found);
+    pull = std::move(found).value();
+  }
+  auto found_bins = pull ? NormalBins::create(spec, pull->scored.front().direction) : std::move(given);
+  GRAIN_TRY(found_bins);
+  const NormalBins& bins = found_bins.value();
+  parameters.eject = bins.frame().pole;
   GRAIN_TRY(make_fresh_tmp_dir(options.work_dir));
-  auto report = run_stage(store.value(), options, bins.value(), parameters, start);
+  auto report = run_stage(store.value(), options, bins, parameters, std::move(pull), start);
   // A stopped or failed stage starts over next time: its temporaries are of no use, and may hold the disk's room.
   if (!report.ok()) (void)remove_temporaries(options.work_dir);
   return report;

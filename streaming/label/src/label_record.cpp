@@ -2,6 +2,8 @@
 // strictly (the planner's input).
 #include <string>
 
+#include "grain/core/pull_direction.hpp"
+
 #include "grain/streaming/label_record.hpp"
 #include "grain/streaming/records.hpp"
 #include "label_internal.hpp"
@@ -10,7 +12,7 @@ namespace grain::streaming {
 
 namespace {
 
-constexpr std::uint32_t kRegionsVersion = 2;
+constexpr std::uint32_t kRegionsVersion = 3;
 using detail::optional_json;
 using detail::ordered_json;
 using detail::vec_json;
@@ -49,6 +51,69 @@ Status read_parameters(const Reader& in, const ordered_json& root, RegionsRecord
   auto bin_count = in.u64(root, "", "bin_count");
   GRAIN_TRY(bin_count);
   r.bin_count = static_cast<std::uint32_t>(bin_count.value());
+  return {};
+}
+
+ordered_json pull_json(const std::optional<PullSearchRecord>& pull) {
+  if (!pull) return nullptr;
+  ordered_json scored = ordered_json::array();
+  for (const PullScore& s : pull->scored) {
+    scored.push_back({{"direction", vec_json(s.direction)},
+                      {"axis", s.axis},
+                      {"reduced_mm2", s.reduced_mm2},
+                      {"undercut_mm2", s.undercut_mm2},
+                      {"facing_mm2", s.facing_mm2},
+                      {"score", s.score}});
+  }
+  ordered_json classes = ordered_json::array();
+  for (std::size_t c = 0; c < pull->class_area_mm2.size(); ++c) {
+    classes.push_back({{"from_deg", kDraftClassEdgesDeg[c]},
+                       {"to_deg", kDraftClassEdgesDeg[c + 1]},
+                       {"area_mm2", pull->class_area_mm2[c]}});
+  }
+  return {{"required_draft_deg", pull->required_draft_deg},
+          {"area_mm2", pull->area_mm2},
+          {"raster_cells", pull->raster_cells},
+          {"seconds", pull->seconds},
+          {"scored", scored},
+          {"draft_classes", classes}};
+}
+
+Status read_pull(const Reader& in, const ordered_json& root, RegionsRecord& r) {
+  auto pull = in.member(root, "", "pull");
+  GRAIN_TRY(pull);
+  const ordered_json& j = *pull.value();
+  if (j.is_null()) return {};
+  PullSearchRecord p;
+  GRAIN_TRY(in.fields<double>(j, "pull", {{"required_draft_deg", &p.required_draft_deg}, {"area_mm2", &p.area_mm2},
+                                          {"seconds", &p.seconds}}));
+  auto cells = in.field<std::uint32_t>(j, "pull", "raster_cells");
+  GRAIN_TRY(cells);
+  p.raster_cells = cells.value();
+  auto scored = in.member(j, "pull", "scored");
+  GRAIN_TRY(scored);
+  if (!scored.value()->is_array() || scored.value()->empty()) return in.bad("pull.scored", "must be a non-empty array");
+  for (std::size_t k = 0; k < scored.value()->size(); ++k) {
+    const std::string at = "pull.scored[" + std::to_string(k) + "]";
+    PullScore s;
+    const ordered_json& e = (*scored.value())[k];
+    GRAIN_TRY(in.fields<double>(e, at, {{"reduced_mm2", &s.reduced_mm2}, {"undercut_mm2", &s.undercut_mm2},
+                                        {"facing_mm2", &s.facing_mm2}, {"score", &s.score}}));
+    GRAIN_TRY(in.fields<Vec3d>(e, at, {{"direction", &s.direction}}));
+    GRAIN_TRY(in.fields<bool>(e, at, {{"axis", &s.axis}}));
+    p.scored.push_back(s);
+  }
+  auto classes = in.member(j, "pull", "draft_classes");
+  GRAIN_TRY(classes);
+  if (!classes.value()->is_array() || classes.value()->size() + 1 != kDraftClassEdgesDeg.size()) {
+    return in.bad("pull.draft_classes", "must be an array of " + std::to_string(kDraftClassEdgesDeg.size() - 1));
+  }
+  for (std::size_t c = 0; c < classes.value()->size(); ++c) {
+    auto area = in.number((*classes.value())[c], "pull.draft_classes[" + std::to_string(c) + "]", "area_mm2");
+    GRAIN_TRY(area);
+    p.class_area_mm2.push_back(area.value());
+  }
+  r.pull = std::move(p);
   return {};
 }
 
@@ -125,6 +190,7 @@ void add_label_parameters_json(ordered_json& j, const LabelParameters& p) {
   j["crease_angle_deg"] = p.crease_angle_deg;
   j["bins"] = bin_spec_name(p.bins);
   j["eject"] = vec_json(p.eject);
+  j["eject_auto_draft_deg"] = optional_json(p.eject_auto_draft_deg);
   j["projection"] = std::string(projection_rule_name(p.projection));
   j["min_region_area_mm2"] = p.min_region_area_mm2;
   j["max_extent_mm"] = optional_json(p.max_extent_mm);
@@ -149,6 +215,9 @@ Result<LabelParameters> read_label_parameters(const Reader& in, const ordered_js
   auto eject = in.vec(j, at, "eject");
   GRAIN_TRY(eject);
   p.eject = eject.value();
+  auto automatic = in.optional_number(j, at, "eject_auto_draft_deg");
+  GRAIN_TRY(automatic);
+  p.eject_auto_draft_deg = automatic.value();
   auto projection = in.text(j, at, "projection");
   GRAIN_TRY(projection);
   auto rule = parse_projection_rule(projection.value());
@@ -173,6 +242,7 @@ Status write_regions_record(const std::filesystem::path& work_dir, const Regions
   ordered_json root = {{"version", kRegionsVersion}};
   add_label_parameters_json(root, r.parameters);
   root["bin_count"] = r.bin_count;
+  root["pull"] = pull_json(r.pull);
   root.update(ordered_json{
       {"totals",
        {{"triangles", t.triangles},
@@ -206,6 +276,7 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir) {
   RegionsRecord r;
   GRAIN_TRY(read_parameters(in, root, r));
   GRAIN_TRY(read_totals(in, root, r));
+  GRAIN_TRY(read_pull(in, root, r));
   auto regions = in.member(root, "", "regions");
   GRAIN_TRY(regions);
   if (!regions.value()->is_array()) return in.bad("regions", "must be an array");

@@ -4,6 +4,8 @@
 // streams "region" and "bin" and the table DIR/tiles/regions.json that the planner reads.
 #pragma once
 
+#include <tbb/task_arena.h>
+
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -18,6 +20,7 @@
 #include "grain/core/normal_bins.hpp"
 #include "grain/core/status.hpp"
 #include "grain/streaming/progress.hpp"
+#include "grain/streaming/tile_store.hpp"
 #include "grain/streaming/work_folder.hpp"
 
 namespace grain::streaming {
@@ -85,6 +88,9 @@ struct LabelOptions {
   /// the border length along creases; charts prefer their borders there).
   double crease_angle_deg = kDefaultCreaseAngleDeg;
   Vec3d eject{0, 0, 1};            ///< ejection direction; any non-zero finite vector, normalised
+  /// When set, `eject` is ignored: the pull direction is searched (search_pull_direction()) for a grain that needs
+  /// this draft (degrees in [0, 90): the apply stage's depth × draft rule).
+  std::optional<double> eject_auto_draft_deg;
   /// Bins mode only: charts always project along the axis of their smallest cone (minimax), which their bound needs.
   ProjectionRule projection = kDefaultProjection;
   /// Bins mode: regions under this area (mm², >= 0; 0: no merging) merge into the neighbour with the longest shared
@@ -112,7 +118,8 @@ struct LabelParameters {
   BinSpec bins{};  ///< charts: their atoms' bins (chart_atom_bins())
   double max_elongation_percent = kDefaultMaxElongationPercent;
   double crease_angle_deg = kDefaultCreaseAngleDeg;
-  Vec3d eject{0, 0, 1};  ///< normalised
+  Vec3d eject{0, 0, 1};  ///< normalised; with eject_auto_draft_deg, the direction the search found
+  std::optional<double> eject_auto_draft_deg;
   ProjectionRule projection = kDefaultProjection;
   double min_region_area_mm2 = kDefaultMinRegionAreaMm2;
   std::optional<double> max_extent_mm;
@@ -171,9 +178,29 @@ struct LabelTotals {
   std::uint64_t peak_rss_bytes = 0;
 };
 
+/// One pull direction scored face by face (pull_direction.hpp's PullCensus).
+struct PullScore {
+  Vec3d direction{0, 0, 1};  ///< canonical_pull()
+  bool axis = false;         ///< one of the three axes, scored whatever the search found
+  double reduced_mm2 = 0, undercut_mm2 = 0, facing_mm2 = 0;
+  double score = 0;          ///< PullCost::score()
+};
+
+/// What `--eject auto` found (regions.json's "pull").
+struct PullSearchRecord {
+  double required_draft_deg = 0;
+  double area_mm2 = 0;           ///< of the faces with an area
+  std::uint32_t raster_cells = 0;  ///< the undercut raster's side
+  std::vector<PullScore> scored;   ///< every direction scored, best first: [0] chosen, [1] the runner-up
+  /// The chosen direction's faces outside undercut by draft class: [kDraftClassEdgesDeg[c], ...[c + 1]) degrees.
+  std::vector<double> class_area_mm2;
+  double seconds = 0;
+};
+
 /// Everything DIR/tiles/regions.json holds.
 struct RegionsRecord {
   LabelParameters parameters;
+  std::optional<PullSearchRecord> pull;  ///< with eject_auto_draft_deg
   std::uint32_t bin_count = 0;
   LabelTotals totals;
   std::vector<std::pair<std::string, double>> phase_seconds;
@@ -184,6 +211,16 @@ struct LabelReport {
   bool already_done = false;  ///< the folder held labels made with the same parameters: nothing was done
   RegionsRecord record;
 };
+
+/// The pull direction of the tiles of `store` for a grain that needs `required_draft_deg` of draft: candidates from
+/// an area histogram of the face normals (pull_candidates()), each then scored face by face against a height raster
+/// of the part along it (PullRaster, 512 cells a side) for its undercuts; the best score wins. Three passes over the
+/// tiles (progress phases "pull", "undercut", "draft"), in parallel within `arena`; sums in fixed point, so the
+/// result does not depend on thread count or tiling. Memory: the histogram (1 MB) and a raster of 2 MB per
+/// candidate, per thread. Errors: those of the store, Cancelled.
+Result<PullSearchRecord> search_pull_direction(TileStore& store, double required_draft_deg, tbb::task_arena& arena,
+                                               const std::function<bool()>& is_cancelled,
+                                               const ProgressCallback& on_progress);
 
 /// Reads DIR/tiles/regions.json strictly. Errors: Io (missing, unreadable), Malformed naming the file and the key
 /// ("regions[3].normal"), Unsupported (another version).
