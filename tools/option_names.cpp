@@ -28,6 +28,8 @@ constexpr OptionFlag kOptionFlags[] = {
     {"bins", "--bins"},
     {"eject", "--eject"},
     {"eject_auto_draft_deg", "--eject-draft"},
+    {"grain_angle_deg", "--grain-angle"},
+    {"grain_scale", "--grain-scale"},
     {"projection", "--projection"},
     {"min_region_area_mm2", "--min-region-area"},
     {"max_extent_mm", "--max-extent"},

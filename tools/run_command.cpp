@@ -344,7 +344,9 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
       {"input", args.input},
       {"work", record.work.string()},
       {"texture", {{"path", record.default_texture ? "built-in leather" : record.texture.string()},
-                   {"pixel_size_mm", record.pixel_size_mm}}},
+                   {"pixel_size_mm", record.pixel_size_mm},
+                   {"grain_angle_deg", args.plan.grain_angle_deg},
+                   {"grain_scale", args.plan.grain_scale}}},
       {"edge_mm", record.edge_mm},
       {"stages", stages},
       {"pull", pull},
@@ -428,7 +430,7 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   record.texture = record.default_texture ? record.work / "inputs" / "default-leather.exr"
                                           : std::filesystem::path(args.plan.texture);
   record.pixel_size_mm = record.default_texture ? kDefaultPixelMm : args.plan.pixel_size_mm;
-  record.edge_mm = args.ingest.edge_mm.value_or(kDefaultEdgePixels * record.pixel_size_mm);
+  record.edge_mm = args.ingest.edge_mm.value_or(kDefaultEdgePixels * record.pixel_size_mm * args.plan.grain_scale);
   if (only.value() && *only.value() != JobStage::Ingest) GRAIN_TRY(require_previous_stage(record.work, *only.value()));
   if (runs(JobStage::Ingest)) GRAIN_TRY(run_ingest(args, memory, record));
   if (runs(JobStage::Plan) && record.default_texture) {
@@ -495,8 +497,8 @@ void add_run_options(CLI::App* cmd, RunArgs& args) {
       ->required();
   add_ingest_options(cmd, args.ingest);
   cmd->get_option("--edge")->description(
-      "Refine to triangle edges of at most this many mm (default: two texture pixels, 0.1 mm for the built-in "
-      "leather, so the mesh can carry the grain)");
+      "Refine to triangle edges of at most this many mm (default: two texture pixels on the part, 0.1 mm for "
+      "the built-in leather at --grain-scale 1, so the mesh can carry the grain)");
   cmd->add_option("--smoothing-passes", args.smoothing_passes, "Laplacian smoothing passes of the normal field")
       ->check(CLI::Range(0u, streaming::kMaxSmoothingPasses))
       ->capture_default_str();

@@ -45,6 +45,13 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
     pixel->needs(texture);
     texture->needs(pixel);
   }
+  cmd->add_option("--grain-angle", args.grain_angle_deg,
+                  "Turn the grain by this angle (degrees) in every region's plane, from the global in-plane axis "
+                  "towards the second: the grain's direction on the part")
+      ->capture_default_str();
+  cmd->add_option("--grain-scale", args.grain_scale,
+                  "Scale the grain on the part by this factor (its pixels are --pixel-size x this apart)")
+      ->capture_default_str();
   cmd->add_flag("--texture-tiles", args.texture_tiles,
                 "The texture tiles as it is: plan on it directly (default: plan on a tileable texture quilted from "
                 "it, up to 2x its side and 4096 px as --memory allows; the plan reports its period in mm)");
@@ -84,6 +91,8 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
   streaming::PlanOptions options;
   options.texture = args.texture;
   options.pixel_size_mm = args.pixel_size_mm;
+  options.grain_angle_deg = args.grain_angle_deg;
+  options.grain_scale = args.grain_scale;
   options.label = std::move(label).value();
   options.loops = args.loops;
   options.blend_loops = args.blend_loops;

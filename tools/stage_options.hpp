@@ -32,6 +32,7 @@ streaming::IngestOptions ingest_options(const IngestArgs& args);
 struct PlanArgs {
   std::string texture;
   double pixel_size_mm = 0;
+  double grain_angle_deg = 0, grain_scale = 1;
   LabelArgs label;
   std::int32_t loops = 0, blend_loops = -1;  // automatic (PlanOptions)
   std::string band = "rings", seam = "graphcut";
@@ -39,7 +40,8 @@ struct PlanArgs {
   std::uint64_t seed = 1;
   bool texture_tiles = false;
 };
-/// --texture and --pixel-size (required when `texture_required`), --texture-tiles, the label options, --loops,
+/// --texture and --pixel-size (required when `texture_required`), --grain-angle, --grain-scale, --texture-tiles,
+/// the label options, --loops,
 /// --blend-loops, --band, --seam, --tolerance, --seed, --crease-angle.
 void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required);
 /// The stage options (work folder, memory and callbacks left to the caller). Errors: InvalidArgument naming the

@@ -21,6 +21,7 @@ grain_add_test(grain_stage_tests
     label/label_test.cpp
     label/pull_test.cpp
     plan/plan_test.cpp
+    plan/grain_frame_test.cpp
     apply/apply_test.cpp
     apply/seam_excess_test.cpp
     elements/elements_test.cpp

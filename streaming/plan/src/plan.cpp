@@ -124,6 +124,12 @@ Status check_options(const PlanOptions& o) {
   if (!(o.pixel_size_mm > 0) || !std::isfinite(o.pixel_size_mm)) {
     return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`", "must be a finite length > 0 mm");
   }
+  if (!(std::abs(o.grain_angle_deg) <= 360)) {
+    return error_in(ErrorCode::InvalidArgument, "`grain_angle_deg`", "must be an angle in [-360, 360] degrees");
+  }
+  if (!(o.grain_scale > 0) || !std::isfinite(o.grain_scale) || !std::isfinite(o.pixel_size_mm * o.grain_scale)) {
+    return error_in(ErrorCode::InvalidArgument, "`grain_scale`", "must be a finite factor > 0");
+  }
   if (o.loops != 0 && (o.loops < 3 || o.loops > kMaxLoops)) {
     return error_in(ErrorCode::InvalidArgument, "`loops`", "must be in 3..200, or 0 for automatic");
   }
@@ -146,7 +152,25 @@ Status check_options(const PlanOptions& o) {
 }
 
 
-std::vector<PlannedRegion> planned_regions(const RegionsRecord& labels, const RegionOrder& order) {
+// The region's frame turned by `angle_deg` about its normal, u towards v, with the box of its projection turned
+// with it (the turned box's bounds: it holds every vertex, a little loosely).
+void turn_frame(PlannedRegion& p, double angle_deg) {
+  if (angle_deg == 0) return;
+  const double c = std::cos(angle_deg * M_PI / 180.0), s = std::sin(angle_deg * M_PI / 180.0);
+  const Vec3d u = p.u * c + p.v * s, v = p.v * c - p.u * s;
+  std::array<double, 2> lo{INFINITY, INFINITY}, hi{-INFINITY, -INFINITY};
+  for (int corner = 0; corner < 4; ++corner) {
+    const double a = p.origin_mm[0] + (corner & 1 ? p.extent_mm[0] : 0.0);
+    const double b = p.origin_mm[1] + (corner & 2 ? p.extent_mm[1] : 0.0);
+    const std::array<double, 2> turned{a * c + b * s, b * c - a * s};
+    for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], turned[k]), hi[k] = std::max(hi[k], turned[k]);
+  }
+  p.u = u, p.v = v;
+  p.origin_mm = lo;
+  p.extent_mm = {hi[0] - lo[0], hi[1] - lo[1]};
+}
+
+std::vector<PlannedRegion> planned_regions(const RegionsRecord& labels, const RegionOrder& order, double angle_deg) {
   std::vector<PlannedRegion> out(labels.regions.size());
   for (const RegionRecord& r : labels.regions) {
     PlannedRegion& p = out[r.id];
@@ -160,6 +184,7 @@ std::vector<PlannedRegion> planned_regions(const RegionsRecord& labels, const Re
     p.v = r.v;
     p.origin_mm = r.origin_mm;
     p.extent_mm = r.extent_mm;
+    turn_frame(p, angle_deg);
     p.initial = order.initial[r.id] != 0;
     p.elongation_bound_percent = r.elongation_bound_percent;
     p.elongation_bound2_percent = r.elongation_bound2_percent;
@@ -473,7 +498,7 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, HeightMap s
   phases.done("texture");
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 4, kScratchBytesPerTriangle));
   RegionOrder order = plan_region_order(labels.regions);
-  record.regions = planned_regions(labels, order);
+  record.regions = planned_regions(labels, order, o.grain_angle_deg);
   std::vector<std::uint32_t> rank_of_region(labels.regions.size());
   for (std::uint32_t rank = 0; rank < order.sequence.size(); ++rank) rank_of_region[order.sequence[rank]] = rank;
   auto pyramid = PlacementTexture::create(texture);
@@ -525,7 +550,9 @@ PlanParameters plan_parameters(const PlanOptions& o, const HeightMap& texture, T
   p.texture_tiles = o.texture_tiles;
   p.tiled_width = tiled.width;
   p.tiled_height = tiled.height;
-  p.pixel_size_mm = o.pixel_size_mm;
+  p.pixel_size_mm = o.pixel_size_mm;  // the scaled pitch (plan_quilting)
+  p.grain_angle_deg = o.grain_angle_deg;
+  p.grain_scale = o.grain_scale;
   p.loops = o.loops;
   p.blend_loops = o.blend_loops;
   p.band = o.band;
@@ -552,9 +579,12 @@ std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParame
 
 }  // namespace
 
-Result<PlanReport> plan_quilting(const PlanOptions& options) {
+Result<PlanReport> plan_quilting(const PlanOptions& given) {
   const auto start = Clock::now();
-  GRAIN_TRY(check_options(options));
+  GRAIN_TRY(check_options(given));
+  // Everything after works at the pitch on the part: the band's loops, the texture's period, the heights.
+  PlanOptions options = given;
+  options.pixel_size_mm = given.pixel_size_mm * given.grain_scale;
   auto loaded = io::read_height_map(options.texture);
   GRAIN_TRY(loaded);
   HeightMap& texture = loaded.value().map;

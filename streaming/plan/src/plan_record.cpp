@@ -13,7 +13,8 @@ namespace {
 
 // 2: the tiled texture (tiled_texture, texture_tiles), sampled with wrap-around, and charts (label's regions_mode,
 // max_elongation_percent, crease_angle_deg; per region cone and border figures); a version-1 plan sampled clamped.
-constexpr std::uint32_t kPlanVersion = 2;
+// 3: grain_angle_deg and grain_scale, and the label's eject_auto_draft_deg.
+constexpr std::uint32_t kPlanVersion = 3;
 using detail::hex64;
 using detail::optional_json;
 using detail::ordered_json;
@@ -65,6 +66,8 @@ ordered_json parameters_json(const PlanParameters& p) {
           {"texture_size", ordered_json::array({p.texture_width, p.texture_height})},
           {"texture_tiles", p.texture_tiles},
           {"pixel_size_mm", p.pixel_size_mm},
+          {"grain_angle_deg", p.grain_angle_deg},
+          {"grain_scale", p.grain_scale},
           {"loops", p.loops},
           {"blend_loops", p.blend_loops},
           {"band", std::string(band_mode_name(p.band))},
@@ -136,7 +139,8 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
   p.texture_width = static_cast<std::int32_t>(size.value()[0]);
   p.texture_height = static_cast<std::int32_t>(size.value()[1]);
   GRAIN_TRY(in.fields<double>(j, at, {
-      {"pixel_size_mm", &p.pixel_size_mm}, {"tolerance", &p.tolerance}, {"crease_angle_deg", &p.crease_angle_deg}}));
+      {"pixel_size_mm", &p.pixel_size_mm}, {"tolerance", &p.tolerance}, {"crease_angle_deg", &p.crease_angle_deg},
+      {"grain_angle_deg", &p.grain_angle_deg}, {"grain_scale", &p.grain_scale}}));
   const std::pair<const char*, std::int32_t*> loops[] = {{"loops", &p.loops}, {"blend_loops", &p.blend_loops}};
   for (const auto& [key, out] : loops) {
     auto v = in.u64(j, at, key);

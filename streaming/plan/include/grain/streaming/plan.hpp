@@ -75,7 +75,12 @@ inline constexpr TexturePixelRange kAutoBlendWidthPx{3, 6};
 struct PlanOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
   std::filesystem::path texture;   ///< any height map io::read_height_map reads
-  double pixel_size_mm = 0;        ///< > 0: the texture's pixel pitch on the part
+  double pixel_size_mm = 0;        ///< > 0: the texture's pixel pitch on the part, before grain_scale
+  /// The texture turned by this angle (degrees, |angle| <= 360) in every region's plane, from the region's u axis
+  /// (the global in-plane rule, plane_axes()) towards its v: the grain's direction on the part.
+  double grain_angle_deg = 0;
+  /// > 0: the texture's size on the part, as a factor: its pixels are pixel_size_mm × grain_scale apart.
+  double grain_scale = 1;
   /// The label stage the plan runs on (run, or kept when done with the same parameters). Regions need not fit the
   /// texture (it is sampled with wrap-around), so max_extent_mm stays as given (default: none).
   LabelOptions label;
@@ -116,7 +121,9 @@ struct PlanParameters {
   bool texture_tiles = false;
   /// The tiled texture's size (the sample's own with texture_tiles; else from the size rule, see kMaxTiledSidePx).
   std::int32_t tiled_width = 0, tiled_height = 0;
-  double pixel_size_mm = 0;
+  double pixel_size_mm = 0;  ///< the pitch on the part: PlanOptions' pixel_size_mm × grain_scale
+  double grain_angle_deg = 0;
+  double grain_scale = 1;
   std::int32_t loops = 21, blend_loops = 3;
   BandMode band = BandMode::Rings;
   SeamMode seam = SeamMode::GraphCut;
