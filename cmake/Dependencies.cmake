@@ -8,6 +8,12 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(TIFF REQUIRED)
+# Metrology scans (X3P, ISO 25178-72): libzip (BSD-3) opens the archive, pugixml (MIT) parses main.xml.
+# (through pkg-config: Debian's libzip CMake package also wants the zipcmp, zipmerge and ziptool programs)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+find_package(pugixml 1.11 REQUIRED)
+# libmd (BSD-3): the MD5 digests X3P files carry.
+pkg_check_modules(LIBMD REQUIRED IMPORTED_TARGET libmd)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # Eigen (libeigen3-dev): its unsupported FFT module computes the quilting search's correlations.

@@ -20,6 +20,7 @@ add_library(grain_io
   src/png_writer.cpp
   src/jpeg_image.cpp
   src/tiff_image.cpp
+  src/x3p_image.cpp
 )
 add_library(grain::io ALIAS grain_io)
 set_target_properties(grain_io PROPERTIES EXPORT_NAME io)
@@ -27,7 +28,7 @@ target_include_directories(grain_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(grain_io
   PUBLIC grain::core
-  PRIVATE $<BUILD_INTERFACE:grain_options> OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF)
+  PRIVATE $<BUILD_INTERFACE:grain_options> OpenEXR::OpenEXR PNG::PNG JPEG::JPEG TIFF::TIFF PkgConfig::LIBZIP pugixml::pugixml PkgConfig::LIBMD)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set_property(GLOBAL APPEND PROPERTY GRAIN_INSTALLED_TARGETS grain_io)
 grain_fuzz_coverage(grain_io)

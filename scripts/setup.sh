@@ -8,7 +8,7 @@ packages=(
   clang libclang-rt-14-dev
   libopenmesh-dev libopenexr-dev libimath-dev libtbb-dev libzstd-dev
   libpng-dev libjpeg62-turbo-dev libtiff-dev zlib1g-dev
-  libcli11-dev nlohmann-json3-dev libeigen3-dev libboost-graph-dev libzip-dev libpugixml-dev
+  libcli11-dev nlohmann-json3-dev libeigen3-dev libboost-graph-dev libzip-dev libpugixml-dev libmd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   time ccache jq
   slurmctld slurmd slurm-client munge

@@ -49,7 +49,13 @@ void print_summary(const std::string& work, const streaming::ApplyReport& r, con
 int run_apply(const ApplyCommandArgs& args) {
   auto memory = parse_byte_size(args.memory);
   if (!memory.ok()) return report_error(memory.error());
-  auto rule = displacement_rule(args.apply);
+  std::filesystem::path texture = args.texture;
+  if (texture.empty() && args.apply.depth == "scan") {  // the plan's texture, the scan the grain came from
+    auto plan = streaming::read_plan(args.work);
+    if (!plan.ok()) return report_error(plan.error());
+    texture = plan.value().parameters.texture_path;
+  }
+  auto rule = displacement_rule(args.apply, texture);
   if (!rule.ok()) return report_error(rule.error());
   streaming::ApplyOptions options;
   options.work_dir = args.work;

@@ -41,9 +41,10 @@ struct RunSettings {
   streaming::ExportFormat format = streaming::ExportFormat::Stl;
   std::uint64_t memory_bytes = 0;
   DisplacementRule rule;
+  double pixel_size_mm = 0;  ///< the texture's pitch on the part (before --grain-scale): given, the file's, or the built-in's
 };
 /// The settings, after what `grain run` refuses before any work: the output's format and folder, PLY attributes,
-/// the preview's view, --memory, the apply and plan options. Errors: InvalidArgument or Io naming the option or file.
+/// the preview's view, --memory, the apply and plan options, the texture's pixel size. Errors: InvalidArgument or Io naming the option or file.
 Result<RunSettings> run_settings(const RunArgs& args);
 /// The work folder: --work, or OUTPUT.grain-work beside the output.
 std::filesystem::path run_work_dir(const RunArgs& args);

@@ -162,7 +162,7 @@ Result<streaming::PlanOptions> run_plan_options(const RunArgs& args) {
   GRAIN_TRY(o);
   std::optional<double>& draft = o.value().label.eject_auto_draft_deg;
   if (draft && !args.plan.label.eject_draft_deg) {
-    auto rule = displacement_rule(args.apply);
+    auto rule = displacement_rule(args.apply, args.plan.texture);
     GRAIN_TRY(rule);
     draft = rule.value().draft_deg_per_mm ? rule.value().depth_mm * *rule.value().draft_deg_per_mm : 0.0;
     if (!(*draft < 90)) {
@@ -429,7 +429,7 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   record.default_texture = args.plan.texture.empty();
   record.texture = record.default_texture ? record.work / "inputs" / "default-leather.exr"
                                           : std::filesystem::path(args.plan.texture);
-  record.pixel_size_mm = record.default_texture ? kDefaultPixelMm : args.plan.pixel_size_mm;
+  record.pixel_size_mm = settings.value().pixel_size_mm;
   record.edge_mm = args.ingest.edge_mm.value_or(kDefaultEdgePixels * record.pixel_size_mm * args.plan.grain_scale);
   if (only.value() && *only.value() != JobStage::Ingest) GRAIN_TRY(require_previous_stage(record.work, *only.value()));
   if (runs(JobStage::Ingest)) GRAIN_TRY(run_ingest(args, memory, record));
@@ -477,14 +477,20 @@ Result<RunSettings> run_settings(const RunArgs& args) {
   GRAIN_TRY(format);
   auto memory = parse_byte_size(args.memory);
   GRAIN_TRY(memory);
-  auto rule = displacement_rule(args.apply);
+  auto rule = displacement_rule(args.apply, args.plan.texture);
   GRAIN_TRY(rule);
   GRAIN_TRY(run_plan_options(args));  // the plan's options are checked before the long stages
   if (!args.elements.swatch.empty()) {
     GRAIN_TRY(streaming::read_die_swatch(args.elements.swatch, args.elements.scale));
   }
   GRAIN_TRY(element_blend(args.apply));
-  return RunSettings{format.value(), memory.value(), rule.value()};
+  double pixel_size_mm = args.plan.texture.empty() ? kDefaultPixelMm : args.plan.pixel_size_mm;
+  if (!(pixel_size_mm > 0)) {  // the texture file's own (an X3P scan's spacing)
+    auto pitch = texture_pitch_mm(args.plan.texture);
+    GRAIN_TRY(pitch);
+    pixel_size_mm = pitch.value();
+  }
+  return RunSettings{format.value(), memory.value(), rule.value(), pixel_size_mm};
 }
 
 std::filesystem::path run_work_dir(const RunArgs& args) {

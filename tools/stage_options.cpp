@@ -3,7 +3,10 @@
 
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
+
+#include "grain/io/height_map_io.hpp"
 
 namespace grain::tools {
 
@@ -36,15 +39,12 @@ streaming::IngestOptions ingest_options(const IngestArgs& args) {
 
 void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
   CLI::Option* texture = cmd->add_option("--texture", args.texture, "The grain height map (PNG, EXR, TIFF, JPEG)");
-  CLI::Option* pixel = cmd->add_option("--pixel-size", args.pixel_size_mm, "Size of one texture pixel on the part (mm)")
+  CLI::Option* pixel = cmd->add_option("--pixel-size", args.pixel_size_mm,
+                                       "Size of one texture pixel on the part (mm; default: the file's own, which an "
+                                       "X3P scan or a texture grain wrote stores)")
                            ->check(CLI::PositiveNumber);
-  if (texture_required) {
-    texture->required();
-    pixel->required();
-  } else {
-    pixel->needs(texture);
-    texture->needs(pixel);
-  }
+  if (texture_required) texture->required();
+  pixel->needs(texture);
   cmd->add_option("--grain-angle", args.grain_angle_deg,
                   "Turn the grain by this angle (degrees) in every region's plane, from the global in-plane axis "
                   "towards the second: the grain's direction on the part")
@@ -133,8 +133,9 @@ std::string describe_band(const streaming::PlanRecord& plan) {
 }
 
 void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
-  cmd->add_option("--depth", args.depth_mm, "Grain depth in mm (a height of 1 in the texture)")
-      ->check(CLI::PositiveNumber)
+  cmd->add_option("--depth", args.depth,
+                  "Grain depth in mm (a height of 1 in the texture; a scan's heights span 0 to 1), or scan: a "
+                  "metrology scan's (X3P) own height range, so the grain keeps its measured depth")
       ->capture_default_str();
   cmd->add_option("--base", args.base,
                   "Where the surface sits in the grain: raise (grain stands out), cut (grain cut in) or center")
@@ -150,11 +151,44 @@ void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
       ->capture_default_str();
 }
 
-Result<DisplacementRule> displacement_rule(const ApplyArgs& args) {
+Result<double> scan_depth_mm(const std::filesystem::path& texture) {
+  if (texture.empty()) {
+    return error_in(ErrorCode::InvalidArgument, "--depth", "scan needs --texture, a metrology scan (X3P)");
+  }
+  auto loaded = io::read_height_map(texture);
+  GRAIN_TRY(loaded);
+  if (!(loaded.value().info.depth_mm > 0)) {
+    return error_in(ErrorCode::InvalidArgument, "--depth",
+                    "scan: " + texture.string() + " is not a metrology scan (X3P) with relief: give the depth in mm");
+  }
+  return loaded.value().info.depth_mm;
+}
+
+Result<double> texture_pitch_mm(const std::filesystem::path& texture) {
+  auto loaded = io::read_height_map(texture);
+  GRAIN_TRY(loaded);
+  if (!loaded.value().info.pitch_from_file || !(loaded.value().map.pixel_pitch_mm() > 0)) {
+    return error_in(ErrorCode::InvalidArgument, "--pixel-size",
+                    "is needed: " + texture.string() + " stores no pixel size");
+  }
+  return loaded.value().map.pixel_pitch_mm();
+}
+
+Result<DisplacementRule> displacement_rule(const ApplyArgs& args, const std::filesystem::path& texture) {
   auto base = parse_grain_base(args.base);
   GRAIN_TRY(base);
   DisplacementRule rule;
-  rule.depth_mm = args.depth_mm;
+  if (args.depth == "scan") {
+    auto depth = scan_depth_mm(texture);
+    GRAIN_TRY(depth);
+    rule.depth_mm = depth.value();
+  } else {
+    const char* end = args.depth.data() + args.depth.size();
+    const auto [ptr, ec] = std::from_chars(args.depth.data(), end, rule.depth_mm);
+    if (ec != std::errc() || ptr != end || !(rule.depth_mm > 0) || !std::isfinite(rule.depth_mm)) {
+      return error_in(ErrorCode::InvalidArgument, "--depth", "must be a depth > 0 mm or scan, not '" + args.depth + "'");
+    }
+  }
   rule.base = base.value();
   rule.invert = args.invert;
   if (args.draft_rule == "off") {

@@ -54,7 +54,7 @@ std::string describe_tiled_texture(const streaming::PlanRecord& plan);
 std::string describe_band(const streaming::PlanRecord& plan);
 
 struct ApplyArgs {
-  double depth_mm = 0.1;
+  std::string depth = "0.1";  ///< mm, or scan
   std::string base = "raise";
   bool invert = false;
   std::string draft_rule = "60";
@@ -62,8 +62,15 @@ struct ApplyArgs {
 };
 /// --depth, --base, --invert, --draft-rule, --element-blend.
 void add_apply_options(CLI::App* cmd, ApplyArgs& args);
-/// The displacement rule (its ejection direction is the plan's). Errors: InvalidArgument naming the option.
-Result<DisplacementRule> displacement_rule(const ApplyArgs& args);
+/// The displacement rule (its ejection direction is the plan's). `--depth scan` takes the depth of `texture`, a
+/// metrology scan (scan_depth_mm()). Errors: InvalidArgument naming the option, those of scan_depth_mm().
+Result<DisplacementRule> displacement_rule(const ApplyArgs& args, const std::filesystem::path& texture = {});
+/// The true depth of a metrology scan (X3P): its height range in mm. Errors: InvalidArgument naming --depth when
+/// `texture` is empty or is not such a scan; those of the reader.
+Result<double> scan_depth_mm(const std::filesystem::path& texture);
+/// The pixel size a texture file stores (an X3P scan's spacing, or grain's own EXR/PNG attribute). Errors:
+/// InvalidArgument naming --pixel-size when it stores none; those of the reader.
+Result<double> texture_pitch_mm(const std::filesystem::path& texture);
 /// Errors: InvalidArgument naming `element_blend` (printed as --element-blend).
 Result<ElementBlend> element_blend(const ApplyArgs& args);
 

@@ -28,10 +28,13 @@ Result<LoadedHeightMap> decode_exr(const DecodeInput& input);
 Result<LoadedHeightMap> decode_png(const DecodeInput& input);
 Result<LoadedHeightMap> decode_jpeg(const DecodeInput& input);
 Result<LoadedHeightMap> decode_tiff(const DecodeInput& input);
+/// X3P returns its heights normalised to [0, 1], with info.depth_mm and its pitch from the file.
+Result<LoadedHeightMap> decode_x3p(const DecodeInput& input);
 
 /// Encoders to memory (the caller writes the bytes through AtomicFile).
 Result<std::vector<std::byte>> encode_exr(const HeightMap& map, ExrCompression compression);
 Result<std::vector<std::byte>> encode_png16(const HeightMap& map, float lo, float hi);
+Result<std::vector<std::byte>> encode_x3p(const HeightMap& map, double height_scale_mm);
 /// 8-bit RGB PNG of `rgb` (3 * width * height bytes, top row first); the caller checks the sizes.
 Result<std::vector<std::byte>> encode_png_rgb8(std::int32_t width, std::int32_t height,
                                                std::span<const std::uint8_t> rgb);

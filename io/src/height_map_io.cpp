@@ -26,6 +26,7 @@ std::string_view image_format_name(ImageFormat format) {
     case ImageFormat::Png: return "png";
     case ImageFormat::Jpeg: return "jpeg";
     case ImageFormat::Tiff: return "tiff";
+    case ImageFormat::X3p: return "x3p";
   }
   return "unknown";
 }
@@ -33,6 +34,7 @@ std::string_view image_format_name(ImageFormat format) {
 std::string_view sample_type_name(SampleType type) {
   switch (type) {
     case SampleType::UnsignedInt: return "uint";
+    case SampleType::SignedInt: return "int";
     case SampleType::Half: return "half";
     case SampleType::Float: return "float";
   }
@@ -89,6 +91,7 @@ std::optional<ImageFormat> detect_format(std::span<const std::byte> bytes) {
   if (starts_with({0x89, 0x50, 0x4e, 0x47})) return ImageFormat::Png;
   if (starts_with({0xff, 0xd8, 0xff})) return ImageFormat::Jpeg;
   if (starts_with({0x49, 0x49, 0x2a, 0x00}) || starts_with({0x4d, 0x4d, 0x00, 0x2a})) return ImageFormat::Tiff;
+  if (starts_with({0x50, 0x4b, 0x03, 0x04})) return ImageFormat::X3p;  // a zip: the reader looks for main.xml
   return std::nullopt;
 }
 
@@ -170,7 +173,7 @@ Result<LoadedHeightMap> read_height_map(std::span<const std::byte> bytes, std::s
   if (!format) {
     return error_in(ErrorCode::Unsupported, name,
                     bytes.empty() ? "empty file, not an image"
-                                  : "not an OpenEXR, PNG, JPEG or TIFF image (unknown magic bytes)");
+                                  : "not an OpenEXR, PNG, JPEG or TIFF image nor an X3P scan (unknown magic bytes)");
   }
   const detail::DecodeInput input{bytes, name, options};
   Result<LoadedHeightMap> loaded = [&]() -> Result<LoadedHeightMap> {
@@ -180,6 +183,7 @@ Result<LoadedHeightMap> read_height_map(std::span<const std::byte> bytes, std::s
         case ImageFormat::Png: return detail::decode_png(input);
         case ImageFormat::Jpeg: return detail::decode_jpeg(input);
         case ImageFormat::Tiff: return detail::decode_tiff(input);
+        case ImageFormat::X3p: return detail::decode_x3p(input);
       }
     } catch (const std::bad_alloc&) {
       return error_in(ErrorCode::TooLarge, name, "out of memory while decoding");
@@ -218,6 +222,19 @@ Status write_height_map_png16(const std::filesystem::path& path, const HeightMap
     return error_in(ErrorCode::InvalidArgument, path.string(), "PNG height range needs finite lo < hi");
   }
   Result<std::vector<std::byte>> encoded = detail::encode_png16(map, lo, hi);
+  if (!encoded.ok()) return error_in(encoded.error().code, path.string(), encoded.error().message);
+  return detail::write_bytes_atomically(path, encoded.value());
+}
+
+Status write_height_map_x3p(const std::filesystem::path& path, const HeightMap& map, double height_scale_mm) {
+  if (map.is_empty()) return error_in(ErrorCode::InvalidArgument, path.string(), "cannot write an empty height map");
+  if (!(map.pixel_pitch_mm() > 0)) {
+    return error_in(ErrorCode::InvalidArgument, path.string(), "an X3P scan needs the map's pixel pitch");
+  }
+  if (!(height_scale_mm > 0) || !std::isfinite(height_scale_mm)) {
+    return error_in(ErrorCode::InvalidArgument, path.string(), "the height scale must be finite and > 0 mm");
+  }
+  Result<std::vector<std::byte>> encoded = detail::encode_x3p(map, height_scale_mm);
   if (!encoded.ok()) return error_in(encoded.error().code, path.string(), encoded.error().message);
   return detail::write_bytes_atomically(path, encoded.value());
 }

@@ -1,6 +1,6 @@
 // The malformed corpus: damaged variants of small valid files of every format. Each must be rejected (or, for the
 // few damages that leave a valid file, read) without a crash, with an error that names the file. With
-// GRAIN_WRITE_CORPUS=DIR the files are also written to DIR/{stl,ply,obj,image}/ as seeds for the fuzz targets.
+// GRAIN_WRITE_CORPUS=DIR the files are also written to DIR/{stl,ply,obj,image,x3p}/ as seeds for the fuzz targets.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -11,6 +11,7 @@
 #include "grain/io/height_map_io.hpp"
 #include "support/mesh_files.hpp"
 #include "support/test_paths.hpp"
+#include "support/zip_archive.hpp"
 
 namespace grain::test {
 namespace {
@@ -47,9 +48,11 @@ std::vector<CorpusFile> image_corpus(const ScratchDir& dir) {
   auto map = make_procedural_grain({.kind = ProceduralGrainKind::Cells, .size_px = 24, .pixel_pitch_mm = 0.1});
   EXPECT_TRUE(map.ok());
   std::vector<CorpusFile> files;
-  for (const std::string ext : {".exr", ".png"}) {
+  for (const std::string ext : {".exr", ".png", ".x3p"}) {
     const auto path = dir / ("grain" + ext);
-    EXPECT_TRUE(io::write_height_map(path, map.value()).ok());
+    EXPECT_TRUE((ext == ".x3p" ? io::write_height_map_x3p(path, map.value(), 0.05)
+                               : io::write_height_map(path, map.value()))
+                    .ok());
     const auto variants = damaged_variants("grain", ext, read_bytes(path));
     files.insert(files.end(), variants.begin(), variants.end());
   }
@@ -107,6 +110,29 @@ TEST(FuzzCorpus, DamagedImagesAreRejectedNamingTheFile) {
   }
   EXPECT_GT(rejected, files.size() / 2);
   maybe_write_seeds("image", files);
+}
+
+// The X3P fuzz target reads its input as main.xml in an archive of 8 x 8 points: an X3P of that size's main.xml,
+// and its damaged variants, seed it; the valid one must read.
+TEST(FuzzCorpus, DamagedX3pMainXmlIsRejectedNamingTheFile) {
+  ScratchDir dir;
+  auto map = HeightMap::create(8, 8, 0.01);
+  ASSERT_TRUE(map.ok());
+  ASSERT_TRUE(io::write_height_map_x3p(dir / "s.x3p", map.value(), 1.0).ok());
+  std::string xml = zip_entry(read_bytes(dir / "s.x3p"), "main.xml");
+  // The wrapper's points are not the written ones: their digest goes.
+  const std::size_t md5 = xml.find("<MD5ChecksumPointData>");
+  ASSERT_NE(md5, std::string::npos);
+  xml.erase(md5, xml.find("</MD5ChecksumPointData>") + 23 - md5);
+  const auto files = damaged_variants("main", ".xml", xml);
+  std::size_t rejected = 0;
+  for (const CorpusFile& f : files) {
+    const auto read = io::read_height_map(byte_span(x3p_around(f.bytes)), f.name);
+    expect_rejected_by_name_or_read(f, read.status());
+    rejected += read.ok() ? 0 : 1;
+  }
+  EXPECT_GT(rejected, files.size() / 2);
+  maybe_write_seeds("x3p", files);
 }
 
 }  // namespace

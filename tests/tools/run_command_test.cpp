@@ -9,6 +9,8 @@
 #include <fstream>
 #include <string>
 
+#include "grain/core/procedural_grain.hpp"
+#include "grain/io/height_map_io.hpp"
 #include "support/run_grain.hpp"
 #include "support/sanitizers.hpp"
 #include "support/test_paths.hpp"
@@ -82,6 +84,42 @@ TEST(RunCommand, GrainsAClosedPartWithTheBuiltInLeatherAndReportsEveryStage) {
   EXPECT_EQ(report.at("edge_mm"), 2.0);
 }
 
+// A metrology scan as the grain: its pixel size comes from the file, --depth scan keeps its measured depth, and the
+// grain's angle and scale are applied and reported.
+TEST(RunCommand, AnX3pScanNeedsNoPixelSizeAndKeepsItsDepthTurnedAndScaled) {
+  ScratchDir dir;
+  make_box(dir);
+  auto grain = make_procedural_grain({.size_px = 96, .pixel_pitch_mm = 0.2, .cell_size_mm = 3.0});
+  ASSERT_TRUE(grain.ok());
+  ASSERT_TRUE(io::write_height_map_x3p(dir / "scan.x3p", grain.value(), 0.06).ok());
+  const double depth = (grain.value().max() - grain.value().min()) * 0.06;
+  const std::string run = "run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + kSmall +
+                          " --texture " + quoted(dir / "scan.x3p") + " --check --report " + quoted(dir / "r.json");
+  const auto result = run_grain(run + " --depth scan --grain-angle 30 --grain-scale 1.5");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json report = read_json(dir / "r.json");
+  ASSERT_FALSE(report.is_discarded());
+  EXPECT_NEAR(report.at("output").at("depth_mm").get<double>(), depth, 1e-9);
+  EXPECT_LE(report.at("output").at("displacement_max_mm").get<double>(), depth + 1e-6);
+  EXPECT_DOUBLE_EQ(report.at("texture").at("pixel_size_mm").get<double>(), 0.2);
+  EXPECT_EQ(report.at("texture").at("grain_angle_deg"), 30.0);
+  EXPECT_EQ(report.at("texture").at("grain_scale"), 1.5);
+  EXPECT_DOUBLE_EQ(report.at("plan").at("parameters").at("pixel_size_mm").get<double>(), 0.3);
+  EXPECT_TRUE(report.at("check").at("closed_manifold").get<bool>());
+
+  // --depth scan needs a scan: refused before any work for an image, and for the built-in leather.
+  auto png = make_procedural_grain({.size_px = 32, .pixel_pitch_mm = 0.2});
+  ASSERT_TRUE(png.ok());
+  ASSERT_TRUE(io::write_height_map(dir / "grain.png", png.value()).ok());
+  for (const std::string& texture : std::vector<std::string>{" --texture " + quoted(dir / "grain.png") + " --pixel-size 0.2", std::string()}) {
+    const auto refused = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "no.stl") + kSmall +
+                                   texture + " --depth scan");
+    EXPECT_EQ(refused.exit_code, 2) << refused.output;
+    EXPECT_NE(refused.output.find("--depth"), std::string::npos) << refused.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << refused.output;
+  }
+}
+
 TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
   ScratchDir dir;
   make_box(dir);
@@ -132,7 +170,8 @@ TEST(RunCommand, RefusesBadOptionsBeforeAnyWorkAndWritesNothing) {
       {"run " + input + " -o " + quoted(dir / "o.stl") + " --attributes height", "--attributes"},
       {"run " + input + " -o " + quoted(dir / "o.stl") + " --band loops", "--band"},
       {"run " + input + " -o " + quoted(dir / "o.stl") + " --preview p.png --view top", "--view"},
-      {"run " + input + " -o " + quoted(dir / "o.stl") + " --texture " + quoted(dir / "box.stl"), "--pixel-size"},
+      {"run " + input + " -o " + quoted(dir / "o.stl") + " --texture " + quoted(dir / "box.stl"),
+       "box.stl: not an OpenEXR, PNG, JPEG or TIFF image nor an X3P scan"},
   };
   for (const auto& [command, needle] : bad) {
     const auto out = run_grain(command);

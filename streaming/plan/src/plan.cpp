@@ -121,8 +121,8 @@ Status check_blend_loops(const PlanOptions& o) {
 Status check_options(const PlanOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (o.texture.empty()) return error_in(ErrorCode::InvalidArgument, "`texture`", "is required");
-  if (!(o.pixel_size_mm > 0) || !std::isfinite(o.pixel_size_mm)) {
-    return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`", "must be a finite length > 0 mm");
+  if (!(o.pixel_size_mm >= 0) || !std::isfinite(o.pixel_size_mm)) {
+    return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`", "must be a finite length > 0 mm, or 0: the file's");
   }
   if (!(std::abs(o.grain_angle_deg) <= 360)) {
     return error_in(ErrorCode::InvalidArgument, "`grain_angle_deg`", "must be an angle in [-360, 360] degrees");
@@ -582,12 +582,19 @@ std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParame
 Result<PlanReport> plan_quilting(const PlanOptions& given) {
   const auto start = Clock::now();
   GRAIN_TRY(check_options(given));
-  // Everything after works at the pitch on the part: the band's loops, the texture's period, the heights.
-  PlanOptions options = given;
-  options.pixel_size_mm = given.pixel_size_mm * given.grain_scale;
-  auto loaded = io::read_height_map(options.texture);
+  auto loaded = io::read_height_map(given.texture);
   GRAIN_TRY(loaded);
   HeightMap& texture = loaded.value().map;
+  // Everything after works at the pitch on the part: the band's loops, the texture's period, the heights.
+  PlanOptions options = given;
+  if (given.pixel_size_mm == 0) {
+    if (!loaded.value().info.pitch_from_file || !(texture.pixel_pitch_mm() > 0)) {
+      return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`",
+                      "is needed: " + given.texture.string() + " stores no pixel size");
+    }
+    options.pixel_size_mm = texture.pixel_pitch_mm();
+  }
+  options.pixel_size_mm *= given.grain_scale;
   if (texture.width() < 3 || texture.height() < 3) {
     return error_in(ErrorCode::InvalidArgument, options.texture.string(), "is smaller than 3 x 3 pixels");
   }

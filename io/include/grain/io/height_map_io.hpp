@@ -1,4 +1,5 @@
-// Height maps from and to image files: OpenEXR, PNG, JPEG and TIFF readers; OpenEXR and 16-bit PNG writers.
+// Height maps from and to image files: OpenEXR, PNG, JPEG and TIFF readers and the X3P reader of metrology scans;
+// OpenEXR, 16-bit PNG and X3P writers.
 #pragma once
 
 #include <cstddef>
@@ -14,13 +15,13 @@
 namespace grain::io {
 
 /// The image container a height map came from (chosen by the file's magic bytes, never by its extension).
-enum class ImageFormat { Exr, Png, Jpeg, Tiff };
-/// "exr", "png", "jpeg", "tiff".
+enum class ImageFormat { Exr, Png, Jpeg, Tiff, X3p };
+/// "exr", "png", "jpeg", "tiff", "x3p".
 std::string_view image_format_name(ImageFormat format);
 
 /// How the source stored one sample.
-enum class SampleType { UnsignedInt, Half, Float };
-/// "uint", "half", "float".
+enum class SampleType { UnsignedInt, SignedInt, Half, Float };
+/// "uint", "int", "half", "float".
 std::string_view sample_type_name(SampleType type);
 
 /// How read_height_map turns an image into heights.
@@ -47,6 +48,11 @@ struct HeightMapInfo {
   SampleType sample_type = SampleType::UnsignedInt;
   /// True when the map's pitch came from the file rather than from the options.
   bool pitch_from_file = false;
+  /// A metrology scan's true depth: its height range in mm, which the normalised map spans as [0, 1] (X3P; 0 for
+  /// the images).
+  double depth_mm = 0;
+  /// The scan's invalid points, filled from their valid neighbours (X3P).
+  std::uint64_t filled_points = 0;
 };
 
 /// A decoded map and what it was decoded from.
@@ -66,7 +72,13 @@ struct LoadedHeightMap {
 /// Formats: OpenEXR (scanline or tiled, first part of a multi-part file, HALF/FLOAT/UINT channels, full-resolution
 /// channels only), PNG (every colour type and bit depth; the 16-bit precision is kept), baseline and progressive JPEG
 /// (gray or YCbCr/RGB), TIFF (8/16-bit unsigned or 32-bit float; gray, gray+alpha, RGB(A) interleaved; strips or
-/// tiles; any compression libtiff decodes).
+/// tiles; any compression libtiff decodes), X3P (ISO 25178-72: a zip, found by its magic bytes, holding main.xml
+/// and the points as bindata/ or an XML list; an areal surface (SUR) on a regular grid (incremental X and Y axes of
+/// the same spacing, which is the map's pitch), one layer, points int16, int32, float32 or float64 little-endian,
+/// each z = offset + increment × stored value in metres; the MD5 digests of main.xml and of the points are checked
+/// when present; invalid points (NaN, or a 0 bit of ValidPointsLink) take the mean of their valid neighbours,
+/// nearest first, and are counted in info.filled_points; the heights are normalised to [0, 1] over their range,
+/// which info.depth_mm gives in mm; row y of the map is the scan's Y index y).
 ///
 /// Errors (messages name the file; "at byte N" where the offset is known):
 /// Unsupported for an unknown magic number, a format variant not listed above, or an ambiguous/missing EXR channel
@@ -95,6 +107,11 @@ Status write_height_map_exr(const std::filesystem::path& path, const HeightMap& 
 /// whole pixels per metre), and lo/hi in tEXt chunks "grainHeightLo"/"grainHeightHi".
 /// Errors: InvalidArgument for an empty map or !(lo < hi) or non-finite bounds; Io naming the path.
 Status write_height_map_png16(const std::filesystem::path& path, const HeightMap& map, float lo, float hi);
+
+/// Writes `map` as an X3P scan: its samples × height_scale_mm as heights (mm, float64 points), its pitch (which must
+/// be known) as the X and Y spacing, with the MD5 digests of main.xml and the points. Through AtomicFile.
+/// Errors: InvalidArgument for an empty map, an unknown pitch or a scale that is not finite and > 0; Io naming the path.
+Status write_height_map_x3p(const std::filesystem::path& path, const HeightMap& map, double height_scale_mm);
 
 /// Writes by extension (case-insensitive): ".exr" -> write_height_map_exr (ZIP); ".png" ->
 /// write_height_map_png16 with lo/hi the map's min/max (a constant map uses [min, min + 1]).

@@ -75,7 +75,9 @@ inline constexpr TexturePixelRange kAutoBlendWidthPx{3, 6};
 struct PlanOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
   std::filesystem::path texture;   ///< any height map io::read_height_map reads
-  double pixel_size_mm = 0;        ///< > 0: the texture's pixel pitch on the part, before grain_scale
+  /// The texture's pixel pitch on the part, before grain_scale: > 0, or 0 for the one the file stores (an X3P
+  /// scan's spacing, or the pitch grain writes into its EXR and PNG files).
+  double pixel_size_mm = 0;
   /// The texture turned by this angle (degrees, |angle| <= 360) in every region's plane, from the region's u axis
   /// (the global in-plane rule, plane_axes()) towards its v: the grain's direction on the part.
   double grain_angle_deg = 0;
