@@ -44,6 +44,7 @@ add_library(grain_core
   src/surface_quilting.cpp
   src/chart_elements.cpp
   src/pull_direction.cpp
+  src/mask.cpp
 )
 add_library(grain::core ALIAS grain_core)
 set_target_properties(grain_core PROPERTIES EXPORT_NAME core)

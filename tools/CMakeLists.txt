@@ -31,6 +31,7 @@ add_executable(grain
   synth_command.cpp
   quilt_elements_command.cpp
   elements_command.cpp
+  mask_command.cpp
 )
 target_link_libraries(grain PRIVATE grain::io grain::core CLI11::CLI11 nlohmann_json::nlohmann_json grain_options)
 target_link_libraries(grain PRIVATE grain::streaming grain_tools_support TBB::tbb)

@@ -20,7 +20,7 @@ struct ApplyCommandArgs {
   ApplyArgs apply;
   std::string memory = "1G";
   int threads = 0;
-  bool elements = false;
+  bool elements = false, mask = false;
   bool quiet = false;
 };
 
@@ -64,6 +64,7 @@ int run_apply(const ApplyCommandArgs& args) {
   auto blend = element_blend(args.apply);
   if (!blend.ok()) return report_error(blend.error());
   options.elements = args.elements;
+  options.masked = args.mask;
   options.element_blend = blend.value();
   options.memory_budget_bytes = memory.value();
   if (Status s = set_tile_selection(args.tiles, options); !s.ok()) return report_error(s.error());
@@ -94,6 +95,8 @@ void register_apply(CLI::App& app, Action& action) {
   add_apply_options(cmd, args->apply);
   cmd->add_flag("--elements", args->elements,
                 "Bake the work folder's quilted elements (grain elements, on this plan) into the displacement");
+  cmd->add_flag("--mask", args->mask,
+                "Scale each vertex's offset by the work folder's mask (grain mask): none outside the grained set");
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   add_quiet_option(cmd, args->quiet);

@@ -42,6 +42,7 @@ void register_slurm(CLI::App& app, Action& action);
 void register_synth(CLI::App& app, Action& action);
 void register_quilt_elements(CLI::App& app, Action& action);
 void register_elements(CLI::App& app, Action& action);
+void register_mask(CLI::App& app, Action& action);
 
 /// A byte size as users write it for --memory: "1G", "512M", "64k", "2048" (binary units, K = 1024; an optional
 /// trailing B). Errors: InvalidArgument naming --memory and the text.

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   register_label(app, action);
   register_plan(app, action);
   register_elements(app, action);
+  register_mask(app, action);
   register_apply(app, action);
   register_merge(app, action);
   register_run(app, action);

@@ -30,6 +30,10 @@ constexpr OptionFlag kOptionFlags[] = {
     {"eject_auto_draft_deg", "--eject-draft"},
     {"grain_angle_deg", "--grain-angle"},
     {"grain_scale", "--grain-scale"},
+    {"grain_only", "--grain-only"},
+    {"no_grain", "--no-grain"},
+    {"fade_mm", "--mask-fade"},
+    {"mesh_tolerance_mm", "--mask-tolerance"},
     {"projection", "--projection"},
     {"min_region_area_mm2", "--min-region-area"},
     {"max_extent_mm", "--max-extent"},
@@ -80,7 +84,7 @@ constexpr OptionFlag kOptionFlags[] = {
 
 // Each stage has a command of its own name; the table keeps a stage without one from getting advice.
 constexpr StageCommand kStageCommands[] = {
-    {"ingest", "grain ingest"}, {"normals", "grain normals"}, {"label", "grain label"},
+    {"ingest", "grain ingest"}, {"normals", "grain normals"}, {"label", "grain label"}, {"mask", "grain mask"},
     {"plan", "grain plan"},     {"elements", "grain elements"}, {"apply", "grain apply"},
 };
 

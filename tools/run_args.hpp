@@ -20,6 +20,7 @@ struct RunArgs {
   std::uint32_t smoothing_passes = streaming::kDefaultSmoothingPasses;
   PlanArgs plan;
   ElementsArgs elements;  ///< --swatch: the elements step after the plan (it goes with --stage plan)
+  MaskArgs mask;          ///< the mask step after the plan (it goes with --stage plan too)
   ApplyArgs apply;
   std::vector<std::string> attributes;
   PreviewArgs preview;

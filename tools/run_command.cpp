@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "grain/core/mask.hpp"
 #include "grain/core/procedural_grain.hpp"
 #include "grain/io/atomic_file.hpp"
 #include "grain/io/height_map_io.hpp"
@@ -218,12 +219,24 @@ Status run_elements(const RunArgs& args, std::uint64_t memory, const Displacemen
   });
 }
 
+Status run_mask(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+  return run_stage(args, record, "mask", [&](ProgressDisplay& display) -> Result<bool> {
+    streaming::MaskOptions o = mask_options(args.mask);
+    set_run_context(o, record, memory, display);
+    auto r = streaming::mask_grain(o);
+    GRAIN_TRY(r);
+    display.note(describe_mask(r.value().record));
+    return r.value().already_done;
+  });
+}
+
 Status run_apply(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
   return run_stage(args, record, "apply", [&](ProgressDisplay& display) -> Result<bool> {
     streaming::ApplyOptions o;
     set_run_context(o, record, memory, display);
     o.rule = rule;
     o.elements = !args.elements.swatch.empty();
+    o.masked = args.mask.any();
     auto blend = element_blend(args.apply);
     GRAIN_TRY(blend);
     o.element_blend = blend.value();
@@ -339,6 +352,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
   const ordered_json pull = regions.is_object() && regions.contains("pull") ? regions["pull"] : ordered_json(nullptr);
   const ordered_json elements =
       args.elements.swatch.empty() ? ordered_json(nullptr) : record_json(streaming::elements_record_path(record.work));
+  const ordered_json mask = args.mask.any() ? record_json(streaming::mask_record_path(record.work)) : ordered_json(nullptr);
   const ordered_json root = {
       {"grain_report", 1},
       {"input", args.input},
@@ -352,6 +366,7 @@ Status write_report(const RunArgs& args, const RunRecord& record) {
       {"pull", pull},
       {"plan", plan},
       {"elements", elements},
+      {"mask", mask},
       {"output", record.merged ? output_json(args, *record.merged, record.seam) : ordered_json(nullptr)},
       {"check", check_json(record.check)}};
   auto file = io::AtomicFile::create(args.report);
@@ -443,6 +458,7 @@ Status run_all(const RunArgs& args, RunRecord& record) {
   if (runs(JobStage::Plan) && !args.elements.swatch.empty()) {
     GRAIN_TRY(run_elements(args, memory, settings.value().rule, record));
   }
+  if (runs(JobStage::Plan) && args.mask.any()) GRAIN_TRY(run_mask(args, memory, record));
   if (runs(JobStage::Apply)) GRAIN_TRY(run_apply(args, memory, settings.value().rule, record));
   if (!runs(JobStage::Merge)) return {};
   GRAIN_TRY(run_merge(args, settings.value().format, record));
@@ -484,6 +500,16 @@ Result<RunSettings> run_settings(const RunArgs& args) {
     GRAIN_TRY(streaming::read_die_swatch(args.elements.swatch, args.elements.scale));
   }
   GRAIN_TRY(element_blend(args.apply));
+  for (const auto& [masks, option] : {std::pair{&args.mask.grain_only, "--grain-only"}, std::pair{&args.mask.no_grain, "--no-grain"}}) {
+    for (const std::string& m : *masks) {
+      auto spec = parse_mask(m, option);
+      GRAIN_TRY(spec);
+      std::error_code ec;
+      if (spec.value().kind == MaskKind::Mesh && !std::filesystem::is_regular_file(spec.value().mesh_path, ec)) {
+        return error_in(ErrorCode::Io, spec.value().mesh_path, std::string("the ") + option + " mesh is not a readable file");
+      }
+    }
+  }
   double pixel_size_mm = args.plan.texture.empty() ? kDefaultPixelMm : args.plan.pixel_size_mm;
   if (!(pixel_size_mm > 0)) {  // the texture file's own (an X3P scan's spacing)
     auto pitch = texture_pitch_mm(args.plan.texture);
@@ -512,6 +538,7 @@ void add_run_options(CLI::App* cmd, RunArgs& args) {
   cmd->get_option("--texture")
       ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
   add_elements_options(cmd, args.elements, false);
+  add_mask_options(cmd, args.mask);
   add_apply_options(cmd, args.apply);
   add_attributes_option(cmd, args.attributes);
   add_preview_options(cmd, args.preview);

@@ -283,3 +283,51 @@ streaming::ElementsOptions elements_options(const ElementsArgs& args) {
 Result<ElementBlend> element_blend(const ApplyArgs& args) { return parse_element_blend(args.element_blend); }
 
 }  // namespace grain::tools
+
+namespace grain::tools {
+
+void add_mask_options(CLI::App* cmd, MaskArgs& args) {
+  const std::string kinds =
+      "MASK is a mesh file (the part's faces that lie on it, within --mask-tolerance), box:X0,Y0,Z0,X1,Y1,Z1 (faces "
+      "whose centroid is in the box, mm) or draft-below:DEG (faces with less draft than DEG against the pull)";
+  cmd->add_option("--grain-only", args.grain_only,
+                  "Grain only the faces this mask holds (repeatable: any of them); " + kinds);
+  cmd->add_option("--no-grain", args.no_grain, "Keep the faces this mask holds smooth (repeatable; wins over --grain-only)");
+  cmd->add_option("--mask-fade", args.fade_mm,
+                  "Fade the depth in from the grained area's border over this distance along the surface (mm; 0: a "
+                  "step at the border)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--mask-tolerance", args.tolerance_mm,
+                  "Mesh masks: how close (mm) a face's corners must be to the mask mesh to be on it")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
+streaming::MaskOptions mask_options(const MaskArgs& args) {
+  streaming::MaskOptions o;
+  o.grain_only = args.grain_only;
+  o.no_grain = args.no_grain;
+  o.fade_mm = args.fade_mm;
+  o.mesh_tolerance_mm = args.tolerance_mm;
+  return o;
+}
+
+std::string describe_mask(const streaming::MaskRecord& r) {
+  const auto percent = [&](double a) { return r.area_mm2 > 0 ? 100.0 * a / r.area_mm2 : 0.0; };
+  char text[256];
+  std::snprintf(text, sizeof text, "grained %.1f of %.1f mm2 (%.1f %%)", r.grained_area_mm2, r.area_mm2,
+                percent(r.grained_area_mm2));
+  std::string out = text;
+  for (const streaming::MaskArea& m : r.masks) {
+    std::snprintf(text, sizeof text, "; %s %s: %.1f mm2", m.grain_only ? "grain-only" : "no-grain", m.mask.c_str(),
+                  m.area_mm2);
+    out += text;
+  }
+  std::snprintf(text, sizeof text, "; %llu vertices held still, %llu in the %.3g mm fade (%u rounds)",
+                static_cast<unsigned long long>(r.held_vertices), static_cast<unsigned long long>(r.faded_vertices),
+                r.parameters.fade_mm, r.fade_rounds);
+  return out + text;
+}
+
+}  // namespace grain::tools

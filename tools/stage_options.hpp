@@ -10,6 +10,7 @@
 #include "grain/core/displacement.hpp"
 #include "grain/streaming/apply.hpp"
 #include "grain/streaming/elements.hpp"
+#include "grain/streaming/mask.hpp"
 #include "grain/streaming/merge.hpp"
 #include "grain/streaming/ingest.hpp"
 #include "grain/streaming/plan.hpp"
@@ -73,6 +74,19 @@ Result<double> scan_depth_mm(const std::filesystem::path& texture);
 Result<double> texture_pitch_mm(const std::filesystem::path& texture);
 /// Errors: InvalidArgument naming `element_blend` (printed as --element-blend).
 Result<ElementBlend> element_blend(const ApplyArgs& args);
+
+struct MaskArgs {
+  std::vector<std::string> grain_only, no_grain;
+  double fade_mm = 0;
+  double tolerance_mm = streaming::kDefaultMaskToleranceMm;
+  bool any() const { return !grain_only.empty() || !no_grain.empty(); }
+};
+/// --grain-only, --no-grain (repeatable), --mask-fade, --mask-tolerance.
+void add_mask_options(CLI::App* cmd, MaskArgs& args);
+/// The stage options (work folder, memory and callbacks left to the caller).
+streaming::MaskOptions mask_options(const MaskArgs& args);
+/// "grained 1234.5 of 2000.0 mm2 (61.7 %); mask box:...: 300.0 mm2; ...; N vertices held, M in the fade".
+std::string describe_mask(const streaming::MaskRecord& r);
 
 struct ElementsArgs {
   std::string swatch;

@@ -79,7 +79,7 @@ Result<ElementBlend> parse_element_blend(std::string_view name) {
 }
 
 DisplacedVertex displace_vertex_with_element(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height,
-                                             double element_mm, ElementBlend blend) {
+                                             double element_mm, ElementBlend blend, double weight) {
   const Vec3d n = normalized(vec_cast<double>(normal));
   if (!(norm(n) > 0) || !std::isfinite(n.x + n.y + n.z)) return {position, 0.0f, false};
   const double depth = allowed_depth_mm(rule, n);
@@ -96,6 +96,10 @@ DisplacedVertex displace_vertex_with_element(const DisplacementRule& rule, Vec3f
     } else {
       offset = rule.invert ? std::min(offset, element) : std::max(offset, element);
     }
+  }
+  if (weight < 1) {
+    if (!(weight > 0)) return {position, 0.0f, false, false};
+    offset *= weight;
   }
   const Vec3d moved = vec_cast<double>(position) + n * offset;
   return {vec_cast<float>(moved), static_cast<float>(offset), depth < rule.depth_mm || element_reduced,

@@ -7,5 +7,5 @@ grain_add_streaming_library(apply
     src/merge_check.cpp
     src/seam_edges.cpp
   PUBLIC_LIBS grain::export
-  PRIVATE_LIBS grain::plan grain::elements grain::label grain::normals grain::io TBB::tbb)
+  PRIVATE_LIBS grain::plan grain::elements grain::mask grain::label grain::normals grain::io TBB::tbb)
 grain_fuzz_coverage(grain_apply SOURCES src/apply_record.cpp)

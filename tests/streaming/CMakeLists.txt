@@ -20,6 +20,7 @@ grain_add_test(grain_stage_tests
     normals/normals_test.cpp
     label/label_test.cpp
     label/pull_test.cpp
+    mask/mask_test.cpp
     plan/plan_test.cpp
     plan/grain_frame_test.cpp
     apply/apply_test.cpp

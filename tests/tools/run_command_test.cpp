@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -118,6 +119,37 @@ TEST(RunCommand, AnX3pScanNeedsNoPixelSizeAndKeepsItsDepthTurnedAndScaled) {
     EXPECT_NE(refused.output.find("--depth"), std::string::npos) << refused.output;
     EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << refused.output;
   }
+}
+
+// Masks in a run: the box's walls (draft below 10 degrees) stay smooth, the grain fades in over 3 mm on the top and
+// bottom; the output is still closed, and the report gives the masks' areas.
+TEST(RunCommand, MasksKeepTheWallsSmoothAndTheOutputClosed) {
+  ScratchDir dir;
+  make_box(dir);
+  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + kSmallBuiltIn +
+                                " --no-grain draft-below:10 --grain-only box:-100,-100,-100,100,100,100 --mask-fade 3 "
+                                "--check --report " + quoted(dir / "r.json"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("vertices held still"), std::string::npos) << result.output;
+  const nlohmann::json report = read_json(dir / "r.json");
+  ASSERT_FALSE(report.is_discarded());
+  EXPECT_TRUE(report.at("check").at("closed_manifold").get<bool>());
+  const nlohmann::json& mask = report.at("mask");
+  const double area = mask.at("figures").at("area_mm2").get<double>();
+  const double grained = mask.at("figures").at("grained_area_mm2").get<double>();
+  // The box is 60 x 40 x 30 mm with 5 mm rounded edges: its top and bottom, less the fillets, are grained.
+  EXPECT_GT(grained, 0.3 * area);
+  EXPECT_LT(grained, 0.6 * area);
+  EXPECT_EQ(mask.at("figures").at("masks").size(), 2u);
+  EXPECT_GT(mask.at("figures").at("held_vertices").get<std::uint64_t>(), 0u);
+  std::vector<std::string> stages;
+  for (const auto& s : report.at("stages")) stages.push_back(s.at("stage"));
+  EXPECT_NE(std::find(stages.begin(), stages.end(), "mask"), stages.end());
+  const auto refused = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "no.stl") + kSmall +
+                                 " --grain-only " + quoted(dir / "absent.stl"));
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("absent.stl"), std::string::npos) << refused.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work"));
 }
 
 TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {

@@ -14,6 +14,7 @@
 #include "seam_edges.hpp"
 #include "grain/io/height_map_io.hpp"
 #include "grain/streaming/elements.hpp"
+#include "grain/streaming/mask.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/label.hpp"
@@ -166,9 +167,10 @@ struct VertexInputs {
   std::span<const Vec3f> normals;
   std::span<const std::int32_t> regions;
   std::span<const IndexedFloat> overrides;
+  std::vector<IndexedFloat> weights;  // the mask's, below 1 (masked only)
 };
 
-Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile) {
+Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile, bool masked) {
   const auto normals = tile.vertex_attribute<Vec3f>(kSmoothedNormalStream);
   const auto regions = tile.vertex_attribute<std::int32_t>(kPlanRegionStream);
   const auto overrides = tile.sparse_vertex_attribute(kHeightOverrideStream);
@@ -176,7 +178,17 @@ Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile) {
     return error_in(ErrorCode::Malformed, store.tile_path(tile.id).string(),
                     "lacks the smoothed_normal, plan_region or height_override stream of a planned tile");
   }
-  return VertexInputs{*normals, *regions, *overrides};
+  VertexInputs in{*normals, *regions, *overrides, {}};
+  if (masked) {
+    auto weights = read_tile_mask(store.work_dir(), tile.id);
+    GRAIN_TRY(weights);
+    if (!weights.value().empty() && weights.value().back().index >= tile.owned_count()) {
+      return error_in(ErrorCode::Malformed, mask_tile_path(store.work_dir(), tile.id).string(),
+                      "weighs a vertex past the tile's owned vertices");
+    }
+    in.weights = std::move(weights).value();
+  }
+  return in;
 }
 
 std::optional<float> override_at(std::span<const IndexedFloat> overrides, std::uint32_t index) {
@@ -213,7 +225,8 @@ Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, con
   height.height = h;
   const double element_mm = elements != nullptr ? elements->height_at(p, in.normals[local]) : 0.0;
   height.on_element = element_mm > 0;
-  return displace_vertex_with_element(ctx.rule, p, in.normals[local], h, element_mm, ctx.options.element_blend);
+  const double weight = override_at(in.weights, local).value_or(1.0f);
+  return displace_vertex_with_element(ctx.rule, p, in.normals[local], h, element_mm, ctx.options.element_blend, weight);
 }
 
 struct DisplacedTile {
@@ -239,7 +252,7 @@ Result<std::optional<ElementLookup>> tile_elements(const Context& ctx, TileId id
 
 Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<DisplacedVertex>& out,
                          std::vector<VertexHeight>& heights) {
-  auto own = vertex_inputs(ctx.store, tile);
+  auto own = vertex_inputs(ctx.store, tile, ctx.options.masked);
   GRAIN_TRY(own);
   auto found = tile_elements(ctx, tile.id);
   GRAIN_TRY(found);
@@ -264,9 +277,9 @@ Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<Displ
       auto loaded = ctx.store.tile(ghost.owner);
       GRAIN_TRY(loaded);
       owner = std::move(loaded).value();
-      auto in = vertex_inputs(ctx.store, *owner);
+      auto in = vertex_inputs(ctx.store, *owner, ctx.options.masked);
       GRAIN_TRY(in);
-      owner_in = in.value();
+      owner_in = std::move(in).value();
     }
     if (ghost.owner_local >= owner->owned_count()) {
       return error_in(
@@ -427,11 +440,23 @@ Result<std::uint64_t> elements_hash(const ApplyOptions& o, const TileStore& stor
   return hash_file_contents(elements_record_path(o.work_dir));
 }
 
+// The hash of the folder's mask record; 0 without a mask.
+Result<std::uint64_t> mask_hash(const ApplyOptions& o, const TileStore& store) {
+  if (!o.masked) return std::uint64_t{0};
+  if (!store.manifest().is_stage_done(std::string(kMaskStage))) {
+    return stage_missing_in(ErrorCode::InvalidArgument, o.work_dir.string(),
+                            "the mask stage has not finished (run grain mask, or apply without a mask)", kMaskStage);
+  }
+  return hash_file_contents(mask_record_path(o.work_dir));
+}
+
 Result<ApplyParameters> apply_parameters(const ApplyOptions& o, const TileStore& store, const PlanRecord& plan) {
   auto plan_hash = hash_file_contents(plan_path(store.work_dir()));
   GRAIN_TRY(plan_hash);
   auto elements = elements_hash(o, store, plan_hash.value());
   GRAIN_TRY(elements);
+  auto mask = mask_hash(o, store);
+  GRAIN_TRY(mask);
   return ApplyParameters{.depth_mm = o.rule.depth_mm,
                          .base = o.rule.base,
                          .invert = o.rule.invert,
@@ -439,7 +464,8 @@ Result<ApplyParameters> apply_parameters(const ApplyOptions& o, const TileStore&
                          .eject = normalized(plan.label.eject),
                          .plan_hash = plan_hash.value(),
                          .elements_hash = elements.value(),
-                         .element_blend = o.element_blend};
+                         .element_blend = o.element_blend,
+                         .mask_hash = mask.value()};
 }
 
 // True when every tile of the folder has a record with `parameters`.

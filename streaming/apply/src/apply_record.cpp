@@ -11,8 +11,8 @@ namespace grain::streaming {
 namespace {
 
 // 2: the seam edge counts (figures.seam). 3: the elements baked (parameters.elements_hash, element_blend;
-// figures.element_vertices).
-constexpr std::uint32_t kAppliedVersion = 3;
+// figures.element_vertices). 4: the mask (parameters.mask_hash).
+constexpr std::uint32_t kAppliedVersion = 4;
 using detail::ordered_json;
 using Reader = detail::JsonReader;
 
@@ -24,7 +24,8 @@ ordered_json parameters_json(const ApplyParameters& p) {
           {"eject", detail::vec_json(p.eject)},
           {"plan_hash", detail::hex64(p.plan_hash)},
           {"elements_hash", detail::hex64(p.elements_hash)},
-          {"element_blend", std::string(element_blend_name(p.element_blend))}};
+          {"element_blend", std::string(element_blend_name(p.element_blend))},
+          {"mask_hash", detail::hex64(p.mask_hash)}};
 }
 
 ordered_json seam_json(const SeamEdgeCounts& c) {
@@ -93,6 +94,9 @@ Result<ApplyParameters> read_parameters(const Reader& in, const ordered_json& ro
   auto blend = parse_element_blend(blend_name.value());
   if (!blend.ok()) return in.bad(at + ".element_blend", "is not union or add");
   p.element_blend = blend.value();
+  auto mask_hash = in.hash(j, at, "mask_hash");
+  GRAIN_TRY(mask_hash);
+  p.mask_hash = mask_hash.value();
   return p;
 }
 

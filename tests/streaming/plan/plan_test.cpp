@@ -456,8 +456,15 @@ TEST_F(PlanOctant, ResumesWhenNothingChangedAndRefusesBadOptions) {
   bad.blend_loops = 5;  // 2 m + 1 > n = 9
   EXPECT_EQ(plan(bad).error().code, ErrorCode::InvalidArgument);
   bad = plan_options(w, texture_);
-  bad.pixel_size_mm = 0;
+  bad.pixel_size_mm = -1;
   EXPECT_EQ(plan(bad).error().code, ErrorCode::InvalidArgument);
+  // 0: the pitch the file stores (grain's EXR carries it), which is the plan's pitch.
+  PlanOptions from_file = o;
+  from_file.pixel_size_mm = 0;
+  auto taken = plan(from_file);
+  ASSERT_TRUE(taken.ok()) << taken.error().message;
+  EXPECT_EQ(taken.value().record.parameters.pixel_size_mm, kPixelMm);
+  EXPECT_TRUE(taken.value().already_done);  // the same plan as o's, which gave kPixelMm
   {  // 2900² pixels with their pyramid and template (224 MiB) are more than half of a 64 MiB budget
     auto flat = HeightMap::create(2900, 2900, kPixelMm, 0.5f);
     ASSERT_TRUE(flat.ok());

@@ -70,8 +70,9 @@ Result<ElementBlend> parse_element_blend(std::string_view name);
 /// displace_vertex() with an element of height `element_mm` (>= 0 mm over the surface; 0 off the elements) there.
 /// The element's offset is +element_mm (−element_mm with rule.invert: the die is the part's negative), limited by
 /// the draft rule alone (draft / draft_deg_per_mm, not depth_mm: an element is as tall as the swatch makes it), and
-/// blended with the grain's offset. Where element_mm is 0 this is displace_vertex() exactly.
+/// blended with the grain's offset. Where element_mm is 0 this is displace_vertex() exactly. `weight` (in [0, 1],
+/// a mask's: streaming/mask) scales the whole offset; at 0 the vertex stays exactly where it is.
 DisplacedVertex displace_vertex_with_element(const DisplacementRule& rule, Vec3f position, Vec3f normal, double height,
-                                             double element_mm, ElementBlend blend);
+                                             double element_mm, ElementBlend blend, double weight = 1.0);
 
 }  // namespace grain

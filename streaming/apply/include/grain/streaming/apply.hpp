@@ -59,6 +59,9 @@ struct ApplyOptions {
   /// Bake the folder's quilted elements (the elements stage, which must have run on this plan) into the displacement.
   bool elements = false;
   ElementBlend element_blend = ElementBlend::Union;
+  /// Scale each vertex's offset by its weight from the mask stage (which must have run): 0 outside the grained
+  /// set, the fade inside its border.
+  bool masked = false;
   std::uint64_t memory_budget_bytes = std::uint64_t{1} << 30;
   std::function<void(std::string_view phase, double seconds)> on_phase_done;
   /// Phase "displace" in "tiles" of the range (progress.hpp).
@@ -76,6 +79,7 @@ struct ApplyParameters {
   std::uint64_t plan_hash = 0;  ///< hash_file_contents() of plan.json
   std::uint64_t elements_hash = 0;  ///< hash_file_contents() of elements.json; 0: no elements baked
   ElementBlend element_blend = ElementBlend::Union;
+  std::uint64_t mask_hash = 0;  ///< hash_file_contents() of mask.json; 0: not masked
   friend bool operator==(const ApplyParameters&, const ApplyParameters&) = default;
 };
 
