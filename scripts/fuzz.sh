@@ -39,9 +39,11 @@ if [ -x "$grain" ]; then
        --memory 64M >/dev/null 2>&1 &&
      "$grain" gen swatch --kind domes --pitch 5 -o "$seed/domes.ply" >/dev/null &&
      "$grain" elements --work "$seed/w" --swatch "$seed/domes.ply" --memory 64M >/dev/null 2>&1 &&
-     "$grain" apply --work "$seed/w" --elements --memory 64M >/dev/null 2>&1; then
+     "$grain" mask --work "$seed/w" --no-grain draft-below:20 --mask-fade 3 --memory 64M >/dev/null 2>&1 &&
+     "$grain" apply --work "$seed/w" --elements --mask --memory 64M >/dev/null 2>&1; then
     for f in manifest.json tiles/normals.json tiles/regions.json tiles/plan.json tiles/applied/000000.json \
-             tiles/elements.json tiles/elements/shapes.bin tiles/elements/000000.bin; do
+             tiles/elements.json tiles/elements/shapes.bin tiles/elements/000000.bin tiles/mask.json \
+             tiles/mask/000000.bin; do
       cp "$seed/w/$f" "$corpus/record/$(basename "$f")"
     done
   fi

@@ -1,7 +1,7 @@
 // libFuzzer target: the strict readers of a work folder's records (manifest.json, tiles/normals.json,
-// tiles/regions.json, tiles/plan.json, tiles/applied/NNNNNN.json, tiles/elements.json) and of the elements stage's
-// binaries (tiles/elements/shapes.bin, tiles/elements/NNNNNN.bin) over arbitrary bytes; each must refuse or accept,
-// never crash.
+// tiles/regions.json, tiles/plan.json, tiles/applied/NNNNNN.json, tiles/elements.json, tiles/mask.json) and of the
+// elements and mask stages' binaries (tiles/elements/shapes.bin, tiles/elements/NNNNNN.bin, tiles/mask/NNNNNN.bin)
+// over arbitrary bytes; each must refuse or accept, never crash.
 #include <unistd.h>
 
 #include <cstddef>
@@ -14,6 +14,7 @@
 #include "grain/streaming/apply.hpp"
 #include "grain/streaming/elements.hpp"
 #include "grain/streaming/manifest.hpp"
+#include "grain/streaming/mask.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/plan.hpp"
 #include "grain/streaming/label.hpp"
@@ -27,6 +28,7 @@ const std::filesystem::path& scratch() {
     if (::mkdtemp(pattern.data()) == nullptr) std::abort();
     std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles" / "applied");
     std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles" / "elements");
+    std::filesystem::create_directories(std::filesystem::path(pattern) / "tiles" / "mask");
     return std::filesystem::path(pattern);
   }();
   return dir;
@@ -58,5 +60,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)s::read_elements_record(dir);
   (void)s::read_element_shapes(dir);
   (void)s::read_tile_elements(dir, 0);
+  write(s::mask_record_path(dir), data, size);
+  write(s::mask_tile_path(dir, 0), data, size);
+  (void)s::read_mask_record(dir);
+  (void)s::read_tile_mask(dir, 0);
   return 0;
 }

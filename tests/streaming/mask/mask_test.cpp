@@ -16,6 +16,7 @@
 #include "grain/streaming/tile_store.hpp"
 #include "streaming/ingest_test_util.hpp"
 #include "streaming/stage_test_util.hpp"
+#include "support/mesh_files.hpp"
 #include "support/test_paths.hpp"
 
 namespace grain::streaming {
@@ -205,6 +206,35 @@ TEST_F(MaskPanel, AreasAreReportedAndTheWeightsDoNotDependOnTheTiling) {
   auto again = mask_grain(mask_options(small_->work, *dir_ / "top.stl"));
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again.value().already_done);
+}
+
+// The stage's files are read strictly: every truncation and a flipped byte of a tile's weights, and a damaged record,
+// are refused naming the file (the corpus of malformed mask files).
+TEST_F(MaskPanel, DamagedMaskFilesAreRefusedNamingTheFile) {
+  const ScratchDir copy;
+  std::filesystem::copy(small_->work, copy.path(), std::filesystem::copy_options::recursive);
+  TileId id = 0;
+  while (read_tile_mask(copy.path(), id).value().empty()) ++id;  // a tile with weights
+  const auto path = mask_tile_path(copy.path(), id);
+  const std::string good = test::read_bytes(path);
+  for (std::size_t cut = 0; cut < good.size(); cut += 1 + good.size() / 9) {
+    test::write_bytes(path, good.substr(0, cut));
+    auto r = read_tile_mask(copy.path(), id);
+    ASSERT_FALSE(r.ok()) << cut;
+    EXPECT_NE(r.error().message.find(path.string() + ": at offset"), std::string::npos) << r.error().message;
+  }
+  std::string flipped = good;
+  flipped[20] = static_cast<char>(flipped[20] ^ 0x40);
+  test::write_bytes(path, flipped);
+  EXPECT_FALSE(read_tile_mask(copy.path(), id).ok());
+  const std::string record = test::read_bytes(mask_record_path(copy.path()));
+  const RecordEdit edits[] = {{"\"fade_mm\": ", "\"fade_mm\": \"x\", \"y\": ", "fade_mm"},
+                              {"\"grain_only\": [", "\"grain_only\": [1, ", "grain_only"},
+                              {"\"mesh_hashes\": [", "\"mesh_hashes\": [\"z\", ", "mesh_hashes"},
+                              {"\"held_vertices\": ", "\"held_vertices\": -", "held_vertices"},
+                              {"{", "[", "invalid JSON"}};
+  expect_each_edit_refused(mask_record_path(copy.path()), record, edits, "mask.json",
+                           [&] { return read_mask_record(copy.path()); });
 }
 
 TEST_F(MaskPanel, BadMasksAreRefusedByName) {
