@@ -21,6 +21,8 @@ constexpr float kUncovered = -std::numeric_limits<float>::infinity();
 constexpr std::array<std::uint8_t, 3> kBackground{221, 227, 235};
 constexpr std::array<std::uint8_t, 3> kBorder{170, 16, 16};
 constexpr std::array<std::uint8_t, 3> kSeamTint{30, 100, 230};
+constexpr std::array<std::uint8_t, 3> kHeldTint{40, 170, 70};
+constexpr std::array<std::uint8_t, 3> kFadeTint{235, 165, 30};
 constexpr int kSeamTintFifths = 2;  // 40% tint, 60% shading
 
 Error invalid(const char* reason) { return error_in(ErrorCode::InvalidArgument, "preview", reason); }
@@ -186,10 +188,8 @@ Result<PreviewRenderer> PreviewRenderer::create(const PreviewOptions& options, V
   try {
     r.depth_.assign(pixels, kUncovered);
     r.shade_.assign(pixels, 0);
-    if (options.overlay) {
-      r.region_.assign(pixels, kNoRegion);
-      r.seam_.assign(pixels, 0);
-    }
+    if (options.overlay) r.region_.assign(pixels, kNoRegion);
+    if (options.overlay || options.mask_overlay) r.seam_.assign(pixels, 0);
   } catch (const std::bad_alloc&) {
     return error_in(ErrorCode::TooLarge, "preview", "cannot allocate the pixel buffers");
   }
@@ -197,11 +197,11 @@ Result<PreviewRenderer> PreviewRenderer::create(const PreviewOptions& options, V
 }
 
 void PreviewRenderer::draw(std::span<const Triangle> triangles, std::span<const std::uint32_t> regions,
-                           std::span<const std::uint8_t> seam) {
+                           std::span<const std::uint8_t> marks) {
   GRAIN_ASSERT(regions.empty() || regions.size() == triangles.size());
-  GRAIN_ASSERT(seam.empty() || seam.size() == triangles.size());
+  GRAIN_ASSERT(marks.empty() || marks.size() == triangles.size());
   for (std::size_t i = 0; i < triangles.size(); ++i) {
-    draw_one(triangles[i], regions.empty() ? kNoRegion : regions[i], seam.empty() ? std::uint8_t{0} : seam[i]);
+    draw_one(triangles[i], regions.empty() ? kNoRegion : regions[i], marks.empty() ? std::uint8_t{0} : marks[i]);
   }
 }
 
@@ -210,10 +210,8 @@ void PreviewRenderer::write_pixel(std::size_t index, float depth, std::uint16_t 
   if (!(depth > depth_[index])) return;  // equal depth: the first drawn keeps the pixel
   depth_[index] = depth;
   shade_[index] = shade;
-  if (options_.overlay) {
-    region_[index] = region;
-    seam_[index] = seam;
-  }
+  if (options_.overlay) region_[index] = region;
+  if (!seam_.empty()) seam_[index] = seam;
 }
 
 void PreviewRenderer::draw_one(const Triangle& triangle, std::uint32_t region, std::uint8_t seam) {
@@ -276,8 +274,11 @@ RgbImage PreviewRenderer::finish() const {
       const int grey = (shade_[index] * 255 + 32767) / 65535;
       if (options_.overlay && is_border(x, y)) {
         std::copy(kBorder.begin(), kBorder.end(), out);
-      } else if (options_.overlay && seam_[index] != 0) {
+      } else if (options_.overlay && (seam_[index] & kSeamMark) != 0) {
         for (int c = 0; c < 3; ++c) out[c] = blend_fifths(grey, kSeamTint[c]);
+      } else if (options_.mask_overlay && (seam_[index] & (kHeldMark | kFadeMark)) != 0) {
+        const auto& tint = (seam_[index] & kHeldMark) != 0 ? kHeldTint : kFadeTint;
+        for (int c = 0; c < 3; ++c) out[c] = blend_fifths(grey, tint[c]);
       } else {
         std::fill(out, out + 3, static_cast<std::uint8_t>(grey));
       }

@@ -330,6 +330,31 @@ TEST(PreviewOverlay, NoBorderInsideOneRegionOrWithoutOverlay) {
   }
 }
 
+// Mask marks: held triangles tint green, fading ones amber, only with mask_overlay; unmarked ones stay grey.
+TEST(PreviewOverlay, MaskMarksTintHeldGreenAndFadeAmberOnRequest) {
+  const TwoRegions two;
+  std::vector<std::uint8_t> marks;
+  for (const std::uint32_t region : two.regions) {
+    marks.push_back(region == 1 ? PreviewRenderer::kHeldMark : PreviewRenderer::kFadeMark);
+  }
+  marks[0] = 0;
+  PreviewOptions options;
+  options.width_px = 64;
+  options.mask_overlay = true;
+  auto masked = PreviewRenderer::create(options, {0, 0, 0}, {62, 62, 0});
+  ASSERT_TRUE(masked.ok());
+  masked.value().draw(two.mesh, {}, marks);
+  const RgbImage image = masked.value().finish();
+  const Rgb held = pixel(image, 10, 30), faded = pixel(image, 50, 30);
+  EXPECT_GT(held[1], held[0]);   // green over red
+  EXPECT_GT(faded[0], faded[2]);  // amber: red over blue
+  EXPECT_FALSE(is_grey(held));
+  EXPECT_FALSE(is_grey(faded));
+  PreviewRenderer plain = make_renderer(64, {0, 0, 0}, {62, 62, 0}, true);
+  plain.draw(two.mesh, {}, marks);
+  EXPECT_TRUE(is_grey(pixel(plain.finish(), 10, 30)));  // the overlay alone draws no mask marks
+}
+
 TEST(PreviewOverlay, NoBorderAcrossADepthJump) {
   // Region 1 at z = 0 and region 2 at z = 20 mm meeting in the picture: a silhouette, not a region border.
   TwoRegions two;

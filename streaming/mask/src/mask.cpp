@@ -275,9 +275,11 @@ Status write_weights(Context& ctx, MaskRecord& record) {
     std::vector<IndexedFloat> weights;
     std::uint64_t h = 0, f = 0;
     for (std::uint32_t v = 0; v < ctx.held[id].size(); ++v) {
-      const double w = ctx.held[id][v] != 0 ? 0.0 : fade_weight(known(ctx, id, v), ctx.options.fade_mm);
-      if (w >= 1) continue;
-      weights.push_back({v, static_cast<float>(w)});
+      // Rounded to float first: a weight just under 1 that rounds to 1 is full depth.
+      const auto w =
+          static_cast<float>(ctx.held[id][v] != 0 ? 0.0 : fade_weight(known(ctx, id, v), ctx.options.fade_mm));
+      if (w >= 1.0f) continue;
+      weights.push_back({v, w});
       (w == 0 ? h : f) += 1;
     }
     held += h;

@@ -27,6 +27,9 @@ struct PreviewOptions {
   PreviewView view = PreviewView::Eject;
   /// Draw region borders and tint seam triangles; also allocates the region and seam buffers (see PreviewRenderer).
   bool overlay = false;
+  /// Tint triangles marked kHeldMark green and kFadeMark amber: where masks keep the surface smooth and where the
+  /// grain fades in. Allocates the mark buffer.
+  bool mask_overlay = false;
 
   static constexpr std::int32_t kMinWidthPx = 16;
   static constexpr std::int32_t kMaxWidthPx = 16384;
@@ -59,6 +62,10 @@ struct RgbImage {
 /// Not thread-safe: one thread draws at a time; different renderers are independent.
 class PreviewRenderer {
  public:
+  /// The flags of draw()'s `marks`.
+  static constexpr std::uint8_t kSeamMark = 1;  ///< in a blended seam band (overlay)
+  static constexpr std::uint8_t kFadeMark = 2;  ///< in a mask's fade (mask_overlay)
+  static constexpr std::uint8_t kHeldMark = 4;  ///< kept smooth by a mask (mask_overlay)
   /// Region id of triangles drawn without regions; such pixels take part in no border.
   static constexpr std::uint32_t kNoRegion = 0xffffffffu;
 
@@ -70,13 +77,13 @@ class PreviewRenderer {
   static Result<PreviewRenderer> create(const PreviewOptions& options, Vec3d bounds_min, Vec3d bounds_max);
 
   /// Draws `triangles` (mm, any winding). `regions` is empty (every triangle gets kNoRegion) or holds one region id
-  /// per triangle; `seam` is empty (no triangle is in a seam band) or holds one flag per triangle (non-zero = in a
-  /// blended seam band). Both are only used with options.overlay. A size other than 0 or triangles.size() is a bug
+  /// per triangle; `marks` is empty (no marks) or holds the flags of each triangle (kSeamMark, used with
+  /// options.overlay; kFadeMark and kHeldMark, with options.mask_overlay). A size other than 0 or triangles.size() is a bug
   /// (asserted). Triangles with a non-finite corner or a zero normal are skipped; parts outside the bounds given to
   /// create are clipped to the image, and a triangle reaching more than 2^20 pixels beyond the image is skipped.
   /// Cost: O(triangles + covered pixels); no allocation.
   void draw(std::span<const Triangle> triangles, std::span<const std::uint32_t> regions = {},
-            std::span<const std::uint8_t> seam = {});
+            std::span<const std::uint8_t> marks = {});
 
   /// Triangles rasterized so far (whether or not they won a pixel): those given to draw less the skipped ones.
   std::uint64_t triangles_drawn() const { return triangles_drawn_; }
@@ -89,7 +96,8 @@ class PreviewRenderer {
   /// The picture so far: covered pixels grey by their shade, others the background colour. With overlay, a covered
   /// pixel whose 4-neighbour is covered by another region (both not kNoRegion) at a depth within 4 pixel sizes is a
   /// dark red border pixel (a line 2 pixels wide, one on each side), and other seam-flagged pixels are blended
-  /// 40% toward blue, keeping their shading visible. Does not change the renderer; can be called at any time.
+  /// 40% toward blue, keeping their shading visible; with mask_overlay, held pixels 40% toward green and fading
+  /// ones toward amber. Does not change the renderer; can be called at any time.
   /// Errors: none (allocation failure throws std::bad_alloc like any vector).
   RgbImage finish() const;
 
