@@ -288,8 +288,9 @@ namespace grain::tools {
 
 void add_mask_options(CLI::App* cmd, MaskArgs& args) {
   const std::string kinds =
-      "MASK is a mesh file (the part's faces that lie on it, within --mask-tolerance), box:X0,Y0,Z0,X1,Y1,Z1 (faces "
-      "whose centroid is in the box, mm) or draft-below:DEG (faces with less draft than DEG against the pull)";
+      "MASK is a mesh file (the part's faces that lie on it, within --mask-tolerance), group:NAME (the input's face "
+      "group: OBJ g or usemtl, ASCII STL solid name), box:X0,Y0,Z0,X1,Y1,Z1 (faces whose centroid is in the box, "
+      "mm) or draft-below:DEG (faces with less draft than DEG against the pull)";
   cmd->add_option("--grain-only", args.grain_only,
                   "Grain only the faces this mask holds (repeatable: any of them); " + kinds);
   cmd->add_option("--no-grain", args.no_grain, "Keep the faces this mask holds smooth (repeatable; wins over --grain-only)");

@@ -54,7 +54,12 @@ Result<MaskSpec> parse_mask(std::string_view text, const char* option) {
     m.draft_deg = v.value()[0];
     return m;
   }
-  if (text.empty()) return bad("a mask is a mesh file, box:X0,Y0,Z0,X1,Y1,Z1 or draft-below:DEG");
+  if (text.starts_with("group:")) {
+    m.kind = MaskKind::Group;
+    m.group = std::string(text.substr(6));
+    return m;
+  }
+  if (text.empty()) return bad("a mask is a mesh file, group:NAME, box:X0,Y0,Z0,X1,Y1,Z1 or draft-below:DEG");
   m.kind = MaskKind::Mesh;
   m.mesh_path = m.text;
   return m;
@@ -132,7 +137,7 @@ GrainMasks::GrainMasks(std::vector<MaskSpec> grain_only, std::vector<MaskSpec> n
   masks_ = std::move(grain_only);
   masks_.insert(masks_.end(), no_grain.begin(), no_grain.end());
   int next = 0;
-  for (const MaskSpec& m : masks_) surface_of_.push_back(m.kind == MaskKind::Mesh ? next++ : -1);
+  for (const MaskSpec& m : masks_) surface_of_.push_back(m.by_surface() ? next++ : -1);
 }
 
 bool GrainMasks::holds(std::size_t k, const Triangle& t) const {
@@ -148,7 +153,8 @@ bool GrainMasks::holds(std::size_t k, const Triangle& t) const {
       if (!(dot(n, n) > 0)) return false;
       return std::asin(std::min(1.0, std::abs(dot(n, pull_)))) * 180 / std::numbers::pi < m.draft_deg;
     }
-    case MaskKind::Mesh: {
+    case MaskKind::Mesh:
+    case MaskKind::Group: {
       const SurfaceProximity& s = surfaces_[static_cast<std::size_t>(surface_of_[k])];
       return std::all_of(t.v.begin(), t.v.end(), [&](Vec3f v) { return s.near(vec_cast<double>(v)); });
     }

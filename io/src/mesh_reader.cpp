@@ -8,6 +8,12 @@
 
 namespace grain::io {
 
+std::uint32_t MeshReader::group_id(std::string_view name) {
+  const auto [it, added] = group_ids_.try_emplace(std::string(name), static_cast<std::uint32_t>(group_names_.size()));
+  if (added) group_names_.emplace_back(name);
+  return it->second;
+}
+
 namespace {
 
 constexpr std::uint64_t kStlHeaderBytes = 84;

@@ -34,6 +34,7 @@ class StickyMeshReader : public MeshReader {
  public:
   Result<std::size_t> read(std::span<Triangle> out) final {
     if (!status_.ok()) return status_.error();
+    last_groups_.clear();
     if (out.empty()) return std::size_t{0};
     Result<std::size_t> n = read_chunk(out);
     if (!n.ok()) {

@@ -1,5 +1,7 @@
-// OBJ reader: `v` positions kept in memory, `f` polygons fan-triangulated as they are read; other statements skipped.
+// OBJ reader: `v` positions kept in memory, `f` polygons fan-triangulated as they are read, each in the group the
+// last `g` or `usemtl` named; other statements skipped.
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "mesh_reader_impl.hpp"
@@ -12,7 +14,7 @@ namespace {
 // Statements that carry nothing a triangle soup needs: normals, texture coordinates, grouping, materials, lines,
 // points and display attributes.
 constexpr std::array<std::string_view, 19> kSkipped = {
-    "vn", "vt", "vp", "o", "g", "s", "usemtl", "mtllib", "l", "p", "mg", "lod", "usemap", "maplib",
+    "vn", "vt", "vp", "o", "s", "mtllib", "l", "p", "mg", "lod", "usemap", "maplib",
     "shadow_obj", "trace_obj", "bevel", "c_interp", "d_interp"};
 // Free-form geometry: skipping it would silently lose surfaces.
 constexpr std::array<std::string_view, 4> kFreeForm = {"cstype", "curv", "curv2", "surf"};
@@ -61,6 +63,18 @@ class ObjReader final : public StickyMeshReader {
     if (keyword == "f") {
       in_face_ = true;
       corners_ = 0;
+      return {};
+    }
+    if (keyword == "g" || keyword == "usemtl") {
+      std::string name;
+      for (std::string_view part = scanner_.next_token_on_line(); !part.empty() && part[0] != '#';
+           part = scanner_.next_token_on_line()) {
+        name.append(name.empty() ? "" : " ").append(part);
+      }
+      if (scanner_.failed()) return scanner_.status();
+      scanner_.skip_line();
+      group_name_ = std::move(name);
+      group_.reset();
       return {};
     }
     if (keyword[0] == '#' || is_one_of(keyword, kSkipped)) {
@@ -169,6 +183,8 @@ class ObjReader final : public StickyMeshReader {
         ++stats_.nonfinite_dropped;
       } else {
         out[filled++] = t;
+        if (!group_) group_ = group_id(group_name_);  // a group is named when a face is in it
+        last_groups_.push_back(*group_);
       }
     }
     previous_ = v;
@@ -177,6 +193,8 @@ class ObjReader final : public StickyMeshReader {
 
   std::unique_ptr<ByteSource> source_;
   TextScanner scanner_;
+  std::string group_name_;
+  std::optional<std::uint32_t> group_;
   double scale_;
   bool drop_nonfinite_;
   std::vector<Vec3f> positions_;

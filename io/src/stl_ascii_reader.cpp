@@ -1,4 +1,7 @@
 // ASCII STL reader: one or more `solid` blocks of facets, keywords in any case, a facet parsed whole per step.
+#include <cctype>
+#include <optional>
+
 #include "mesh_reader_impl.hpp"
 #include "text_scanner.hpp"
 
@@ -30,7 +33,11 @@ class StlAsciiReader final : public StickyMeshReader {
         GRAIN_TRY(begin_solid(token));
       } else if (keyword_is(token, "facet")) {
         GRAIN_TRY(read_facet(out[filled]));
-        if (!is_dropped(out[filled])) ++filled;
+        if (!is_dropped(out[filled])) {
+          ++filled;
+          if (!group_) group_ = group_id(trimmed(solid_name_));  // a group is named when a facet is in it
+          last_groups_.push_back(*group_);
+        }
       } else if (keyword_is(token, "endsolid")) {
         (void)scanner_.rest_of_line();  // the name after endsolid is optional and not checked against solid's
         in_solid_ = false;
@@ -56,6 +63,7 @@ class StlAsciiReader final : public StickyMeshReader {
                                : "unexpected " + shown_token(token) + " after 'endsolid' (expected 'solid' or the end)");
     }
     solid_name_ = std::string(scanner_.rest_of_line());
+    group_.reset();
     if (scanner_.failed()) return scanner_.status();
     in_solid_ = true;
     ++solids_;
@@ -138,7 +146,13 @@ class StlAsciiReader final : public StickyMeshReader {
   double scale_;
   bool drop_nonfinite_;
   std::string not_binary_note_;
+  static std::string_view trimmed(std::string_view s) {
+    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+    return s;
+  }
   std::string solid_name_;
+  std::optional<std::uint32_t> group_;
   bool in_solid_ = false;
   std::uint64_t solids_ = 0;
   std::uint64_t facets_ = 0;

@@ -15,6 +15,20 @@ TEST(ObjReader, ReadsAllCornerForms) {
   for (const Triangle& tri : t) EXPECT_EQ(tri, (Triangle{{kP[0], kP[1], kP[2]}}));
 }
 
+// A face is in the group of the last g or usemtl line before it ("" before any); a polygon's triangles share it.
+TEST(ObjReader, EachFaceIsInTheLastNamedGroup) {
+  const std::string text = kSquare + "f 1 2 3\ng a-surface  part\nf 1 2 3 4\nusemtl red # a colour\nf 1 2 3\ng a-surface part\nf 1 3 4\n";
+  auto reader = open_mesh_reader(test::byte_span(text), "groups.obj");
+  ASSERT_TRUE(reader.ok());
+  std::vector<Triangle> out(16);
+  auto n = reader.value()->read(out);
+  ASSERT_TRUE(n.ok()) << n.error().message;
+  ASSERT_EQ(n.value(), 5u);
+  const std::span<const std::uint32_t> g = reader.value()->last_groups();
+  EXPECT_EQ(std::vector<std::uint32_t>(g.begin(), g.end()), (std::vector<std::uint32_t>{0, 1, 1, 2, 1}));
+  EXPECT_EQ(reader.value()->group_names(), (std::vector<std::string>{"", "a-surface part", "red"}));
+}
+
 TEST(ObjReader, ResolvesNegativeIndicesAgainstVerticesSoFar) {
   const auto t = read_ok(kSquare + "f -4 -3 -2\nv 5 5 5\nf -1 -2 -3\n", "rel.obj");
   ASSERT_EQ(t.size(), 2u);

@@ -25,6 +25,25 @@ TEST(StlAsciiReader, ReadsSeveralSolidsAndNamesWithAnyBytes) {
   EXPECT_EQ(read_ok(text, "multi.stl").size(), 3u);
 }
 
+// Each facet is in the group of its solid's name (trimmed); names are reported in the order they came.
+TEST(StlAsciiReader, EachFacetIsInItsSolidsGroup) {
+  const std::string text = "solid  top \n" + kFacet + kFacet + "endsolid top\nsolid\n" + kFacet + "endsolid\nsolid top\n" +
+                           kFacet + "endsolid\n";
+  auto reader = open_mesh_reader(test::byte_span(text), "groups.stl");
+  ASSERT_TRUE(reader.ok());
+  std::vector<Triangle> out(2);
+  std::vector<std::uint32_t> groups;
+  for (;;) {
+    auto n = reader.value()->read(out);
+    ASSERT_TRUE(n.ok()) << n.error().message;
+    if (n.value() == 0) break;
+    ASSERT_EQ(reader.value()->last_groups().size(), n.value());
+    groups.insert(groups.end(), reader.value()->last_groups().begin(), reader.value()->last_groups().end());
+  }
+  EXPECT_EQ(groups, (std::vector<std::uint32_t>{0, 0, 1, 0}));
+  EXPECT_EQ(reader.value()->group_names(), (std::vector<std::string>{"top", ""}));
+}
+
 TEST(StlAsciiReader, ReadsEmptySolid) { EXPECT_TRUE(read_ok("solid x\nendsolid x", "empty.stl").empty()); }
 
 TEST(StlAsciiReader, ReadsShortAsciiFileUnder84Bytes) {

@@ -55,22 +55,38 @@ Status cancelled_check(const Context& ctx) {
   return {};
 }
 
-Result<SurfaceProximity> read_mask_mesh(const std::string& path, double tolerance, std::uint64_t& hash) {
-  auto h = hash_file_contents(path);
-  GRAIN_TRY(h);
-  hash = h.value();
-  auto reader = io::open_mesh_reader(path);
+// The triangles of `path` (all, or those of face group `group`), read as ingest read the input when `input`.
+Result<std::vector<Triangle>> mesh_triangles(const std::string& path, const io::MeshReadOptions& read,
+                                             const std::string* group) {
+  auto reader = io::open_mesh_reader(path, read);
   GRAIN_TRY(reader);
   std::vector<Triangle> triangles;
   std::vector<Triangle> chunk(1 << 16);
+  std::optional<std::uint32_t> wanted;
   for (;;) {
     auto n = reader.value()->read(chunk);
     GRAIN_TRY(n);
     if (n.value() == 0) break;
-    triangles.insert(triangles.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(n.value()));
+    const std::span<const std::uint32_t> groups = reader.value()->last_groups();
+    const std::vector<std::string>& names = reader.value()->group_names();
+    if (group != nullptr && !wanted) {
+      const auto it = std::find(names.begin(), names.end(), *group);
+      if (it != names.end()) wanted = static_cast<std::uint32_t>(it - names.begin());
+    }
+    for (std::size_t k = 0; k < n.value(); ++k) {
+      if (group == nullptr || (wanted && !groups.empty() && groups[k] == *wanted)) triangles.push_back(chunk[k]);
+    }
+  }
+  if (group != nullptr && triangles.empty()) {
+    const std::vector<std::string>& names = reader.value()->group_names();
+    std::string listed;
+    for (std::size_t k = 0; k < names.size() && k < 20; ++k) listed.append(k ? ", '" : "'").append(names[k]).append("'");
+    return error_in(ErrorCode::InvalidArgument, "group:" + *group,
+                    names.empty() ? path + " names no face groups (OBJ g and usemtl, ASCII STL solids do)"
+                                  : "no face of " + path + " is in it (its groups: " + listed + ")");
   }
   if (triangles.empty()) return error_in(ErrorCode::InvalidArgument, path, "a mask mesh without triangles");
-  return SurfaceProximity(std::move(triangles), tolerance);
+  return triangles;
 }
 
 Triangle triangle_of(const Tile& t, std::uint32_t k) {
@@ -471,14 +487,27 @@ Result<MaskReport> mask_grain(const MaskOptions& options) {
   p.mesh_tolerance_mm = options.mesh_tolerance_mm;
   p.eject = labels.value().parameters.eject;
   std::vector<SurfaceProximity> surfaces;
+  const WorkManifest& manifest = store.value().manifest();
   for (const std::vector<MaskSpec>* list : {&only, &no}) {
     for (const MaskSpec& m : *list) {
-      if (m.kind != MaskKind::Mesh) continue;
-      std::uint64_t hash = 0;
-      auto surface = read_mask_mesh(m.mesh_path, options.mesh_tolerance_mm, hash);
-      GRAIN_TRY(surface);
-      surfaces.push_back(std::move(surface).value());
-      p.mesh_hashes.push_back(hash);
+      if (!m.by_surface()) continue;
+      // A group is read from the input as ingest read it (its units), and the input must be the one ingested.
+      const bool group = m.kind == MaskKind::Group;
+      const std::string path = group ? manifest.input.path : m.mesh_path;
+      auto hash = hash_file_contents(path);
+      GRAIN_TRY(hash);
+      if (group && hash.value() != manifest.input.content_hash) {
+        return error_in(ErrorCode::InvalidArgument, path, "has changed since it was ingested: ingest it again");
+      }
+      io::MeshReadOptions read;
+      if (group) {
+        read.unit = io::parse_length_unit(manifest.parameters.units).value_or(io::LengthUnit::Millimetre);
+        read.drop_nonfinite = manifest.parameters.drop_nonfinite;
+      }
+      auto triangles = mesh_triangles(path, read, group ? &m.group : nullptr);
+      GRAIN_TRY(triangles);
+      surfaces.emplace_back(std::move(triangles).value(), options.mesh_tolerance_mm);
+      p.mesh_hashes.push_back(hash.value());
     }
   }
   if (store.value().manifest().is_stage_done(std::string(kMaskStage))) {

@@ -50,19 +50,21 @@ struct Folder {
   MaskRecord record;
 };
 
-MaskOptions mask_options(const std::filesystem::path& work, const std::filesystem::path& top) {
+MaskOptions mask_options(const std::filesystem::path& work, const std::string& top) {
   MaskOptions o;
   o.work_dir = work;
-  o.grain_only = {top.string()};
+  o.grain_only = {top};
   o.no_grain = {kBox};
   o.fade_mm = kFadeMm;
   o.memory_budget_bytes = std::uint64_t{128} << 20;
   return o;
 }
 
-Folder planned_and_masked(const ScratchDir& dir, const std::string& name, std::uint32_t tile_triangles) {
+Folder planned_and_masked(const ScratchDir& dir, const std::string& name, std::uint32_t tile_triangles,
+                          const std::string& input = "panel.stl", std::string top = "") {
   const auto work = dir / name;
-  ingest_and_normals(dir / "panel.stl", work, tile_triangles, 2);
+  if (top.empty()) top = (dir / "top.stl").string();
+  ingest_and_normals(dir / input, work, tile_triangles, 2);
   PlanOptions p;
   p.work_dir = work;
   p.texture = dir / "grain256.exr";
@@ -70,7 +72,7 @@ Folder planned_and_masked(const ScratchDir& dir, const std::string& name, std::u
   p.memory_budget_bytes = std::uint64_t{128} << 20;
   auto planned = plan_quilting(p);
   EXPECT_TRUE(planned.ok()) << planned.error().message;
-  auto masked = mask_grain(mask_options(work, dir / "top.stl"));
+  auto masked = mask_grain(mask_options(work, top));
   EXPECT_TRUE(masked.ok()) << masked.error().message;
   return {work, masked.ok() ? masked.value().record : MaskRecord{}};
 }
@@ -203,7 +205,7 @@ TEST_F(MaskPanel, AreasAreReportedAndTheWeightsDoNotDependOnTheTiling) {
   const Folder whole = planned_and_masked(*dir_, "whole", 1u << 20);
   EXPECT_EQ(weights_by_position(whole.work), weights_by_position(small_->work));
   EXPECT_EQ(whole.record.held_vertices, r.held_vertices);
-  auto again = mask_grain(mask_options(small_->work, *dir_ / "top.stl"));
+  auto again = mask_grain(mask_options(small_->work, (*dir_ / "top.stl").string()));
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again.value().already_done);
 }
@@ -237,19 +239,54 @@ TEST_F(MaskPanel, DamagedMaskFilesAreRefusedNamingTheFile) {
                            [&] { return read_mask_record(copy.path()); });
 }
 
+// The same panel as an OBJ whose top is its face group "top": group:top selects the faces the top's own mesh does.
+TEST_F(MaskPanel, AFaceGroupOfTheInputMasksAsItsOwnMeshDoes) {
+  const std::vector<Triangle> top = top_of(*part_);
+  std::set<std::array<float, 9>> top_faces;
+  for (const Triangle& t : top) top_faces.insert({t.v[0].x, t.v[0].y, t.v[0].z, t.v[1].x, t.v[1].y, t.v[1].z, t.v[2].x, t.v[2].y, t.v[2].z});
+  std::string obj;
+  char line[128];
+  for (const bool on_top : {true, false}) {
+    obj += on_top ? "g top\n" : "g rest\n";
+    for (const Triangle& t : *part_) {
+      const bool is_top = top_faces.count({t.v[0].x, t.v[0].y, t.v[0].z, t.v[1].x, t.v[1].y, t.v[1].z, t.v[2].x,
+                                           t.v[2].y, t.v[2].z}) != 0;
+      if (is_top != on_top) continue;
+      for (const Vec3f v : t.v) {
+        std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", v.x, v.y, v.z);
+        obj += line;
+      }
+      obj += "f -3 -2 -1\n";
+    }
+  }
+  test::write_bytes(*dir_ / "panel.obj", obj);
+  const Folder grouped = planned_and_masked(*dir_, "grouped", kMinTileTriangles, "panel.obj", "group:top");
+  EXPECT_EQ(weights_by_position(grouped.work), weights_by_position(small_->work));
+  EXPECT_EQ(grouped.record.masks[0].mask, "group:top");
+  EXPECT_EQ(grouped.record.masks[0].area_mm2, small_->record.masks[0].area_mm2);
+  MaskOptions missing = mask_options(grouped.work, "group:a-surface");
+  auto refused = mask_grain(missing);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("its groups: 'top', 'rest'"), std::string::npos) << refused.error().message;
+  MaskOptions stl = mask_options(small_->work, "group:top");  // a binary STL names no groups
+  auto none = mask_grain(stl);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("names no face groups"), std::string::npos) << none.error().message;
+}
+
 TEST_F(MaskPanel, BadMasksAreRefusedByName) {
   const std::pair<std::string, std::string> bad[] = {{"box:1,2,3", "--grain-only"},
                                                      {"box:5,0,0,1,1,1", "--grain-only"},
                                                      {"draft-below:0", "--grain-only"},
                                                      {(*dir_ / "missing.stl").string(), "missing.stl"}};
   for (const auto& [mask, name] : bad) {
-    MaskOptions o = mask_options(small_->work, *dir_ / "top.stl");
+    MaskOptions o = mask_options(small_->work, (*dir_ / "top.stl").string());
     o.grain_only = {mask};
     auto r = mask_grain(o);
     ASSERT_FALSE(r.ok()) << mask;
     EXPECT_NE(r.error().message.find(name), std::string::npos) << r.error().message;
   }
-  MaskOptions none = mask_options(small_->work, *dir_ / "top.stl");
+  MaskOptions none = mask_options(small_->work, (*dir_ / "top.stl").string());
   none.grain_only.clear();
   none.no_grain.clear();
   EXPECT_FALSE(mask_grain(none).ok());

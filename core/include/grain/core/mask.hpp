@@ -19,6 +19,7 @@ enum class MaskKind {
   Box,         ///< "box:X0,Y0,Z0,X1,Y1,Z1": faces whose centroid lies in the box (mm)
   DraftBelow,  ///< "draft-below:DEG": faces whose draft against the pull is under DEG degrees
   Mesh,        ///< a mesh file: faces whose three corners lie within the tolerance of its surface
+  Group,       ///< "group:NAME": faces that lie on the input's faces of group NAME (as Mesh, on those faces)
 };
 
 struct MaskSpec {
@@ -27,9 +28,13 @@ struct MaskSpec {
   std::array<double, 6> box{};       ///< Box: low corner, high corner
   double draft_deg = 0;              ///< DraftBelow
   std::string mesh_path;             ///< Mesh
+  std::string group;                 ///< Group
+  /// Mesh and Group masks select faces by a surface (SurfaceProximity).
+  bool by_surface() const { return kind == MaskKind::Mesh || kind == MaskKind::Group; }
 };
 
-/// "box:X0,Y0,Z0,X1,Y1,Z1" (X0 <= X1 ...), "draft-below:DEG" (0 < DEG <= 90), or anything else: a mesh file path.
+/// "box:X0,Y0,Z0,X1,Y1,Z1" (X0 <= X1 ...), "draft-below:DEG" (0 < DEG <= 90), "group:NAME" (NAME may be empty: the
+/// faces before any group), or anything else: a mesh file path.
 /// Errors: InvalidArgument naming `option` and what is wrong.
 Result<MaskSpec> parse_mask(std::string_view text, const char* option);
 
@@ -59,7 +64,7 @@ double point_triangle_distance(Vec3d p, Vec3d a, Vec3d b, Vec3d c);
 /// (or there are none) and in none of the no-grain masks.
 class GrainMasks {
  public:
-  /// `surfaces[i]` is the proximity index of the i-th Mesh mask in order of (grain_only, then no_grain).
+  /// `surfaces[i]` is the proximity index of the i-th by_surface() mask in order of (grain_only, then no_grain).
   GrainMasks(std::vector<MaskSpec> grain_only, std::vector<MaskSpec> no_grain, Vec3d pull,
              std::vector<SurfaceProximity> surfaces);
   /// Whether mask `k` (grain_only first, then no_grain) holds the face.

@@ -9,6 +9,8 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <unordered_map>
+#include <vector>
 
 #include "grain/core/geometry.hpp"
 #include "grain/core/status.hpp"
@@ -52,6 +54,14 @@ class MeshReader {
   /// at least 1 while triangles remain, 0 at the end of the input. An error is sticky: later calls return it again.
   virtual Result<std::size_t> read(std::span<Triangle> out) = 0;
 
+  /// The face group of each triangle the last read() returned (an index into group_names()), or empty for a format
+  /// without groups (binary STL, PLY). OBJ: the name on the last `g` or `usemtl` line before the face (the names of
+  /// a `g` line joined by a space); ASCII STL: the name of the `solid` holding the facet. Faces before any name
+  /// are in the group "".
+  std::span<const std::uint32_t> last_groups() const { return last_groups_; }
+  /// The groups named so far, in the order they first appeared.
+  const std::vector<std::string>& group_names() const { return group_names_; }
+
   /// Triangles the file declares, where the format says so before the data (binary STL); nullopt otherwise.
   virtual std::optional<std::uint64_t> declared_triangles() const = 0;
 
@@ -66,11 +76,16 @@ class MeshReader {
 
  protected:
   MeshReader(MeshFormat format, std::string source_name) : format_(format), source_name_(std::move(source_name)) {}
+  /// The id of group `name`, added when new.
+  std::uint32_t group_id(std::string_view name);
   MeshReadStats stats_;
+  std::vector<std::uint32_t> last_groups_;
+  std::vector<std::string> group_names_;
 
  private:
   MeshFormat format_;
   std::string source_name_;
+  std::unordered_map<std::string, std::uint32_t> group_ids_;
 };
 
 /// Opens a mesh file, choosing the format from its bytes: "ply" magic for PLY; OBJ for .obj files; binary STL when
@@ -86,8 +101,8 @@ class MeshReader {
 ///   restarts and alternate winding (triangles with a repeated corner are not emitted); other elements and
 ///   properties skipped. The vertex element must precede faces and strips. ASCII records are one per line.
 /// - OBJ: `v x y z [w]` (or `v x y z r g b`), `f` corners as v, v/t, v//n or v/t/n, negative indices relative to
-///   the vertices read so far, polygons fan-triangulated, `\` line continuations; vn, vt, vp, o, g, s, usemtl,
-///   mtllib, l, p, # and display attributes skipped. A face may only use vertices defined before it: a forward
+///   the vertices read so far, polygons fan-triangulated, `\` line continuations; `g` and `usemtl` name the faces'
+///   group (last_groups()); vn, vt, vp, o, s, mtllib, l, p, # and display attributes skipped. A face may only use vertices defined before it: a forward
 ///   reference is an error naming the line. Free-form geometry (curv, surf, ...) is Unsupported.
 ///
 /// Errors never crash and never allocate from an unchecked count: Io (missing, unreadable, a directory; message

@@ -41,7 +41,8 @@ struct MaskOptions {
 
 struct MaskParameters {
   std::vector<std::string> grain_only, no_grain;
-  std::vector<std::uint64_t> mesh_hashes;  ///< hash_file_contents() of each mesh mask, in order
+  /// hash_file_contents() of each mesh mask's file, and of the input for each group mask, in order
+  std::vector<std::uint64_t> mesh_hashes;
   double fade_mm = 0;
   double mesh_tolerance_mm = kDefaultMaskToleranceMm;
   Vec3d eject{0, 0, 1};  ///< the label's, for draft masks
@@ -72,8 +73,10 @@ struct MaskReport {
   MaskRecord record;
 };
 
-/// Computes the weights. Errors: InvalidArgument (options, masks, a folder without labels), those of the mesh
-/// readers (a mask mesh, named), of the store, Io naming a file, Cancelled.
+/// Computes the weights. A group mask reads the input again (the manifest's path, its units), which must be the
+/// file ingested (its hash), and keeps the faces of that group as a mesh mask would. Errors: InvalidArgument
+/// (options, masks, a group the input does not have, listing its groups; a changed input; a folder without
+/// labels), those of the mesh readers (a mask mesh, named), of the store, Io naming a file, Cancelled.
 /// Memory: the mask meshes (about 60 B a triangle), 1 B per vertex of the part for the grained set, and the
 /// distances of the vertices within the fade of the border (about 40 B each); tiles through the cache.
 Result<MaskReport> mask_grain(const MaskOptions& options);
