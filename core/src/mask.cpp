@@ -162,11 +162,16 @@ bool GrainMasks::holds(std::size_t k, const Triangle& t) const {
   return false;
 }
 
+bool GrainMasks::grained_by(std::span<const std::uint8_t> holds) const {
+  const auto only = holds.first(grain_only_), no = holds.subspan(grain_only_);
+  return (only.empty() || std::any_of(only.begin(), only.end(), [](std::uint8_t h) { return h != 0; })) &&
+         std::none_of(no.begin(), no.end(), [](std::uint8_t h) { return h != 0; });
+}
+
 bool GrainMasks::grained(const Triangle& t) const {
-  bool in = grain_only_ == 0;
-  for (std::size_t k = 0; k < grain_only_ && !in; ++k) in = holds(k, t);
-  for (std::size_t k = grain_only_; k < masks_.size() && in; ++k) in = !holds(k, t);
-  return in;
+  std::vector<std::uint8_t> held(masks_.size());
+  for (std::size_t k = 0; k < masks_.size(); ++k) held[k] = holds(k, t) ? 1 : 0;
+  return grained_by(held);
 }
 
 double fade_weight(double distance_mm, double fade_mm) {

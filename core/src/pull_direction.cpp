@@ -145,11 +145,10 @@ std::vector<Vec3d> pull_candidates(const NormalAreaHistogram& histogram, double 
   }
   std::sort(ranked.begin(), ranked.end());
   std::vector<Vec3d> seeds;
-  for (const auto& [score, i] : ranked) {
+  for (const auto& entry : ranked) {
     if (static_cast<int>(seeds.size()) == optima) break;
-    if (std::none_of(seeds.begin(), seeds.end(), [&](Vec3d s) { return within_deg(s, grid[i], 10.0); })) {
-      seeds.push_back(grid[i]);
-    }
+    const Vec3d d = grid[entry.second];
+    if (std::none_of(seeds.begin(), seeds.end(), [&](Vec3d s) { return within_deg(s, d, 10.0); })) seeds.push_back(d);
   }
   std::vector<Vec3d> out;
   for (const Vec3d seed : seeds) {

@@ -126,7 +126,10 @@ TEST(RunCommand, AnX3pScanNeedsNoPixelSizeAndKeepsItsDepthTurnedAndScaled) {
 TEST(RunCommand, MasksKeepTheWallsSmoothAndTheOutputClosed) {
   ScratchDir dir;
   make_box(dir);
-  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + kSmallBuiltIn +
+  auto texture = run_grain("gen texture --size 128 --pitch 0.5 --cell 3 -o " + quoted(dir / "t.png"));
+  ASSERT_EQ(texture.exit_code, 0) << texture.output;
+  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + kSmall +
+                                " --texture " + quoted(dir / "t.png") + " --pixel-size 0.5" +
                                 " --no-grain draft-below:10 --grain-only box:-100,-100,-100,100,100,100 --mask-fade 3 "
                                 "--check --report " + quoted(dir / "r.json"));
   ASSERT_EQ(result.exit_code, 0) << result.output;

@@ -47,7 +47,7 @@ PullScore score_of(const PullCensus& census, bool axis) {
           .score = cost.score(area_mm2(census.total))};
 }
 
-bool is_axis(Vec3d d) { return std::count(&d.x, &d.x + 3, 0.0) == 2; }
+bool is_axis(Vec3d d) { return (d.x == 0 ? 1 : 0) + (d.y == 0 ? 1 : 0) + (d.z == 0 ? 1 : 0) == 2; }
 
 }  // namespace
 

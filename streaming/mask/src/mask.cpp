@@ -117,12 +117,16 @@ Result<GrainedTotals> grained_set(Context& ctx) {
     std::vector<std::pair<TileId, std::uint32_t>> out;
     GrainedTotals local;
     local.mask_area.assign(ctx.masks.mask_count(), 0);
+    std::vector<std::uint8_t> holds(ctx.masks.mask_count());
     for (std::uint32_t k = 0; k < t.triangle_count(); ++k) {
       const Triangle tri = triangle_of(t, k);
       const AreaUnits area = area_units(std::isfinite(triangle_area(tri)) ? triangle_area(tri) : 0.0);
       local.area += area;
-      for (std::size_t m = 0; m < ctx.masks.mask_count(); ++m) local.mask_area[m] += ctx.masks.holds(m, tri) ? area : 0;
-      if (ctx.masks.grained(tri)) {
+      for (std::size_t m = 0; m < holds.size(); ++m) {
+        holds[m] = ctx.masks.holds(m, tri) ? 1 : 0;
+        local.mask_area[m] += holds[m] != 0 ? area : 0;
+      }
+      if (ctx.masks.grained_by(holds)) {
         local.grained += area;
         continue;
       }
@@ -182,14 +186,22 @@ Result<std::vector<Update>> relax_tile(const Context& ctx, TileId id) {
     return t.is_ghost(ref) ? std::pair{t.ghosts[ref - t.owned_count()].owner, t.ghosts[ref - t.owned_count()].owner_local}
                            : std::pair{id, ref};
   };
-  std::vector<double> d(n);
-  std::vector<std::vector<std::uint32_t>> next(n);
+  // Each vertex's neighbours along the triangles' sides (both ways; a side shared by two triangles twice, which
+  // Dijkstra does not mind), as offsets into one array.
+  std::vector<std::uint32_t> first(n + 1, 0), next(6 * std::size_t{t.triangle_count()});
+  for (const auto& tri : t.triangles) {
+    for (int i = 0; i < 3; ++i) ++first[tri[i] + 1], ++first[tri[(i + 1) % 3] + 1];
+  }
+  for (std::uint32_t v = 0; v < n; ++v) first[v + 1] += first[v];
+  std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
   for (const auto& tri : t.triangles) {
     for (int i = 0; i < 3; ++i) {
       const std::uint32_t a = tri[i], b = tri[(i + 1) % 3];
-      if (a != b) next[a].push_back(b), next[b].push_back(a);
+      next[fill[a]++] = b;
+      next[fill[b]++] = a;
     }
   }
+  std::vector<double> d(n);
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
   for (std::uint32_t v = 0; v < n; ++v) {
@@ -203,7 +215,8 @@ Result<std::vector<Update>> relax_tile(const Context& ctx, TileId id) {
     queue.pop();
     if (dv > d[v]) continue;
     const Vec3d pv = vec_cast<double>(t.position(v));
-    for (const std::uint32_t u : next[v]) {
+    for (std::uint32_t k = first[v]; k < first[v + 1]; ++k) {
+      const std::uint32_t u = next[k];
       const double du = dv + norm(vec_cast<double>(t.position(u)) - pv);
       if (du < d[u] && du < ctx.options.fade_mm) {
         d[u] = du;

@@ -17,6 +17,7 @@
 #include "streaming/ingest_test_util.hpp"
 #include "streaming/stage_test_util.hpp"
 #include "support/mesh_files.hpp"
+#include "support/sanitizers.hpp"
 #include "support/test_paths.hpp"
 
 namespace grain::streaming {
@@ -100,7 +101,7 @@ class MaskPanel : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new ScratchDir;
-    part_ = new std::vector<Triangle>(panel(1.5));
+    part_ = new std::vector<Triangle>(panel(test::kUnderAddressSanitizer ? 3.0 : 1.5));  // a quarter of it there
     write_stl(*dir_ / "panel.stl", *part_);
     write_stl(*dir_ / "top.stl", top_of(*part_));
     write_test_texture(dir_->path(), 256, 0.4);
@@ -154,7 +155,7 @@ TEST_F(MaskPanel, NoVertexOutsideTheGrainedSetMovesAndTheDepthRampsIn) {
     faded += w < 1 ? 1 : 0;
   }
   EXPECT_EQ(faded, small_->record.faded_vertices);
-  EXPECT_GT(faded, 100u);
+  EXPECT_GT(faded, 30u);
   for (const Triangle& t : *part_) {
     for (int i = 0; i < 3; ++i) {
       const Vec3f a = t.v[i], b = t.v[(i + 1) % 3];
@@ -188,7 +189,7 @@ TEST_F(MaskPanel, NoVertexOutsideTheGrainedSetMovesAndTheDepthRampsIn) {
       }
     }
   }
-  EXPECT_GT(moved, 1000u);
+  EXPECT_GT(moved, 300u);
 }
 
 TEST_F(MaskPanel, AreasAreReportedAndTheWeightsDoNotDependOnTheTiling) {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -69,6 +70,8 @@ class GrainMasks {
              std::vector<SurfaceProximity> surfaces);
   /// Whether mask `k` (grain_only first, then no_grain) holds the face.
   bool holds(std::size_t k, const Triangle& t) const;
+  /// Whether a face that masks `holds[k]` (one per mask, in order) hold is grained.
+  bool grained_by(std::span<const std::uint8_t> holds) const;
   bool grained(const Triangle& t) const;
   std::size_t mask_count() const { return masks_.size(); }
   const MaskSpec& mask(std::size_t k) const { return masks_[k]; }
