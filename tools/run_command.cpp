@@ -536,7 +536,8 @@ void add_run_options(CLI::App* cmd, RunArgs& args) {
       ->capture_default_str();
   add_plan_options(cmd, args.plan, false);
   cmd->get_option("--texture")
-      ->description("The grain height map (PNG, EXR, TIFF, JPEG); default: the built-in leather, 0.05 mm a pixel");
+      ->description("The grain height map (PNG, EXR, TIFF, JPEG) or metrology scan (X3P); default: the built-in "
+                    "leather, 0.05 mm a pixel");
   add_elements_options(cmd, args.elements, false);
   add_mask_options(cmd, args.mask);
   add_apply_options(cmd, args.apply);

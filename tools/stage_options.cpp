@@ -38,7 +38,8 @@ streaming::IngestOptions ingest_options(const IngestArgs& args) {
 }
 
 void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
-  CLI::Option* texture = cmd->add_option("--texture", args.texture, "The grain height map (PNG, EXR, TIFF, JPEG)");
+  CLI::Option* texture =
+      cmd->add_option("--texture", args.texture, "The grain height map (PNG, EXR, TIFF, JPEG) or metrology scan (X3P)");
   CLI::Option* pixel = cmd->add_option("--pixel-size", args.pixel_size_mm,
                                        "Size of one texture pixel on the part (mm; default: the file's own, which an "
                                        "X3P scan or a texture grain wrote stores)")

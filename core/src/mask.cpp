@@ -97,7 +97,10 @@ SurfaceProximity::SurfaceProximity(std::vector<Triangle> triangles, double toler
   cell_ = std::max({4 * tolerance_, 2 * mean_edge, 1e-6});
   for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
     Vec3d lo = vec_cast<double>(triangles_[i].v[0]), hi = lo;
-    for (const Vec3f v : triangles_[i].v) lo = component_min(lo, vec_cast<double>(v)), hi = component_max(hi, vec_cast<double>(v));
+    for (const Vec3f v : triangles_[i].v) {
+      lo = component_min(lo, vec_cast<double>(v));
+      hi = component_max(hi, vec_cast<double>(v));
+    }
     const Vec3d grow{tolerance_, tolerance_, tolerance_};
     const auto c0 = cell_of(lo - grow), c1 = cell_of(hi + grow);
     for (std::int64_t x = c0[0]; x <= c1[0]; ++x) {
@@ -156,7 +159,9 @@ bool GrainMasks::holds(std::size_t k, const Triangle& t) const {
     case MaskKind::Mesh:
     case MaskKind::Group: {
       const SurfaceProximity& s = surfaces_[static_cast<std::size_t>(surface_of_[k])];
-      return std::all_of(t.v.begin(), t.v.end(), [&](Vec3f v) { return s.near(vec_cast<double>(v)); });
+      // The corners and the centroid: a face that only bridges points of the mask's border is not on it.
+      return std::all_of(t.v.begin(), t.v.end(), [&](Vec3f v) { return s.near(vec_cast<double>(v)); }) &&
+             s.near(centroid(t));
     }
   }
   return false;

@@ -358,9 +358,9 @@ class X3pReader {
     auto data = entry(path.value(), points() * point_bytes());
     GRAIN_TRY(data);
     if (data.value().size() != points() * point_bytes()) {
-      return error(ErrorCode::Malformed, path.value() + ": byte " + std::to_string(data.value().size()) + ": ends before its " +
-                                             std::to_string(points()) + " points of " + std::to_string(point_bytes()) +
-                                             " bytes");
+      return error(ErrorCode::Malformed, path.value() + ": byte " + std::to_string(data.value().size()) +
+                                             ": ends before its " + std::to_string(points()) + " points of " +
+                                             std::to_string(point_bytes()) + " bytes");
     }
     auto md5 = node(link.value(), "MD5ChecksumPointData", false);
     GRAIN_TRY(md5);

@@ -19,7 +19,7 @@ namespace grain {
 enum class MaskKind {
   Box,         ///< "box:X0,Y0,Z0,X1,Y1,Z1": faces whose centroid lies in the box (mm)
   DraftBelow,  ///< "draft-below:DEG": faces whose draft against the pull is under DEG degrees
-  Mesh,        ///< a mesh file: faces whose three corners lie within the tolerance of its surface
+  Mesh,        ///< a mesh file: faces whose three corners and centroid lie within the tolerance of its surface
   Group,       ///< "group:NAME": faces that lie on the input's faces of group NAME (as Mesh, on those faces)
 };
 
