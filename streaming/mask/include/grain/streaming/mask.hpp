@@ -20,7 +20,7 @@
 namespace grain::streaming {
 
 inline constexpr std::string_view kMaskStage = "mask";
-/// The default tolerance of mesh masks, mm: a face of the part lies on the mask mesh when its three corners are
+/// The default tolerance of mesh masks, mm: a face of the part lies on the mask mesh when its corners and centroid are
 /// this close to it (a CAD export of the same surface at the same tessellation, or a finer one, is within it).
 inline constexpr double kDefaultMaskToleranceMm = 0.01;
 
