@@ -157,15 +157,13 @@ Status run_normals(const RunArgs& args, std::uint64_t memory, RunRecord& record)
 }
 
 // The plan's options as run gives them: --eject auto without --eject-draft takes the draft of --depth under
-// --draft-rule (none when the rule is off).
-Result<streaming::PlanOptions> run_plan_options(const RunArgs& args) {
+// --draft-rule (none when the rule is off). `rule` is run_settings()'s, so a scan's depth is read once.
+Result<streaming::PlanOptions> run_plan_options(const RunArgs& args, const DisplacementRule& rule) {
   auto o = plan_options(args.plan);
   GRAIN_TRY(o);
   std::optional<double>& draft = o.value().label.eject_auto_draft_deg;
   if (draft && !args.plan.label.eject_draft_deg) {
-    auto rule = displacement_rule(args.apply, args.plan.texture);
-    GRAIN_TRY(rule);
-    draft = rule.value().draft_deg_per_mm ? rule.value().depth_mm * *rule.value().draft_deg_per_mm : 0.0;
+    draft = rule.draft_deg_per_mm ? rule.depth_mm * *rule.draft_deg_per_mm : 0.0;
     if (!(*draft < 90)) {
       return error_in(ErrorCode::InvalidArgument, "--eject auto",
                       "needs a draft under 90 degrees, and --depth x --draft-rule is " + std::to_string(*draft));
@@ -176,9 +174,9 @@ Result<streaming::PlanOptions> run_plan_options(const RunArgs& args) {
 
 // The label stage on its own, with the plan's label options, so the report times it apart; the plan then finds it
 // done with the same parameters.
-Status run_label(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+Status run_label(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
   return run_stage(args, record, "label", [&](ProgressDisplay& display) -> Result<bool> {
-    auto o = run_plan_options(args);
+    auto o = run_plan_options(args, rule);
     GRAIN_TRY(o);
     streaming::LabelOptions label = o.value().label;
     set_run_context(label, record, memory, display);
@@ -189,9 +187,9 @@ Status run_label(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
   });
 }
 
-Status run_plan(const RunArgs& args, std::uint64_t memory, RunRecord& record) {
+Status run_plan(const RunArgs& args, std::uint64_t memory, const DisplacementRule& rule, RunRecord& record) {
   return run_stage(args, record, "plan", [&](ProgressDisplay& display) -> Result<bool> {
-    auto o = run_plan_options(args);
+    auto o = run_plan_options(args, rule);
     GRAIN_TRY(o);
     set_run_context(o.value(), record, memory, display);
     o.value().texture = record.texture;
@@ -453,8 +451,8 @@ Status run_all(const RunArgs& args, RunRecord& record) {
                         [&](ProgressDisplay&) { return make_default_texture(record.texture); }));
   }
   if (runs(JobStage::Normals)) GRAIN_TRY(run_normals(args, memory, record));
-  if (runs(JobStage::Label)) GRAIN_TRY(run_label(args, memory, record));
-  if (runs(JobStage::Plan)) GRAIN_TRY(run_plan(args, memory, record));
+  if (runs(JobStage::Label)) GRAIN_TRY(run_label(args, memory, settings.value().rule, record));
+  if (runs(JobStage::Plan)) GRAIN_TRY(run_plan(args, memory, settings.value().rule, record));
   if (runs(JobStage::Plan) && !args.elements.swatch.empty()) {
     GRAIN_TRY(run_elements(args, memory, settings.value().rule, record));
   }
@@ -495,7 +493,7 @@ Result<RunSettings> run_settings(const RunArgs& args) {
   GRAIN_TRY(memory);
   auto rule = displacement_rule(args.apply, args.plan.texture);
   GRAIN_TRY(rule);
-  GRAIN_TRY(run_plan_options(args));  // the plan's options are checked before the long stages
+  GRAIN_TRY(run_plan_options(args, rule.value()));  // the plan's options are checked before the long stages
   if (!args.elements.swatch.empty()) {
     GRAIN_TRY(streaming::read_die_swatch(args.elements.swatch, args.elements.scale));
   }

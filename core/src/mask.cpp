@@ -173,12 +173,6 @@ bool GrainMasks::grained_by(std::span<const std::uint8_t> holds) const {
          std::none_of(no.begin(), no.end(), [](std::uint8_t h) { return h != 0; });
 }
 
-bool GrainMasks::grained(const Triangle& t) const {
-  std::vector<std::uint8_t> held(masks_.size());
-  for (std::size_t k = 0; k < masks_.size(); ++k) held[k] = holds(k, t) ? 1 : 0;
-  return grained_by(held);
-}
-
 double fade_weight(double distance_mm, double fade_mm) {
   if (!(fade_mm > 0)) return 1.0;
   const double t = std::clamp(distance_mm / fade_mm, 0.0, 1.0);

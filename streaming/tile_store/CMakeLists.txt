@@ -14,6 +14,7 @@ grain_add_streaming_library(tile_store
     src/content_hash.cpp
     src/work_folder.cpp
     src/whole_file.cpp
+    src/checked_file.cpp
     src/stage_support.cpp
   # records.hpp hands out nlohmann JSON; stage_support.hpp runs tiles in a TBB arena.
   PUBLIC_LIBS grain::core nlohmann_json::nlohmann_json TBB::tbb

@@ -5,10 +5,9 @@
 #include <cstring>
 
 #include "element_internal.hpp"
+#include "grain/streaming/checked_file.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/records.hpp"
-#include "grain/streaming/whole_file.hpp"
-#include "grain/io/atomic_file.hpp"
 
 namespace grain::streaming {
 
@@ -60,35 +59,13 @@ class Reader {
   std::size_t at_ = 0;
 };
 
-// The file's bytes with their trailing hash checked, and the magic and version at its start.
+// The file's bytes, hash, magic and version checked (checked_file.hpp).
 Result<std::vector<std::byte>> read_checked(const std::filesystem::path& path, const char (&magic)[8]) {
-  auto bytes = detail::read_whole_file(path);
-  GRAIN_TRY(bytes);
-  std::vector<std::byte>& b = bytes.value();
-  if (b.size() < 8 + 4 + 8 || std::memcmp(b.data(), magic, 8) != 0) {
-    return error_in(ErrorCode::Malformed, path.string(), "at offset 0: is not a grain elements file of its kind");
-  }
-  std::uint64_t stored = 0;
-  std::memcpy(&stored, b.data() + b.size() - 8, 8);
-  if (hash_bytes(std::span(b).first(b.size() - 8)) != stored) {
-    return error_in(ErrorCode::Malformed, path.string(),
-                    "at offset " + std::to_string(b.size() - 8) + ": the hash does not match the bytes (damaged)");
-  }
-  std::uint32_t version = 0;
-  std::memcpy(&version, b.data() + 8, 4);
-  if (version != kFileVersion) {
-    return error_in(ErrorCode::Unsupported, path.string(), "at offset 8: version " + std::to_string(version));
-  }
-  b.resize(b.size() - 8);
-  return bytes;
+  return detail::read_checked_file(path, magic, kFileVersion, "a grain elements file of its kind");
 }
 
 Status write_checked(const std::filesystem::path& path, Bytes& out) {
-  out.put(hash_bytes(out.bytes()));
-  auto file = io::AtomicFile::create(path);
-  GRAIN_TRY(file);
-  GRAIN_TRY(file.value().write(out.bytes()));
-  return file.value().commit();
+  return detail::write_checked_file(path, std::move(out.bytes()));
 }
 
 ordered_json parameters_json(const ElementsParameters& p) {

@@ -97,17 +97,11 @@ Result<PullSearchRecord> search_pull_direction(TileStore& store, double required
   PullSearchRecord out;
   out.required_draft_deg = required_draft_deg;
   out.raster_cells = kRasterCells;
-  std::vector<std::size_t> order(census.size());
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    order[k] = k;
-    out.scored.push_back(score_of(census[k], is_axis(census[k].direction)));
-  }
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return out.scored[a].score < out.scored[b].score; });
-  std::vector<PullScore> sorted;
-  for (const std::size_t k : order) sorted.push_back(out.scored[k]);
-  out.scored = std::move(sorted);
-  const PullCensus& best = census[order.front()];
+  std::vector<std::pair<PullScore, std::size_t>> ranked;  // each score with its census
+  for (std::size_t k = 0; k < census.size(); ++k) ranked.emplace_back(score_of(census[k], is_axis(census[k].direction)), k);
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first.score < b.first.score; });
+  for (const auto& r : ranked) out.scored.push_back(r.first);
+  const PullCensus& best = census[ranked.front().second];
   out.area_mm2 = area_mm2(best.total);
   for (const AreaUnits a : best.classes) out.class_area_mm2.push_back(area_mm2(a));
   out.seconds = detail::seconds_since(start);

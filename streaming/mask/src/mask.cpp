@@ -15,14 +15,13 @@
 
 #include "grain/core/mask.hpp"
 #include "grain/core/pull_direction.hpp"
-#include "grain/io/atomic_file.hpp"
 #include "grain/io/mesh_reader.hpp"
+#include "grain/streaming/checked_file.hpp"
 #include "grain/streaming/label.hpp"
 #include "grain/streaming/manifest.hpp"
 #include "grain/streaming/records.hpp"
 #include "grain/streaming/stage_support.hpp"
 #include "grain/streaming/tile_store.hpp"
-#include "grain/streaming/whole_file.hpp"
 #include "grain/streaming/work_folder.hpp"
 
 namespace grain::streaming {
@@ -287,13 +286,7 @@ Status write_tile_weights(const std::filesystem::path& path, const std::vector<I
     std::memcpy(out.data() + 16 + 8 * k, &weights[k].index, 4);
     std::memcpy(out.data() + 20 + 8 * k, &weights[k].value, 4);
   }
-  const std::uint64_t hash = hash_bytes(out);
-  const auto* h = reinterpret_cast<const std::byte*>(&hash);
-  out.insert(out.end(), h, h + 8);
-  auto file = io::AtomicFile::create(path);
-  GRAIN_TRY(file);
-  GRAIN_TRY(file.value().write(out));
-  return file.value().commit();
+  return detail::write_checked_file(path, std::move(out));
 }
 
 // Pass 3: each owned vertex's weight, written where it is below 1.
@@ -442,23 +435,16 @@ Result<MaskRecord> read_mask_record(const std::filesystem::path& work_dir) {
 
 Result<std::vector<IndexedFloat>> read_tile_mask(const std::filesystem::path& work_dir, TileId id) {
   const std::filesystem::path path = mask_tile_path(work_dir, id);
-  auto bytes = detail::read_whole_file(path);
+  auto bytes = detail::read_checked_file(path, kMagic, kFileVersion, "a grain mask file");
   GRAIN_TRY(bytes);
   const std::vector<std::byte>& b = bytes.value();
   const auto bad = [&](std::size_t at, const std::string& why) {
     return error_in(ErrorCode::Malformed, path.string(), "at offset " + std::to_string(at) + ": " + why);
   };
-  if (b.size() < 24 || std::memcmp(b.data(), kMagic, 8) != 0) return bad(0, "is not a grain mask file");
-  std::uint64_t stored = 0;
-  std::memcpy(&stored, b.data() + b.size() - 8, 8);
-  if (hash_bytes(std::span(b).first(b.size() - 8)) != stored) {
-    return bad(b.size() - 8, "the hash does not match the bytes (damaged)");
-  }
-  std::uint32_t version = 0, count = 0;
-  std::memcpy(&version, b.data() + 8, 4);
+  if (b.size() < 16) return bad(b.size(), "ends inside the count");
+  std::uint32_t count = 0;
   std::memcpy(&count, b.data() + 12, 4);
-  if (version != kFileVersion) return bad(8, "version " + std::to_string(version));
-  if (b.size() != 24 + std::uint64_t{8} * count) return bad(12, "the count does not fit the file's length");
+  if (b.size() != 16 + std::uint64_t{8} * count) return bad(12, "the count does not fit the file's length");
   std::vector<IndexedFloat> out(count);
   for (std::uint32_t k = 0; k < count; ++k) {
     std::memcpy(&out[k].index, b.data() + 16 + 8 * k, 4);

@@ -132,7 +132,7 @@ TEST_F(MaskPanel, NoVertexOutsideTheGrainedSetMovesAndTheDepthRampsIn) {
   std::map<std::array<float, 3>, bool> held;
   for (const Triangle& t : *part_) {
     const bool grained = top_faces.count({t.v[0].x, t.v[0].y, t.v[0].z, t.v[1].x, t.v[1].y, t.v[1].z, t.v[2].x,
-                                          t.v[2].y, t.v[2].z}) != 0 && in_box.grained(t);
+                                          t.v[2].y, t.v[2].z}) != 0 && !in_box.holds(0, t);
     for (const Vec3f v : t.v) held[{v.x, v.y, v.z}] = held[{v.x, v.y, v.z}] || !grained;
   }
   const auto weights = weights_by_position(small_->work);

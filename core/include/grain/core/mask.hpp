@@ -72,7 +72,6 @@ class GrainMasks {
   bool holds(std::size_t k, const Triangle& t) const;
   /// Whether a face that masks `holds[k]` (one per mask, in order) hold is grained.
   bool grained_by(std::span<const std::uint8_t> holds) const;
-  bool grained(const Triangle& t) const;
   std::size_t mask_count() const { return masks_.size(); }
   const MaskSpec& mask(std::size_t k) const { return masks_[k]; }
   bool is_grain_only(std::size_t k) const { return k < grain_only_; }
