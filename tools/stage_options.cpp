@@ -283,9 +283,6 @@ streaming::ElementsOptions elements_options(const ElementsArgs& args) {
 
 Result<ElementBlend> element_blend(const ApplyArgs& args) { return parse_element_blend(args.element_blend); }
 
-}  // namespace grain::tools
-
-namespace grain::tools {
 
 void add_mask_options(CLI::App* cmd, MaskArgs& args) {
   const std::string kinds =
@@ -301,7 +298,7 @@ void add_mask_options(CLI::App* cmd, MaskArgs& args) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--mask-tolerance", args.tolerance_mm,
-                  "Mesh masks: how close (mm) a face's corners must be to the mask mesh to be on it")
+                  "Mesh and group masks: how close (mm) a face's corners and centroid must be to the mask's surface")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
 }
