@@ -47,6 +47,10 @@ constexpr OptionFlag kOptionFlags[] = {
     {"seam", "--seam"},
     {"tolerance", "--tolerance"},
     {"crease_angle_deg", "--crease-angle"},
+    {"grains", "--grain"},
+    {"grain_masks", "--grain"},
+    {"grain_mask_tolerance_mm", "--mask-tolerance"},
+    {"height_base", "--base"},
     // ApplyOptions and core's DisplacementRule
     {"tiles", "--tiles"},
     {"part", "--tiles"},  // a part K/N is given as --tiles K/N

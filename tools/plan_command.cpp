@@ -19,6 +19,7 @@ namespace {
 struct PlanCommandArgs {
   std::string work;
   PlanArgs plan;
+  ApplyArgs relief;
   std::string memory = "1G";
   int threads = 0;
   bool quiet = false;
@@ -40,6 +41,7 @@ void print_summary(const PlanCommandArgs& args, const streaming::PlanRecord& r) 
               std::string(streaming::seam_mode_name(r.parameters.seam)).c_str(), u(t.overrides));
   std::printf("  %s\n", describe_tiled_texture(r).c_str());
   std::printf("  %s\n", describe_band(r).c_str());
+  if (!r.parameters.grains.empty()) std::printf("  %s\n", describe_grains(r).c_str());
   if (t.band_fallbacks > 0 || t.seam_fallbacks > 0) {
     std::printf("  fallbacks: %llu regions used rings where the paper's loops broke down, %llu the cut where the "
                 "tracing found no circuit\n",
@@ -68,6 +70,11 @@ int run_plan(const PlanCommandArgs& args) {
   if (!planned.ok()) return report_error(planned.error());
   const auto threads = limit_threads(args.threads);
   streaming::PlanOptions options = std::move(planned).value();
+  if (!options.grains.empty()) {
+    auto rule = displacement_rule(args.relief, args.plan.texture);
+    if (!rule.ok()) return report_error(rule.error());
+    set_grain_depth(options, rule.value());
+  }
   options.work_dir = args.work;
   ProgressDisplay label_display("label", progress_mode(args.quiet));
   options.label.on_progress = label_display.callback();
@@ -101,6 +108,7 @@ void register_plan(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand("plan", "Plan the texturing of a work folder: 3D image quilting region by region");
   cmd->add_option("--work", args->work, "The work folder (with smoothed normals: grain normals)")->required();
   add_plan_options(cmd, args->plan, true);
+  add_relief_options(cmd, args->relief);
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   add_quiet_option(cmd, args->quiet);

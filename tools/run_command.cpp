@@ -161,6 +161,8 @@ Status run_normals(const RunArgs& args, std::uint64_t memory, RunRecord& record)
 Result<streaming::PlanOptions> run_plan_options(const RunArgs& args, const DisplacementRule& rule) {
   auto o = plan_options(args.plan);
   GRAIN_TRY(o);
+  set_grain_depth(o.value(), rule);
+  o.value().label.grain_mask_tolerance_mm = args.mask.tolerance_mm;
   std::optional<double>& draft = o.value().label.eject_auto_draft_deg;
   if (draft && !args.plan.label.eject_draft_deg) {
     draft = rule.draft_deg_per_mm ? rule.depth_mm * *rule.draft_deg_per_mm : 0.0;
@@ -200,6 +202,7 @@ Status run_plan(const RunArgs& args, std::uint64_t memory, const DisplacementRul
     GRAIN_TRY(r);
     display.note(describe_tiled_texture(r.value().record));
     display.note(describe_band(r.value().record));
+    if (!r.value().record.parameters.grains.empty()) display.note(describe_grains(r.value().record));
     return r.value().already_done;
   });
 }

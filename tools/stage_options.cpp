@@ -76,6 +76,15 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
   cmd->add_option("--tolerance", args.tolerance, "Placement: choose among offsets within (1 + t) x the best error")
       ->capture_default_str();
   cmd->add_option("--seed", args.seed, "Seed of the random choices")->capture_default_str();
+  cmd->add_option("--grain", args.grains,
+                  "Another grain, repeatable: MASK=TEXTURE:PIXEL_MM:DEPTH_MM. The faces MASK holds (a mesh file, "
+                  "group:NAME, box:X0,Y0,Z0,X1,Y1,Z1 or draft-below:DEG, as --grain-only; the first --grain that holds "
+                  "a face wins) take this texture at this pixel size (or 'file': the file's own) and depth (or "
+                  "'scan': an X3P scan's measured depth); the rest take --texture. Regions end at grain borders");
+  cmd->add_option("--grain-border", args.grain_border,
+                  "Where two grains meet: blend (the seam is placed and blended like any region seam, in mm of "
+                  "relief) or line (a hard line on the border: a styling line)")
+      ->capture_default_str();
   cmd->add_option("--crease-angle", args.crease_angle_deg,
                   "Band vertices whose normal is further than this from the region's are left out; vertices where "
                   "faces meet at more than this are creases, where seams are cheap and chart borders go first (degrees)")
@@ -104,7 +113,30 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
   options.crease_angle_deg = args.crease_angle_deg;
   options.label.crease_angle_deg = args.crease_angle_deg;  // one crease angle for chart borders and bands
   options.texture_tiles = args.texture_tiles;
+  if (args.grain_border != "blend" && args.grain_border != "line") {
+    return error_in(ErrorCode::InvalidArgument, "--grain-border", "must be blend or line, not '" + args.grain_border + "'");
+  }
+  options.grain_lines = args.grain_border == "line";
+  for (const std::string& text : args.grains) {
+    auto grain = parse_grain_spec(text, "--grain");
+    GRAIN_TRY(grain);
+    streaming::GrainTexture g{grain.value().texture, grain.value().pixel_size_mm, grain.value().depth_mm.value_or(0)};
+    if (!grain.value().depth_mm) {
+      auto depth = scan_depth_mm(g.texture);
+      GRAIN_TRY(depth);
+      g.depth_mm = depth.value();
+    }
+    options.label.grain_masks.push_back(grain.value().mask);
+    options.grains.push_back(std::move(g));
+  }
   return options;
+}
+
+void set_grain_depth(streaming::PlanOptions& options, const DisplacementRule& rule) {
+  if (options.grains.empty()) return;
+  options.depth_mm = rule.depth_mm;
+  const double base = grain_base_value(rule.base);
+  options.height_base = rule.invert ? 1.0 - base : base;
 }
 
 std::string describe_tiled_texture(const streaming::PlanRecord& plan) {
@@ -124,6 +156,25 @@ std::string describe_tiled_texture(const streaming::PlanRecord& plan) {
   return text;
 }
 
+std::string describe_grains(const streaming::PlanRecord& plan) {
+  const streaming::PlanParameters& p = plan.parameters;
+  const streaming::PlanTotals& t = plan.totals;
+  std::string out = p.grain_lines ? "grains (hard lines between them):" : "grains (blended seams between them):";
+  char text[512];
+  for (std::uint32_t k = 0; k < streaming::grain_count(p); ++k) {
+    const streaming::PlanGrain g = streaming::plan_grain(p, k);
+    std::snprintf(text, sizeof text, "%s %u %s %.4g mm2 (%.4g mm px, %.4g mm deep)", k == 0 ? "" : ";", k,
+                  g.texture_path.c_str(), k < t.grain_area_mm2.size() ? t.grain_area_mm2[k] : 0.0, g.pixel_size_mm,
+                  g.depth_mm);
+    out += text;
+  }
+  const auto mm = [](const std::optional<double>& x) { return x ? std::to_string(*x * 1000.0) + " um" : std::string("-"); };
+  std::snprintf(text, sizeof text, "; seam RMS relief jump %s over %llu edges within a grain, %s over %llu across grains",
+                mm(t.seam_rms_within_grain_mm).c_str(), static_cast<unsigned long long>(t.seam_edges_within_grain),
+                mm(t.seam_rms_across_grains_mm).c_str(), static_cast<unsigned long long>(t.seam_edges_across_grains));
+  return out + text;
+}
+
 std::string describe_band(const streaming::PlanRecord& plan) {
   const streaming::PlanParameters& p = plan.parameters;
   const double edge = plan.totals.typical_edge_mm;
@@ -133,7 +184,7 @@ std::string describe_band(const streaming::PlanRecord& plan) {
   return text;
 }
 
-void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
+void add_relief_options(CLI::App* cmd, ApplyArgs& args) {
   cmd->add_option("--depth", args.depth,
                   "Grain depth in mm (a height of 1 in the texture; a scan's heights span 0 to 1), or scan: a "
                   "metrology scan's (X3P) own height range, so the grain keeps its measured depth")
@@ -142,6 +193,10 @@ void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
                   "Where the surface sits in the grain: raise (grain stands out), cut (grain cut in) or center")
       ->capture_default_str();
   cmd->add_flag("--invert", args.invert, "Use 1 - h: the die is the negative of the grained part");
+}
+
+void add_apply_options(CLI::App* cmd, ApplyArgs& args) {
+  add_relief_options(cmd, args);
   cmd->add_option("--draft-rule", args.draft_rule,
                   "Degrees of draft each mm of depth needs (60 = 1.5 deg per 0.025 mm); walls with less draft get "
                   "less depth, vertical walls none; off to disable")

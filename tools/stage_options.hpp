@@ -40,19 +40,25 @@ struct PlanArgs {
   double tolerance = 0.1, crease_angle_deg = 30;
   std::uint64_t seed = 1;
   bool texture_tiles = false;
+  std::vector<std::string> grains;  ///< --grain MASK=TEX:PX:DEPTH, repeatable
+  std::string grain_border = "blend";
 };
 /// --texture and --pixel-size (required when `texture_required`), --grain-angle, --grain-scale, --texture-tiles,
 /// the label options, --loops,
 /// --blend-loops, --band, --seam, --tolerance, --seed, --crease-angle.
 void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required);
-/// The stage options (work folder, memory and callbacks left to the caller). Errors: InvalidArgument naming the
-/// option.
+/// The stage options (work folder, memory and callbacks left to the caller; with --grain, the depth of grain 0 by
+/// set_grain_depth()). Errors: InvalidArgument naming the option, those of scan_depth_mm() for a grain's scan depth.
 Result<streaming::PlanOptions> plan_options(const PlanArgs& args);
+/// With grains: grain 0's depth and the height on the surface from the displacement rule apply will use.
+void set_grain_depth(streaming::PlanOptions& options, const DisplacementRule& rule);
 
 /// One line on the plan's tiled texture: its size, how it was made and its repetition period in mm.
 std::string describe_tiled_texture(const streaming::PlanRecord& plan);
 /// "overlap band N loops, blend M (about W and B mm at the E mm typical edge)".
 std::string describe_band(const streaming::PlanRecord& plan);
+/// With several grains: each grain's area and texture, and the seams within and across grains in mm of relief.
+std::string describe_grains(const streaming::PlanRecord& plan);
 
 struct ApplyArgs {
   std::string depth = "0.1";  ///< mm, or scan
@@ -63,6 +69,8 @@ struct ApplyArgs {
 };
 /// --depth, --base, --invert, --draft-rule, --element-blend.
 void add_apply_options(CLI::App* cmd, ApplyArgs& args);
+/// --depth, --base and --invert alone, for `grain plan` with --grain (the plan blends grains as the relief apply makes).
+void add_relief_options(CLI::App* cmd, ApplyArgs& args);
 /// The displacement rule (its ejection direction is the plan's). `--depth scan` takes the depth of `texture`, a
 /// metrology scan (scan_depth_mm()). Errors: InvalidArgument naming the option, those of scan_depth_mm().
 Result<DisplacementRule> displacement_rule(const ApplyArgs& args, const std::filesystem::path& texture = {});

@@ -65,6 +65,36 @@ Result<MaskSpec> parse_mask(std::string_view text, const char* option) {
   return m;
 }
 
+Result<GrainSpec> parse_grain_spec(std::string_view text, const char* option) {
+  const auto bad = [&](const std::string& why) {
+    return error_in(ErrorCode::InvalidArgument, option, "'" + std::string(text) + "': " + why);
+  };
+  const std::size_t equals = text.find('=');
+  const std::size_t last = text.rfind(':');
+  const std::size_t before = last == std::string_view::npos || last == 0 ? std::string_view::npos : text.rfind(':', last - 1);
+  if (equals == std::string_view::npos || before == std::string_view::npos || before <= equals) {
+    return bad("a grain is MASK=TEXTURE:PIXEL_MM:DEPTH_MM (PIXEL_MM may be 'file', DEPTH_MM 'scan')");
+  }
+  GrainSpec g;
+  auto mask = parse_mask(text.substr(0, equals), option);
+  GRAIN_TRY(mask);
+  g.mask = mask.value().text;
+  g.texture = std::string(text.substr(equals + 1, before - equals - 1));
+  if (g.texture.empty()) return bad("the texture is missing");
+  const std::string_view pixel = text.substr(before + 1, last - before - 1), depth = text.substr(last + 1);
+  if (pixel != "file") {
+    auto v = numbers(pixel, 1);
+    if (!v.ok() || !(v.value()[0] > 0)) return bad("the pixel size must be a length > 0 mm or 'file'");
+    g.pixel_size_mm = v.value()[0];
+  }
+  if (depth != "scan") {
+    auto v = numbers(depth, 1);
+    if (!v.ok() || !(v.value()[0] > 0)) return bad("the depth must be a length > 0 mm or 'scan'");
+    g.depth_mm = v.value()[0];
+  }
+  return g;
+}
+
 double point_triangle_distance(Vec3d p, Vec3d a, Vec3d b, Vec3d c) {
   // The closest point by the Voronoi regions of the triangle's vertices, edges and face.
   const Vec3d ab = b - a, ac = c - a, ap = p - a;

@@ -8,6 +8,7 @@ grain_add_streaming_library(label
     src/label_write.cpp
     src/label_record.cpp
     src/label_pull.cpp
+    src/mask_surfaces.cpp
   PUBLIC_LIBS grain::tile_store
-  PRIVATE_LIBS grain::normals TBB::tbb)
+  PRIVATE_LIBS grain::normals grain::io TBB::tbb)
 grain_fuzz_coverage(grain_label SOURCES src/label_record.cpp)

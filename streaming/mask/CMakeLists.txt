@@ -3,5 +3,5 @@ grain_add_streaming_library(mask
   SOURCES
     src/mask.cpp
   PUBLIC_LIBS grain::tile_store
-  PRIVATE_LIBS grain::label grain::io TBB::tbb)
+  PRIVATE_LIBS grain::label TBB::tbb)
 grain_fuzz_coverage(grain_mask)

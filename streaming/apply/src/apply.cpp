@@ -118,8 +118,8 @@ struct Context {
   const ApplyOptions& options;
   TileStore& store;
   const PlanRecord& plan;
-  const HeightMap& texture;
-  DisplacementRule rule;
+  std::vector<HeightMap> textures;       // per grain, the plan's tiled texture
+  std::vector<DisplacementRule> rules;  // per grain: the options' rule at the grain's depth
   ApplyParameters parameters;
   JumpQuantileTable quantiles;
   const apply_detail::CreaseField* creases = nullptr;  // set while tiles are displaced
@@ -140,26 +140,67 @@ Status check_options(const ApplyOptions& o) {
   return validate(rule);
 }
 
-// The plan's tiled texture: the one the plan stored in the work folder (checked against its hash), or
+// Grain 0's tiled texture: the one the plan stored in the work folder (checked against its hash), or
 // options.texture, which must be that same texture (say, the user's own with texture_tiles).
-Result<HeightMap> load_plan_texture(const ApplyOptions& o, const PlanRecord& plan) {
-  const std::uint64_t bytes = std::uint64_t(plan.parameters.tiled_width) * std::uint64_t(plan.parameters.tiled_height) *
-                              sizeof(float);
-  const std::filesystem::path path = o.texture.empty() ? plan_texture_path(o.work_dir) : o.texture;
-  if (bytes > o.memory_budget_bytes / 2) {
-    return error_in(ErrorCode::TooLarge, path.string(),
-                    "needs more than half of `memory_budget_bytes`; raise `memory_budget_bytes`");
-  }
+Result<HeightMap> load_main_texture(const ApplyOptions& o, const PlanRecord& plan) {
   if (o.texture.empty()) return read_plan_texture(o.work_dir, plan);
-  auto loaded = io::read_height_map(path);
+  auto loaded = io::read_height_map(o.texture);
   GRAIN_TRY(loaded);
   HeightMap& texture = loaded.value().map;
   if (plan_texture_hash(texture) != plan.tiled.hash) {
-    return error_in(ErrorCode::Malformed, path.string(),
+    return error_in(ErrorCode::Malformed, o.texture.string(),
                     "is not the texture the plan was made on (its size or samples differ); leave `texture` out to "
                     "use the plan's own, or plan again");
   }
   return std::move(texture);
+}
+
+// Every grain's tiled texture (grains 1.. always the plan's own), together within half the budget.
+Result<std::vector<HeightMap>> load_plan_textures(const ApplyOptions& o, const PlanRecord& plan) {
+  std::uint64_t bytes = 0;
+  for (std::uint32_t k = 0; k < grain_count(plan.parameters); ++k) {
+    const PlanGrain g = plan_grain(plan.parameters, k);
+    bytes += std::uint64_t(g.tiled_width) * std::uint64_t(g.tiled_height) * sizeof(float);
+  }
+  if (bytes > o.memory_budget_bytes / 2) {
+    return error_in(ErrorCode::TooLarge, (o.texture.empty() ? plan_texture_path(o.work_dir) : o.texture).string(),
+                    "needs more than half of `memory_budget_bytes`; raise `memory_budget_bytes`");
+  }
+  std::vector<HeightMap> out;
+  auto main = load_main_texture(o, plan);
+  GRAIN_TRY(main);
+  out.push_back(std::move(main).value());
+  for (std::uint32_t k = 1; k < grain_count(plan.parameters); ++k) {
+    auto texture = read_plan_texture(o.work_dir, plan, k);
+    GRAIN_TRY(texture);
+    out.push_back(std::move(texture).value());
+  }
+  return out;
+}
+
+// Per grain, the rule at its depth. A plan of several grains blended their relief at the depths and base it was
+// given, so apply must use the same.
+Result<std::vector<DisplacementRule>> grain_rules(const ApplyOptions& o, const PlanRecord& plan, Vec3d eject) {
+  DisplacementRule rule = o.rule;
+  rule.eject = eject;
+  const PlanParameters& p = plan.parameters;
+  if (p.grains.empty()) return std::vector<DisplacementRule>{rule};
+  if (rule.depth_mm != p.depth_mm) {
+    return error_in(ErrorCode::InvalidArgument, "`depth_mm`",
+                    "must be the " + std::to_string(p.depth_mm) + " mm the plan of several grains was made with");
+  }
+  const double base = rule.invert ? 1.0 - grain_base_value(rule.base) : grain_base_value(rule.base);
+  if (base != p.height_base) {
+    return error_in(ErrorCode::InvalidArgument, "`base`",
+                    "and --invert must put the height " + std::to_string(p.height_base) +
+                        " on the surface, as the plan of several grains was made with");
+  }
+  std::vector<DisplacementRule> rules{rule};
+  for (const PlanGrain& g : p.grains) {
+    rules.push_back(rule);
+    rules.back().depth_mm = g.depth_mm;
+  }
+  return rules;
 }
 
 // The streams displacement reads from a tile, checked (a tile of the plan always has them).
@@ -221,12 +262,13 @@ Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, con
                     "vertex " + std::to_string(local) + " has plan region " + std::to_string(region) +
                         ", beyond the plan's " + std::to_string(ctx.plan.regions.size()));
   }
-  const double h = plan_height(ctx.plan, ctx.texture, static_cast<std::uint32_t>(region), override_value, p);
+  const double h = plan_height(ctx.plan, ctx.textures, static_cast<std::uint32_t>(region), override_value, p);
   height.height = h;
   const double element_mm = elements != nullptr ? elements->height_at(p, in.normals[local]) : 0.0;
   height.on_element = element_mm > 0;
   const double weight = override_at(in.weights, local).value_or(1.0f);
-  return displace_vertex_with_element(ctx.rule, p, in.normals[local], h, element_mm, ctx.options.element_blend, weight);
+  const DisplacementRule& rule = ctx.rules[ctx.plan.regions[static_cast<std::size_t>(region)].grain];
+  return displace_vertex_with_element(rule, p, in.normals[local], h, element_mm, ctx.options.element_blend, weight);
 }
 
 struct DisplacedTile {
@@ -319,7 +361,7 @@ ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>&
 std::array<double, 2> texture_displacement_px(const PlanRecord& plan, std::int32_t region, Vec3f p, Vec3f q) {
   const PlannedRegion& r = plan.regions[static_cast<std::size_t>(region)];
   const Vec3d d = vec_cast<double>(q) - vec_cast<double>(p);
-  const double inv = 1.0 / plan.parameters.pixel_size_mm;
+  const double inv = 1.0 / grain_pixel_size_mm(plan.parameters, r.grain);
   return {dot(d, r.u) * inv, dot(d, r.v) * inv};
 }
 
@@ -546,21 +588,22 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   }
   auto plan = read_plan(options.work_dir);
   GRAIN_TRY(plan);
-  auto texture = load_plan_texture(options, plan.value());
-  GRAIN_TRY(texture);
+  auto textures = load_plan_textures(options, plan.value());
+  GRAIN_TRY(textures);
   auto parameters = apply_parameters(options, store.value(), plan.value());
   GRAIN_TRY(parameters);
   auto range = chosen_range(options, store.value());
   GRAIN_TRY(range);
-  auto quantiles = jump_quantile_table(texture.value(), {});
+  auto rules = grain_rules(options, plan.value(), parameters.value().eject);
+  GRAIN_TRY(rules);
+  auto quantiles = jump_quantile_table(textures.value().front(), {});
   if (!quantiles.ok()) {
     return error_in(ErrorCode::InvalidArgument, options.texture.empty() ? plan.value().parameters.texture_path
                                                                         : options.texture.string(),
                     "cannot give the seam measure its jump table: " + quantiles.error().message);
   }
-  Context ctx{options, store.value(), plan.value(), texture.value(), options.rule, parameters.value(),
-              std::move(quantiles).value()};
-  ctx.rule.eject = parameters.value().eject;
+  Context ctx{options, store.value(), plan.value(), std::move(textures).value(), std::move(rules).value(),
+              parameters.value(), std::move(quantiles).value()};
   std::vector<ElementHeightImage> shapes;
   if (options.elements) {
     auto read = read_element_shapes(options.work_dir);

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "grain/core/allocator.hpp"
+#include "grain/streaming/mask_surfaces.hpp"
 #include "grain/streaming/normals.hpp"
 #include "grain/streaming/work_folder.hpp"
 #include "label_internal.hpp"
@@ -84,6 +85,9 @@ Status check_options(const LabelOptions& o) {
   if (!(o.max_elongation_percent > 0) || !(o.max_elongation_percent <= 50)) {
     return error_in(ErrorCode::InvalidArgument, "`max_elongation_percent`", "must be a percentage in (0, 50]");
   }
+  if (!(o.grain_mask_tolerance_mm > 0) || !std::isfinite(o.grain_mask_tolerance_mm)) {
+    return error_in(ErrorCode::InvalidArgument, "`grain_mask_tolerance_mm`", "must be a finite length > 0 mm");
+  }
   if (!(o.crease_angle_deg > 0) || !(o.crease_angle_deg < 180)) {
     return error_in(ErrorCode::InvalidArgument, "`crease_angle_deg`", "must be an angle in (0, 180) degrees");
   }
@@ -144,9 +148,9 @@ class Phases {
 
 Result<LabelReport> run_stage(TileStore& store, const LabelOptions& o, const NormalBins& bins,
                               const LabelParameters& parameters, std::optional<PullSearchRecord> pull,
-                              Clock::time_point start) {
+                              const GrainMasks* grains, Clock::time_point start) {
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 2, kScratchBytesPerTriangle));
-  Context ctx{store, o, bins, arena, {}, {}, {}, std::cos(o.crease_angle_deg * std::numbers::pi / 180.0)};
+  Context ctx{store, o, bins, arena, {}, {}, {}, std::cos(o.crease_angle_deg * std::numbers::pi / 180.0), grains};
   LabelReport report;
   RegionsRecord& record = report.record;
   record.parameters = parameters;
@@ -240,6 +244,14 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   parameters.max_extent_mm = options.max_extent_mm;
   parameters.smoothing_passes = normals.value().smoothing_passes;
   parameters.bins = given.value().spec();
+  auto grain_specs = parse_masks(options.grain_masks, "--grain");
+  GRAIN_TRY(grain_specs);
+  auto grain_surfaces =
+      load_mask_surfaces(grain_specs.value(), store.value().manifest(), options.grain_mask_tolerance_mm);
+  GRAIN_TRY(grain_surfaces);
+  parameters.grain_masks = options.grain_masks;
+  parameters.grain_mask_hashes = grain_surfaces.value().hashes;
+  parameters.grain_mask_tolerance_mm = options.grain_mask_tolerance_mm;
   if (auto done = finished_record(store.value(), parameters)) {
     return LabelReport{.already_done = true, .record = std::move(*done)};
   }
@@ -262,8 +274,11 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   GRAIN_TRY(found_bins);
   const NormalBins& bins = found_bins.value();
   parameters.eject = bins.frame().pole;
+  const GrainMasks grains(std::move(grain_specs).value(), {}, parameters.eject,
+                          std::move(grain_surfaces.value().surfaces));
   GRAIN_TRY(make_fresh_tmp_dir(options.work_dir));
-  auto report = run_stage(store.value(), options, bins, parameters, std::move(pull), start);
+  auto report = run_stage(store.value(), options, bins, parameters, std::move(pull),
+                          grains.mask_count() > 0 ? &grains : nullptr, start);
   // A stopped or failed stage starts over next time: its temporaries are of no use, and may hold the disk's room.
   if (!report.ok()) (void)remove_temporaries(options.work_dir);
   return report;

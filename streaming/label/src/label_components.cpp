@@ -11,6 +11,13 @@
 
 namespace grain::streaming::regions_detail {
 
+std::uint32_t Context::grain_of(const Triangle& t) const {
+  for (std::size_t k = 0; k < grains->mask_count(); ++k) {
+    if (grains->holds(k, t)) return static_cast<std::uint32_t>(k + 1);
+  }
+  return 0;
+}
+
 Status Context::for_each_tile(std::string_view phase, const std::function<Status(TileId)>& body) {
   return detail::for_each_tile(
       arena, store.tile_count(),
@@ -133,10 +140,15 @@ Status label_tile(Context& ctx, TileId id, TileComponents& out, std::vector<Bord
   TileEdges edges = tile_edges(tile, shared_flags(tile, ctx.shared_owned[id]));
   mark_creases(edges.interior, d, ctx.crease_cos);
   const std::uint32_t n = tile.triangle_count();
-  std::vector<std::uint32_t> bin(n);
-  for (std::uint32_t t = 0; t < n; ++t) bin[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
+  std::vector<std::uint32_t> bin(n), grain(n, 0);
+  std::vector<std::uint64_t> bin_key(n);  // components join faces of one bin and one grain
+  for (std::uint32_t t = 0; t < n; ++t) {
+    bin[t] = d.has_normal[t] ? ctx.bins.bin_of(d.normal[t]) : kNoBin;
+    if (ctx.grains != nullptr) grain[t] = ctx.grain_of(tile.triangle(t));
+    bin_key[t] = std::uint64_t{bin[t]} | std::uint64_t{grain[t]} << 32;
+  }
   GRAIN_TRY(write_labels(labels_path(ctx.store.work_dir(), "bin", id), bin));  // the write phase's bin stream
-  const std::vector<std::uint64_t> bin_key(bin.begin(), bin.end()), same(n, 0);
+  const std::vector<std::uint64_t> same(n, 0);
   std::uint32_t count = 0, part_count = 0;
   const std::vector<std::uint32_t> comp = local_components(bin_key, joining_edges(ctx, edges.interior), count);
   const std::vector<std::uint32_t> part = local_components(same, edges.interior, part_count);
@@ -144,6 +156,7 @@ Status label_tile(Context& ctx, TileId id, TileComponents& out, std::vector<Bord
   for (std::uint32_t t = 0; t < n; ++t) {
     Component& c = out.components[comp[t]];
     c.bin = bin[t];
+    c.grain = grain[t];
     c.local_part = part[t];
     c.measures.add(triangle_measures(d, tile, t));
   }
@@ -228,7 +241,7 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
   for (const BorderTable::Pair& p : border.pairs) {
     const std::uint32_t a = global_comp(p.s0), b = global_comp(p.s1);
     by_part.unite(a, b);
-    if (comp[a]->bin == comp[b]->bin && !(ctx.charts() && p.crease)) {
+    if (comp[a]->bin == comp[b]->bin && comp[a]->grain == comp[b]->grain && !(ctx.charts() && p.crease)) {
       by_bin.unite(a, b);
     } else {
       comp_boundaries.push_back({a, b, p.length, p.crease_length()});
@@ -258,18 +271,22 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
   // The bin components' measures and boundaries, then the merge.
   RegionTable bc;
   bc.bin.assign(bin_count, kNoBin);
+  bc.grain.assign(bin_count, 0);
   bc.part.assign(bin_count, 0);
   bc.measures.assign(bin_count, {});
   bc.cone_points.assign(bin_count, {});
   for (std::uint64_t c = 0; c < total; ++c) {
     const std::uint32_t r = bin_comp[c];
     bc.bin[r] = comp[c]->bin;
+    bc.grain[r] = comp[c]->grain;
     bc.part[r] = part_of[c];
     bc.measures[r].add(comp[c]->measures);
     bc.cone_points[r].insert(bc.cone_points[r].end(), comp[c]->cone_points.begin(), comp[c]->cone_points.end());
   }
+  // A grain border is a border no merge crosses: the merges see only the boundaries within a grain.
   for (const ChartBorder& b : comp_boundaries) {
-    if (bin_comp[b.a] != bin_comp[b.b]) bc.boundaries.push_back({bin_comp[b.a], bin_comp[b.b], b.length, b.crease_length});
+    const std::uint32_t a = bin_comp[b.a], c = bin_comp[b.b];
+    if (a != c && bc.grain[a] == bc.grain[c]) bc.boundaries.push_back({a, c, b.length, b.crease_length});
   }
   // What the merge needs is in bc now: the components' own tables go (in bins mode, with many small components,
   // they were a fifth of the stage's peak).
@@ -291,11 +308,13 @@ MergedRegions merge_components(Context& ctx, std::vector<TileComponents>& tiles)
   for (std::uint32_t k = 0; k < hosts.size(); ++k) id_of_host[hosts[k]] = k;
   RegionTable& out = merged.regions;
   out.bin.resize(hosts.size());
+  out.grain.resize(hosts.size());
   out.part.resize(hosts.size());
   out.measures.assign(hosts.size(), {});
   out.cone_points.assign(hosts.size(), {});
   for (std::uint32_t k = 0; k < hosts.size(); ++k) {
     out.bin[k] = bc.bin[hosts[k]];
+    out.grain[k] = bc.grain[hosts[k]];
     out.part[k] = bc.part[hosts[k]];
   }
   for (std::uint32_t r = 0; r < bin_count; ++r) {

@@ -146,6 +146,7 @@ FinalRegions unsplit_regions(const MergedRegions& merged, std::vector<Frame> fra
   }
   out.frames = std::move(frames);
   out.bin = merged.regions.bin;
+  out.grain = merged.regions.grain;
   out.part = merged.regions.part;
   return out;
 }
@@ -394,6 +395,7 @@ Result<FinalRegions> split_regions(Context& ctx, const MergedRegions& merged, co
     const std::uint32_t r = region[hosts[k]];
     out.frames.push_back(frames[r]);
     out.bin.push_back(merged.regions.bin[r]);
+    out.grain.push_back(merged.regions.grain[r]);
     out.part.push_back(merged.regions.part[r]);
   }
   out.label_kind = "piece";

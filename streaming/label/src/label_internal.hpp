@@ -15,6 +15,7 @@
 
 #include "grain/core/chart_merge.hpp"
 #include "grain/core/direction_cone.hpp"
+#include "grain/core/mask.hpp"
 #include "grain/core/normal_bins.hpp"
 #include "grain/core/region_merge.hpp"
 #include "grain/core/status.hpp"
@@ -127,6 +128,7 @@ struct Measures {
 /// A same-bin component of one tile's triangles.
 struct Component {
   std::uint32_t bin = kNoBin;
+  std::uint32_t grain = 0;
   std::uint32_t local_part = 0;  ///< component of the tile's triangles ignoring bins
   Measures measures;
   std::vector<Vec3d> cone_points;  ///< minimax only: the normals that can support its smallest cone
@@ -178,6 +180,9 @@ struct Context {
   std::vector<std::vector<std::uint32_t>> shared_owned;   ///< per tile, sorted owned vertices others hold
   BorderTable border;
   double crease_cos = 0;  ///< cos(options.crease_angle_deg)
+  const GrainMasks* grains = nullptr;  ///< the grain masks (options.grain_masks), or none
+  /// The grain of a face: 1 + the first grain mask that holds it, or 0.
+  std::uint32_t grain_of(const Triangle& t) const;
   bool charts() const { return options.regions == RegionMode::Charts; }
   NormalSource normal_source() const { return charts() ? NormalSource::Geometric : NormalSource::Smoothed; }
   /// The projection rule in force: charts always use their cone's axis.
@@ -196,6 +201,7 @@ Result<std::vector<TileComponents>> label_tiles(Context& ctx);
 /// A set of regions built from parts: per part its region, and per region its measures, bin and boundaries.
 struct RegionTable {
   std::vector<std::uint32_t> bin;
+  std::vector<std::uint32_t> grain;
   std::vector<std::uint32_t> part;  ///< canonical part id
   std::vector<Measures> measures;
   std::vector<std::vector<Vec3d>> cone_points;
@@ -232,6 +238,7 @@ struct FinalRegions {
   std::vector<std::vector<std::uint32_t>> final_of_local; ///< per tile
   std::vector<Frame> frames;
   std::vector<std::uint32_t> bin;
+  std::vector<std::uint32_t> grain;
   std::vector<std::uint32_t> part;
   std::uint64_t split_regions = 0;
   std::uint64_t merged_pieces = 0;

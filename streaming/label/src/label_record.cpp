@@ -12,7 +12,8 @@ namespace grain::streaming {
 
 namespace {
 
-constexpr std::uint32_t kRegionsVersion = 3;
+// 4: per region its grain; the grain masks among the parameters.
+constexpr std::uint32_t kRegionsVersion = 4;
 using detail::optional_json;
 using detail::ordered_json;
 using detail::vec_json;
@@ -27,6 +28,7 @@ ordered_json region_json(const RegionRecord& r) {
   return {{"id", r.id},
           {"bin", r.bin},
           {"part", r.part},
+          {"grain", r.grain},
           {"area_mm2", r.area_mm2},
           {"triangles", r.triangles},
           {"normal", vec_json(r.normal)},
@@ -155,6 +157,7 @@ Result<RegionRecord> read_region(const Reader& in, const ordered_json& j, const 
   r.part = static_cast<std::uint32_t>(part.value());
   r.triangles = triangles.value();
   r.bin = static_cast<std::int32_t>(bin.value()->get<std::int64_t>());
+  GRAIN_TRY(in.fields<std::uint32_t>(j, at, {{"grain", &r.grain}}));
   auto area = in.number(j, at, "area_mm2");
   GRAIN_TRY(area);
   r.area_mm2 = area.value();
@@ -195,6 +198,11 @@ void add_label_parameters_json(ordered_json& j, const LabelParameters& p) {
   j["min_region_area_mm2"] = p.min_region_area_mm2;
   j["max_extent_mm"] = optional_json(p.max_extent_mm);
   j["smoothing_passes"] = p.smoothing_passes;
+  j["grain_masks"] = p.grain_masks;
+  ordered_json hashes = ordered_json::array();
+  for (const std::uint64_t h : p.grain_mask_hashes) hashes.push_back(detail::hex64(h));
+  j["grain_mask_hashes"] = hashes;
+  j["grain_mask_tolerance_mm"] = p.grain_mask_tolerance_mm;
 }
 
 Result<LabelParameters> read_label_parameters(const Reader& in, const ordered_json& j, const std::string& at) {
@@ -229,6 +237,13 @@ Result<LabelParameters> read_label_parameters(const Reader& in, const ordered_js
   auto passes = in.u64(j, at, "smoothing_passes");
   GRAIN_TRY(passes);
   p.smoothing_passes = static_cast<std::uint32_t>(passes.value());
+  auto masks = in.strings(j, at, "grain_masks");
+  GRAIN_TRY(masks);
+  p.grain_masks = masks.value();
+  auto hashes = in.hashes(j, at, "grain_mask_hashes");
+  GRAIN_TRY(hashes);
+  p.grain_mask_hashes = hashes.value();
+  GRAIN_TRY(in.fields<double>(j, at, {{"grain_mask_tolerance_mm", &p.grain_mask_tolerance_mm}}));
   return p;
 }
 
@@ -286,6 +301,9 @@ Result<RegionsRecord> read_regions(const std::filesystem::path& work_dir) {
     auto region = read_region(in, (*regions.value())[i], at, count);
     GRAIN_TRY(region);
     if (region.value().id != i) return in.bad(at + ".id", "must be " + std::to_string(i));
+    if (region.value().grain > r.parameters.grain_masks.size()) {
+      return in.bad(at + ".grain", "names no grain (there are " + std::to_string(r.parameters.grain_masks.size() + 1) + ")");
+    }
     r.regions.push_back(std::move(region).value());
   }
   if (r.totals.regions != count) return in.bad("totals.regions", "differs from the number of regions");

@@ -151,6 +151,7 @@ Result<std::vector<RegionRecord>> write_regions(Context& ctx, const FinalRegions
     const Totals& s = totals[r];
     rec.id = r;
     rec.bin = fr.bin[r] == kNoBin ? -1 : static_cast<std::int32_t>(fr.bin[r]);
+    rec.grain = fr.grain[r];
     rec.part = fr.part[r];
     rec.area_mm2 = from_fixed(s.measures.area);
     rec.triangles = s.measures.triangles;

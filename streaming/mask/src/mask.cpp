@@ -15,10 +15,10 @@
 
 #include "grain/core/mask.hpp"
 #include "grain/core/pull_direction.hpp"
-#include "grain/io/mesh_reader.hpp"
 #include "grain/streaming/checked_file.hpp"
 #include "grain/streaming/label.hpp"
 #include "grain/streaming/manifest.hpp"
+#include "grain/streaming/mask_surfaces.hpp"
 #include "grain/streaming/records.hpp"
 #include "grain/streaming/stage_support.hpp"
 #include "grain/streaming/tile_store.hpp"
@@ -54,45 +54,6 @@ Status cancelled_check(const Context& ctx) {
   return {};
 }
 
-// The triangles of `path` (all, or those of face group `group`), read as ingest read the input when `input`.
-Result<std::vector<Triangle>> mesh_triangles(const std::string& path, const io::MeshReadOptions& read,
-                                             const std::string* group) {
-  auto reader = io::open_mesh_reader(path, read);
-  GRAIN_TRY(reader);
-  std::vector<Triangle> triangles;
-  std::vector<Triangle> chunk(1 << 16);
-  std::optional<std::uint32_t> wanted;
-  for (;;) {
-    auto n = reader.value()->read(chunk);
-    GRAIN_TRY(n);
-    if (n.value() == 0) break;
-    const std::span<const std::uint32_t> groups = reader.value()->last_groups();
-    const std::vector<std::string>& names = reader.value()->group_names();
-    if (group != nullptr && !wanted) {
-      const auto it = std::find(names.begin(), names.end(), *group);
-      if (it != names.end()) wanted = static_cast<std::uint32_t>(it - names.begin());
-    }
-    for (std::size_t k = 0; k < n.value(); ++k) {
-      if (group == nullptr || (wanted && !groups.empty() && groups[k] == *wanted)) triangles.push_back(chunk[k]);
-    }
-  }
-  if (group != nullptr && triangles.empty()) {
-    const std::vector<std::string>& names = reader.value()->group_names();
-    std::string listed;
-    for (std::size_t k = 0; k < names.size() && k < 20; ++k) listed.append(k ? ", '" : "'").append(names[k]).append("'");
-    return error_in(ErrorCode::InvalidArgument, "group:" + *group,
-                    names.empty() ? path + " names no face groups (OBJ g and usemtl, ASCII STL solids do)"
-                                  : "no face of " + path + " is in it (its groups: " + listed + ")");
-  }
-  if (triangles.empty()) return error_in(ErrorCode::InvalidArgument, path, "a mask mesh without triangles");
-  return triangles;
-}
-
-Triangle triangle_of(const Tile& t, std::uint32_t k) {
-  const auto& c = t.triangles[k];
-  return {{t.position(c[0]), t.position(c[1]), t.position(c[2])}};
-}
-
 struct GrainedTotals {
   std::vector<AreaUnits> mask_area;
   AreaUnits area = 0, grained = 0;
@@ -118,7 +79,7 @@ Result<GrainedTotals> grained_set(Context& ctx) {
     local.mask_area.assign(ctx.masks.mask_count(), 0);
     std::vector<std::uint8_t> holds(ctx.masks.mask_count());
     for (std::uint32_t k = 0; k < t.triangle_count(); ++k) {
-      const Triangle tri = triangle_of(t, k);
+      const Triangle tri = t.triangle(k);
       const AreaUnits area = area_units(std::isfinite(triangle_area(tri)) ? triangle_area(tri) : 0.0);
       local.area += area;
       for (std::size_t m = 0; m < holds.size(); ++m) {
@@ -345,18 +306,6 @@ Status write_record(const std::filesystem::path& work_dir, const MaskRecord& r) 
   return detail::write_json_record(mask_record_path(work_dir), root);
 }
 
-Result<std::vector<std::string>> read_strings(const detail::JsonReader& in, const ordered_json& j, const char* key) {
-  auto m = in.member(j, "parameters", key);
-  GRAIN_TRY(m);
-  std::vector<std::string> out;
-  if (!m.value()->is_array()) return in.bad(std::string("parameters.") + key, "must be an array of strings");
-  for (const ordered_json& e : *m.value()) {
-    if (!e.is_string()) return in.bad(std::string("parameters.") + key, "must be an array of strings");
-    out.push_back(e.get<std::string>());
-  }
-  return out;
-}
-
 Status check_options(const MaskOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (!(o.fade_mm >= 0) || !std::isfinite(o.fade_mm)) {
@@ -389,21 +338,15 @@ Result<MaskRecord> read_mask_record(const std::filesystem::path& work_dir) {
   auto params = in.member(parsed.value(), "", "parameters");
   GRAIN_TRY(params);
   const ordered_json& p = *params.value();
-  auto only = read_strings(in, p, "grain_only");
+  auto only = in.strings(p, "parameters", "grain_only");
   GRAIN_TRY(only);
-  auto no = read_strings(in, p, "no_grain");
+  auto no = in.strings(p, "parameters", "no_grain");
   GRAIN_TRY(no);
   r.parameters.grain_only = only.value();
   r.parameters.no_grain = no.value();
-  auto hashes = in.member(p, "parameters", "mesh_hashes");
+  auto hashes = in.hashes(p, "parameters", "mesh_hashes");
   GRAIN_TRY(hashes);
-  if (!hashes.value()->is_array()) return in.bad("parameters.mesh_hashes", "must be an array");
-  for (std::size_t k = 0; k < hashes.value()->size(); ++k) {
-    const ordered_json one = {{"h", (*hashes.value())[k]}};
-    auto h = in.hash(one, "parameters.mesh_hashes", "h");
-    GRAIN_TRY(h);
-    r.parameters.mesh_hashes.push_back(h.value());
-  }
+  r.parameters.mesh_hashes = hashes.value();
   GRAIN_TRY(in.fields<double>(p, "parameters", {{"fade_mm", &r.parameters.fade_mm},
                                                 {"mesh_tolerance_mm", &r.parameters.mesh_tolerance_mm}}));
   GRAIN_TRY(in.fields<Vec3d>(p, "parameters", {{"eject", &r.parameters.eject}}));
@@ -459,17 +402,10 @@ Result<std::vector<IndexedFloat>> read_tile_mask(const std::filesystem::path& wo
 Result<MaskReport> mask_grain(const MaskOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   GRAIN_TRY(check_options(options));
-  std::vector<MaskSpec> only, no;
-  for (const std::string& m : options.grain_only) {
-    auto spec = parse_mask(m, "--grain-only");
-    GRAIN_TRY(spec);
-    only.push_back(spec.value());
-  }
-  for (const std::string& m : options.no_grain) {
-    auto spec = parse_mask(m, "--no-grain");
-    GRAIN_TRY(spec);
-    no.push_back(spec.value());
-  }
+  auto only = parse_masks(options.grain_only, "--grain-only");
+  GRAIN_TRY(only);
+  auto no = parse_masks(options.no_grain, "--no-grain");
+  GRAIN_TRY(no);
   auto store = TileStore::open(options.work_dir, options.memory_budget_bytes / 4);
   GRAIN_TRY(store);
   if (!store.value().manifest().is_stage_done(std::string(kLabelStage))) {
@@ -485,30 +421,11 @@ Result<MaskReport> mask_grain(const MaskOptions& options) {
   p.fade_mm = options.fade_mm;
   p.mesh_tolerance_mm = options.mesh_tolerance_mm;
   p.eject = labels.value().parameters.eject;
-  std::vector<SurfaceProximity> surfaces;
-  const WorkManifest& manifest = store.value().manifest();
-  for (const std::vector<MaskSpec>* list : {&only, &no}) {
-    for (const MaskSpec& m : *list) {
-      if (!m.by_surface()) continue;
-      // A group is read from the input as ingest read it (its units), and the input must be the one ingested.
-      const bool group = m.kind == MaskKind::Group;
-      const std::string path = group ? manifest.input.path : m.mesh_path;
-      auto hash = hash_file_contents(path);
-      GRAIN_TRY(hash);
-      if (group && hash.value() != manifest.input.content_hash) {
-        return error_in(ErrorCode::InvalidArgument, path, "has changed since it was ingested: ingest it again");
-      }
-      io::MeshReadOptions read;
-      if (group) {
-        read.unit = io::parse_length_unit(manifest.parameters.units).value_or(io::LengthUnit::Millimetre);
-        read.drop_nonfinite = manifest.parameters.drop_nonfinite;
-      }
-      auto triangles = mesh_triangles(path, read, group ? &m.group : nullptr);
-      GRAIN_TRY(triangles);
-      surfaces.emplace_back(std::move(triangles).value(), options.mesh_tolerance_mm);
-      p.mesh_hashes.push_back(hash.value());
-    }
-  }
+  std::vector<MaskSpec> all = only.value();
+  all.insert(all.end(), no.value().begin(), no.value().end());
+  auto surfaces = load_mask_surfaces(all, store.value().manifest(), options.mesh_tolerance_mm);
+  GRAIN_TRY(surfaces);
+  p.mesh_hashes = surfaces.value().hashes;
   if (store.value().manifest().is_stage_done(std::string(kMaskStage))) {
     auto done = read_mask_record(options.work_dir);
     if (done.ok() && done.value().parameters == p) return MaskReport{.already_done = true, .record = done.value()};
@@ -517,7 +434,7 @@ Result<MaskReport> mask_grain(const MaskOptions& options) {
   std::filesystem::remove(mask_record_path(options.work_dir), ec);
   std::filesystem::create_directories(mask_tile_path(options.work_dir, 0).parent_path(), ec);
   if (ec) return io_error(mask_tile_path(options.work_dir, 0).parent_path(), "cannot create folder", ec.value());
-  const GrainMasks masks(only, no, p.eject, std::move(surfaces));
+  const GrainMasks masks(only.value(), no.value(), p.eject, std::move(surfaces.value().surfaces));
   tbb::task_arena arena(detail::tiles_in_flight(store.value(), options.memory_budget_bytes / 4, 64));
   Context ctx{store.value(), options, masks, arena, {}, {}, {}};
   auto totals = grained_set(ctx);

@@ -69,9 +69,22 @@ double region_texture_height(const PlannedRegion& region, const HeightMap& textu
 
 double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32_t region,
                    std::optional<float> override_value, Vec3f position) {
+  return plan_height(plan, std::span(&texture, 1), region, override_value, position);
+}
+
+double plan_height(const PlanRecord& plan, std::span<const HeightMap> textures, std::uint32_t region,
+                   std::optional<float> override_value, Vec3f position) {
   if (override_value) return *override_value;
   GRAIN_ASSERT(region < plan.regions.size());
-  return region_texture_height(plan.regions[region], texture, plan.parameters.pixel_size_mm, position);
+  const PlannedRegion& r = plan.regions[region];
+  GRAIN_ASSERT(r.grain < textures.size());
+  return region_texture_height(r, textures[r.grain], grain_pixel_size_mm(plan.parameters, r.grain), position);
+}
+
+PlanGrain plan_grain(const PlanParameters& p, std::uint32_t k) {
+  if (k > 0) return p.grains[k - 1];
+  return PlanGrain{p.texture_path, p.texture_hash, p.texture_width, p.texture_height, p.tiled_width, p.tiled_height,
+                   p.pixel_size_mm, p.depth_mm};
 }
 
 constexpr std::int32_t kMaxLoops = 200;  // given loops of the band
@@ -118,6 +131,31 @@ Status check_blend_loops(const PlanOptions& o) {
                   "must leave a loop for the seam: 2 × blend loops + 1 <= loops (" + std::to_string(o.loops) + ")");
 }
 
+Status check_grains(const PlanOptions& o) {
+  if (o.grains.size() != o.label.grain_masks.size()) {
+    return error_in(ErrorCode::InvalidArgument, "`grains`", "must be as many as the label's `grain_masks`");
+  }
+  if (o.grains.empty()) return {};
+  if (o.grains.size() > 255) return error_in(ErrorCode::InvalidArgument, "`grains`", "must be at most 255");
+  if (!(o.depth_mm > 0) || !std::isfinite(o.depth_mm)) {
+    return error_in(ErrorCode::InvalidArgument, "`depth_mm`", "must be a finite depth > 0 mm with several grains");
+  }
+  if (!(o.height_base >= 0 && o.height_base <= 1)) {
+    return error_in(ErrorCode::InvalidArgument, "`height_base`", "must be in [0, 1]");
+  }
+  for (const GrainTexture& g : o.grains) {
+    if (g.texture.empty()) return error_in(ErrorCode::InvalidArgument, "`grains`", "a grain's texture is required");
+    if (!(g.pixel_size_mm >= 0) || !std::isfinite(g.pixel_size_mm * o.grain_scale)) {
+      return error_in(ErrorCode::InvalidArgument, g.texture.string(),
+                      "its pixel size must be a finite length > 0 mm, or 0: the file's");
+    }
+    if (!(g.depth_mm > 0) || !std::isfinite(g.depth_mm)) {
+      return error_in(ErrorCode::InvalidArgument, g.texture.string(), "its depth must be a finite depth > 0 mm");
+    }
+  }
+  return {};
+}
+
 Status check_options(const PlanOptions& o) {
   if (o.work_dir.empty()) return error_in(ErrorCode::InvalidArgument, "`work_dir`", "is required");
   if (o.texture.empty()) return error_in(ErrorCode::InvalidArgument, "`texture`", "is required");
@@ -148,7 +186,7 @@ Status check_options(const PlanOptions& o) {
   if (o.memory_budget_bytes < kMinPlanMemoryBytes) {
     return error_in(ErrorCode::InvalidArgument, "`memory_budget_bytes`", "must be at least 64 MiB for the plan stage");
   }
-  return {};
+  return check_grains(o);
 }
 
 
@@ -193,9 +231,21 @@ std::vector<PlannedRegion> planned_regions(const RegionsRecord& labels, const Re
     p.cone_angle_deg = r.cone_angle_deg;
     p.border_length_mm = r.border_length_mm;
     p.crease_border_length_mm = r.crease_border_length_mm;
+    p.grain = r.grain;
   }
   for (std::uint32_t rank = 0; rank < order.sequence.size(); ++rank) out[order.sequence[rank]].order = rank;
   return out;
+}
+
+// The figures of the grains: each one's area, and the seams within and across grains (in mm of relief).
+void grain_totals(const std::vector<PlannedRegion>& regions, const SeamSums& sums, std::size_t grains, PlanTotals& t) {
+  if (grains < 2) return;
+  t.grain_area_mm2.assign(grains, 0.0);
+  for (const PlannedRegion& r : regions) t.grain_area_mm2[r.grain] += r.area_mm2;
+  t.seam_edges_within_grain = sums.within_count;
+  t.seam_edges_across_grains = sums.across_count;
+  if (sums.within_count > 0) t.seam_rms_within_grain_mm = std::sqrt(sums.within_sq_mm / double(sums.within_count));
+  if (sums.across_count > 0) t.seam_rms_across_grains_mm = std::sqrt(sums.across_sq_mm / double(sums.across_count));
 }
 
 class Phases {
@@ -353,7 +403,12 @@ class BandScheduler {
       sums.before_count += r.before_count;
       sums.after_sq += r.after_sq;
       sums.after_count += r.after_count;
+      sums.within_sq_mm += r.within_sq_mm;
+      sums.within_count += r.within_count;
+      sums.across_sq_mm += r.across_sq_mm;
+      sums.across_count += r.across_count;
     }
+    grain_totals(ctx_.regions, sums, ctx_.grains.size(), totals);
     if (sums.before_count > 0) totals.seam_rms_before = std::sqrt(sums.before_sq / static_cast<double>(sums.before_count));
     if (sums.after_count > 0) totals.seam_rms_after = std::sqrt(sums.after_sq / static_cast<double>(sums.after_count));
     return {};
@@ -474,36 +529,87 @@ Status plan_bands(Context& ctx, PlanTotals& totals) {
   return {};
 }
 
-// Phase "texture": the tiled texture, made once per run (quilted from the sample unless it tiles) and stored for
-// apply, which must sample the very same one.
-Result<HeightMap> tiled_texture(const TileStore& store, const PlanOptions& o, HeightMap sample, PlanRecord& record) {
-  const TiledSize size{record.parameters.tiled_width, record.parameters.tiled_height};
-  const auto start = Clock::now();
-  auto tiled = make_tiled_texture(std::move(sample), o, size);
+// One grain's sample, read, with the options it is tiled under: its texture, its pitch on the part, its share of
+// the budget (the grains' tiled textures are resident together) and its own quilting seed.
+struct GrainSample {
+  PlanOptions options;
+  HeightMap sample;
+  TiledSize tiled;
+  double depth_mm = 0;
+};
+
+Result<GrainSample> read_grain_sample(const PlanOptions& given, std::uint32_t k) {
+  PlanOptions o = given;
+  if (k > 0) {
+    o.texture = given.grains[k - 1].texture;
+    o.pixel_size_mm = given.grains[k - 1].pixel_size_mm;
+    o.seed = given.seed + k;
+  }
+  o.memory_budget_bytes = given.memory_budget_bytes / (given.grains.size() + 1);
+  auto loaded = io::read_height_map(o.texture);
+  GRAIN_TRY(loaded);
+  HeightMap& texture = loaded.value().map;
+  // Everything after works at the pitch on the part: the band's loops, the texture's period, the heights.
+  if (o.pixel_size_mm == 0) {
+    if (!loaded.value().info.pitch_from_file || !(texture.pixel_pitch_mm() > 0)) {
+      return error_in(ErrorCode::InvalidArgument, k == 0 ? "`pixel_size_mm`" : o.texture.string(),
+                      k == 0 ? "is needed: " + o.texture.string() + " stores no pixel size"
+                             : "stores no pixel size: give the grain's");
+    }
+    o.pixel_size_mm = texture.pixel_pitch_mm();
+  }
+  o.pixel_size_mm *= given.grain_scale;
+  if (texture.width() < 3 || texture.height() < 3) {
+    return error_in(ErrorCode::InvalidArgument, o.texture.string(), "is smaller than 3 x 3 pixels");
+  }
+  // The tiled texture's size is known before it is made: the plan's parameters, and the budget check, need it.
+  auto tiled = choose_tiled_size(texture, o);
   GRAIN_TRY(tiled);
-  GRAIN_ASSERT(tiled.value().width() == size.width && tiled.value().height() == size.height);
-  record.tiled.hash = plan_texture_hash(tiled.value());
-  record.tiled.quilted = !o.texture_tiles;
-  GRAIN_TRY(write_plan_texture(store.work_dir(), tiled.value(), o.pixel_size_mm, record.tiled.hash));
-  record.tiled.seconds = detail::seconds_since(start);
+  const double depth_mm = k == 0 ? given.depth_mm : given.grains[k - 1].depth_mm;
+  return GrainSample{std::move(o), std::move(texture), tiled.value(), depth_mm};
+}
+
+// Phase "texture": each grain's tiled texture, made once per run (quilted from the sample unless it tiles) and
+// stored for apply, which must sample the very same one.
+Result<HeightMap> tiled_texture(const TileStore& store, GrainSample grain, std::uint32_t k, TiledTexture& record) {
+  const auto start = Clock::now();
+  auto tiled = make_tiled_texture(std::move(grain.sample), grain.options, grain.tiled);
+  GRAIN_TRY(tiled);
+  GRAIN_ASSERT(tiled.value().width() == grain.tiled.width && tiled.value().height() == grain.tiled.height);
+  record.hash = plan_texture_hash(tiled.value());
+  record.quilted = !grain.options.texture_tiles;
+  GRAIN_TRY(write_plan_texture(store.work_dir(), tiled.value(), grain.options.pixel_size_mm, record.hash, k));
+  record.seconds = detail::seconds_since(start);
   return tiled;
 }
 
-Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, HeightMap sample, PlanRecord record,
-                             const RegionsRecord& labels, Clock::time_point start) {
+Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, std::vector<GrainSample> samples,
+                             PlanRecord record, const RegionsRecord& labels, Clock::time_point start) {
   Phases phases(o, record);
-  auto tiled = tiled_texture(store, o, std::move(sample), record);
-  GRAIN_TRY(tiled);
-  const HeightMap& texture = tiled.value();
+  std::vector<HeightMap> textures;
+  std::vector<PlacementTexture> pyramids;
+  std::vector<GrainView> grains;
+  record.grain_tiled.resize(samples.size() - 1);
+  for (std::uint32_t k = 0; k < samples.size(); ++k) {
+    const double pixel_size_mm = samples[k].options.pixel_size_mm, depth_mm = samples[k].depth_mm;
+    const std::string file = samples[k].options.texture.string();
+    auto tiled = tiled_texture(store, std::move(samples[k]), k, k == 0 ? record.tiled : record.grain_tiled[k - 1]);
+    GRAIN_TRY(tiled);
+    textures.push_back(std::move(tiled).value());
+    auto pyramid = PlacementTexture::create(textures.back());
+    if (!pyramid.ok()) return error_in(pyramid.error().code, file, pyramid.error().message);
+    pyramids.push_back(std::move(pyramid).value());
+    grains.push_back({nullptr, nullptr, pixel_size_mm, samples.size() > 1 ? depth_mm : 1.0});
+  }
+  for (std::size_t k = 0; k < grains.size(); ++k) grains[k].texture = &textures[k], grains[k].placement = &pyramids[k];
+  samples = {};
   phases.done("texture");
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 4, kScratchBytesPerTriangle));
   RegionOrder order = plan_region_order(labels.regions);
   record.regions = planned_regions(labels, order, o.grain_angle_deg);
   std::vector<std::uint32_t> rank_of_region(labels.regions.size());
   for (std::uint32_t rank = 0; rank < order.sequence.size(); ++rank) rank_of_region[order.sequence[rank]] = rank;
-  auto pyramid = PlacementTexture::create(texture);
-  if (!pyramid.ok()) return error_in(pyramid.error().code, o.texture.string(), pyramid.error().message);
-  Context ctx{store, o, texture, pyramid.value(), record.regions, std::move(order), std::move(rank_of_region), arena, {}, {}};
+  Context ctx{store, o, std::move(grains), record.regions, std::move(order), std::move(rank_of_region), arena, {}, {}};
   GRAIN_TRY(build_vertex_tables(ctx));
   phases.done("index");
   GRAIN_TRY(find_seed_tiles(ctx));
@@ -541,16 +647,29 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, HeightMap s
   return PlanReport{.already_done = false, .record = std::move(record)};
 }
 
-PlanParameters plan_parameters(const PlanOptions& o, const HeightMap& texture, TiledSize tiled) {
+PlanGrain plan_grain_of(const GrainSample& g) {
+  return PlanGrain{std::filesystem::absolute(g.options.texture).lexically_normal().string(),
+                   plan_texture_hash(g.sample), g.sample.width(), g.sample.height(), g.tiled.width, g.tiled.height,
+                   g.options.pixel_size_mm /* the scaled pitch */, g.depth_mm};
+}
+
+PlanParameters plan_parameters(const PlanOptions& o, const std::vector<GrainSample>& samples) {
   PlanParameters p;
-  p.texture_path = std::filesystem::absolute(o.texture).lexically_normal().string();
-  p.texture_hash = plan_texture_hash(texture);
-  p.texture_width = texture.width();
-  p.texture_height = texture.height();
+  const PlanGrain main = plan_grain_of(samples[0]);
+  p.texture_path = main.texture_path;
+  p.texture_hash = main.texture_hash;
+  p.texture_width = main.texture_width;
+  p.texture_height = main.texture_height;
   p.texture_tiles = o.texture_tiles;
-  p.tiled_width = tiled.width;
-  p.tiled_height = tiled.height;
-  p.pixel_size_mm = o.pixel_size_mm;  // the scaled pitch (plan_quilting)
+  p.tiled_width = main.tiled_width;
+  p.tiled_height = main.tiled_height;
+  p.pixel_size_mm = main.pixel_size_mm;
+  for (std::size_t k = 1; k < samples.size(); ++k) p.grains.push_back(plan_grain_of(samples[k]));
+  if (!p.grains.empty()) {
+    p.depth_mm = o.depth_mm;
+    p.height_base = o.height_base;
+    p.grain_lines = o.grain_lines;
+  }
   p.grain_angle_deg = o.grain_angle_deg;
   p.grain_scale = o.grain_scale;
   p.loops = o.loops;
@@ -572,6 +691,9 @@ std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParame
   if (!record.ok()) return std::nullopt;
   PlanParameters stored = record.value().parameters;
   stored.texture_path = parameters.texture_path;
+  for (std::size_t k = 0; k < stored.grains.size() && k < parameters.grains.size(); ++k) {
+    stored.grains[k].texture_path = parameters.grains[k].texture_path;
+  }
   if (!(stored == parameters) || !(record.value().label == label)) return std::nullopt;
   if (!has_plan_texture(store.work_dir(), parameters)) return std::nullopt;
   return std::move(record).value();
@@ -582,25 +704,14 @@ std::optional<PlanRecord> finished_plan(const TileStore& store, const PlanParame
 Result<PlanReport> plan_quilting(const PlanOptions& given) {
   const auto start = Clock::now();
   GRAIN_TRY(check_options(given));
-  auto loaded = io::read_height_map(given.texture);
-  GRAIN_TRY(loaded);
-  HeightMap& texture = loaded.value().map;
-  // Everything after works at the pitch on the part: the band's loops, the texture's period, the heights.
+  std::vector<GrainSample> samples;
+  for (std::uint32_t k = 0; k <= given.grains.size(); ++k) {
+    auto sample = read_grain_sample(given, k);
+    GRAIN_TRY(sample);
+    samples.push_back(std::move(sample).value());
+  }
   PlanOptions options = given;
-  if (given.pixel_size_mm == 0) {
-    if (!loaded.value().info.pitch_from_file || !(texture.pixel_pitch_mm() > 0)) {
-      return error_in(ErrorCode::InvalidArgument, "`pixel_size_mm`",
-                      "is needed: " + given.texture.string() + " stores no pixel size");
-    }
-    options.pixel_size_mm = texture.pixel_pitch_mm();
-  }
-  options.pixel_size_mm *= given.grain_scale;
-  if (texture.width() < 3 || texture.height() < 3) {
-    return error_in(ErrorCode::InvalidArgument, options.texture.string(), "is smaller than 3 x 3 pixels");
-  }
-  // The tiled texture's size is known before it is made: the plan's parameters, and the budget check, need it.
-  auto tiled_size = choose_tiled_size(texture, options);
-  GRAIN_TRY(tiled_size);
+  options.pixel_size_mm = samples[0].options.pixel_size_mm;
   LabelOptions label = options.label;
   label.work_dir = options.work_dir;
   label.memory_budget_bytes = options.memory_budget_bytes;
@@ -611,7 +722,7 @@ Result<PlanReport> plan_quilting(const PlanOptions& given) {
   const RegionsRecord& regions = labels.value().record;
   const PlanOptions resolved = with_band_loops(options, regions);
   GRAIN_TRY(check_blend_loops(resolved));
-  const PlanParameters parameters = plan_parameters(resolved, texture, tiled_size.value());
+  const PlanParameters parameters = plan_parameters(resolved, samples);
   if (labels.value().already_done) {
     if (auto done = finished_plan(store.value(), parameters, regions.parameters)) {
       return PlanReport{.already_done = true, .record = std::move(*done)};
@@ -625,7 +736,7 @@ Result<PlanReport> plan_quilting(const PlanOptions& given) {
   record.label = regions.parameters;
   record.bins = bin_spec_name(regions.parameters.bins);
   record.totals.typical_edge_mm = plan_typical_edge_mm(regions);
-  return run_stage(store.value(), resolved, std::move(texture), std::move(record), regions, start);
+  return run_stage(store.value(), resolved, std::move(samples), std::move(record), regions, start);
 }
 
 }  // namespace grain::streaming

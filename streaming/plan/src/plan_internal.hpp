@@ -106,17 +106,32 @@ struct Band {
   std::uint32_t tiles_touched = 0;
 };
 
+/// One grain's texture as the bands phase samples it.
+struct GrainView {
+  const HeightMap* texture = nullptr;            ///< the tiled texture (sampled with wrap-around)
+  const PlacementTexture* placement = nullptr;  ///< its pyramid, built once
+  double pixel_size_mm = 0;                      ///< on the part (grain_scale applied)
+  double depth_mm = 1;                           ///< 1 with one grain: heights stay in texture units
+};
+
 struct Context {
   TileStore& store;
   const PlanOptions& options;
-  const HeightMap& texture;                    ///< the tiled texture (sampled with wrap-around)
-  const PlacementTexture& placement_texture;  ///< the texture's pyramid, built once
+  std::vector<GrainView> grains;  ///< by grain id
   std::vector<PlannedRegion>& regions;  ///< by id
   RegionOrder order;
   std::vector<std::uint32_t> rank_of_region;
   tbb::task_arena& arena;
   VertexTables vertices;
   std::vector<std::vector<TileId>> seed_tiles;  ///< per rank: tiles where the region touches earlier regions
+  const GrainView& grain_of(const PlannedRegion& r) const { return grains[r.grain]; }
+  /// Height h of grain `from` as the height of grain `to` that makes the same relief, depth × (h − height_base);
+  /// exactly h within one grain.
+  double convert_height(double h, std::uint32_t from, std::uint32_t to) const {
+    if (from == to) return h;
+    const double base = options.height_base;
+    return (h - base) * grains[from].depth_mm / grains[to].depth_mm + base;
+  }
 };
 
 /// Phase "index": every vertex's home rank and ghost holders. Phase "seeds": the seed tiles of every region.
@@ -149,6 +164,10 @@ std::optional<std::vector<std::uint8_t>> paper_seam_sides(const Band& band, cons
 struct SeamSums {
   double before_sq = 0, after_sq = 0;
   std::uint64_t before_count = 0, after_count = 0;
+  /// Several grains: the squared relief jumps (mm²) across seam edges whose old side is of the region's grain
+  /// (within) or of another (across).
+  double within_sq_mm = 0, across_sq_mm = 0;
+  std::uint64_t within_count = 0, across_count = 0;
 };
 /// What planning one region changes besides its own record: the overrides of its band's vertices (applied by the
 /// caller once the region is done) and its seam sums.
@@ -173,10 +192,11 @@ Result<TiledSize> choose_tiled_size(const HeightMap& sample, const PlanOptions& 
 /// The tiled texture: the sample made tileable by quilt_image (cut mode, block min(64, shorter side / 2), overlap
 /// block / 6, the plan's seed), or the sample itself with texture_tiles. Deterministic at any thread count.
 Result<HeightMap> make_tiled_texture(HeightMap sample, const PlanOptions& options, TiledSize size);
-/// DIR/tiles/plan_texture.f32 (plan_texture_path()), atomically.
+/// Grain `grain`'s DIR/tiles/plan_texture*.f32 (plan_texture_path()), atomically.
 Status write_plan_texture(const std::filesystem::path& work_dir, const HeightMap& texture, double pixel_size_mm,
-                          std::uint64_t hash);
-/// Whether the work folder holds a plan texture of the size `parameters` give (a finished plan can be kept).
+                          std::uint64_t hash, std::uint32_t grain);
+/// Whether the work folder holds every grain's plan texture of the size `parameters` give (a finished plan can be
+/// kept).
 bool has_plan_texture(const std::filesystem::path& work_dir, const PlanParameters& parameters);
 
 /// Phase "write": the plan_region and height_override streams into every tile.

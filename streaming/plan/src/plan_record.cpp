@@ -14,7 +14,8 @@ namespace {
 // 2: the tiled texture (tiled_texture, texture_tiles), sampled with wrap-around, and charts (label's regions_mode,
 // max_elongation_percent, crease_angle_deg; per region cone and border figures); a version-1 plan sampled clamped.
 // 3: grain_angle_deg and grain_scale, and the label's eject_auto_draft_deg.
-constexpr std::uint32_t kPlanVersion = 3;
+// 4: several grains (parameters' grains, depth_mm, height_base, grain_lines; grain_textures; per region its grain).
+constexpr std::uint32_t kPlanVersion = 4;
 using detail::hex64;
 using detail::optional_json;
 using detail::ordered_json;
@@ -28,6 +29,7 @@ ordered_json region_json(const PlannedRegion& r) {
   return {{"id", r.id},
           {"bin", r.bin},
           {"part", r.part},
+          {"grain", r.grain},
           {"area_mm2", r.area_mm2},
           {"triangles", r.triangles},
           {"normal", vec_json(r.normal)},
@@ -60,6 +62,58 @@ ordered_json region_json(const PlannedRegion& r) {
           {"tiles_touched", r.tiles_touched}};
 }
 
+ordered_json grains_json(const PlanParameters& p) {
+  ordered_json out = ordered_json::array();
+  for (const PlanGrain& g : p.grains) {
+    out.push_back({{"texture", g.texture_path},
+                   {"texture_hash", hex64(g.texture_hash)},
+                   {"texture_size", ordered_json::array({g.texture_width, g.texture_height})},
+                   {"tiled_size", ordered_json::array({g.tiled_width, g.tiled_height})},
+                   {"pixel_size_mm", g.pixel_size_mm},
+                   {"depth_mm", g.depth_mm}});
+  }
+  return out;
+}
+
+Result<std::array<std::int32_t, 2>> read_size(const Reader& in, const ordered_json& j, const std::string& at,
+                                               const char* key) {
+  auto size = in.numbers<2>(j, at, key);
+  GRAIN_TRY(size);
+  for (const double side : size.value()) {
+    if (!(side >= 1 && side <= 65536) || side != std::floor(side)) return in.bad(at + "." + key, "is out of range");
+  }
+  return std::array<std::int32_t, 2>{static_cast<std::int32_t>(size.value()[0]), static_cast<std::int32_t>(size.value()[1])};
+}
+
+Status read_grains(const Reader& in, const ordered_json& j, PlanParameters& p) {
+  auto grains = in.member(j, "parameters", "grains");
+  GRAIN_TRY(grains);
+  if (!grains.value()->is_array()) return in.bad("parameters.grains", "must be an array");
+  for (std::size_t k = 0; k < grains.value()->size(); ++k) {
+    const ordered_json& g = (*grains.value())[k];
+    const std::string at = "parameters.grains[" + std::to_string(k) + "]";
+    PlanGrain out;
+    auto texture = in.text(g, at, "texture");
+    GRAIN_TRY(texture);
+    out.texture_path = texture.value();
+    auto hash = in.hash(g, at, "texture_hash");
+    GRAIN_TRY(hash);
+    out.texture_hash = hash.value();
+    auto size = read_size(in, g, at, "texture_size");
+    GRAIN_TRY(size);
+    auto tiled = read_size(in, g, at, "tiled_size");
+    GRAIN_TRY(tiled);
+    out.texture_width = size.value()[0], out.texture_height = size.value()[1];
+    out.tiled_width = tiled.value()[0], out.tiled_height = tiled.value()[1];
+    GRAIN_TRY(in.fields<double>(g, at, {{"pixel_size_mm", &out.pixel_size_mm}, {"depth_mm", &out.depth_mm}}));
+    if (!(out.pixel_size_mm > 0) || !(out.depth_mm > 0)) return in.bad(at, "needs a pixel size and a depth > 0");
+    p.grains.push_back(std::move(out));
+  }
+  GRAIN_TRY(in.fields<double>(j, "parameters", {{"depth_mm", &p.depth_mm}, {"height_base", &p.height_base}}));
+  GRAIN_TRY(in.fields<bool>(j, "parameters", {{"grain_lines", &p.grain_lines}}));
+  return {};
+}
+
 ordered_json parameters_json(const PlanParameters& p) {
   return {{"texture", p.texture_path},
           {"texture_hash", hex64(p.texture_hash)},
@@ -74,7 +128,50 @@ ordered_json parameters_json(const PlanParameters& p) {
           {"seam", std::string(seam_mode_name(p.seam))},
           {"tolerance", p.tolerance},
           {"seed", p.seed},
-          {"crease_angle_deg", p.crease_angle_deg}};
+          {"crease_angle_deg", p.crease_angle_deg},
+          {"grains", grains_json(p)},
+          {"depth_mm", p.depth_mm},
+          {"height_base", p.height_base},
+          {"grain_lines", p.grain_lines}};
+}
+
+// The tiled textures of grains 1.. (grain 0's is tiled_texture).
+ordered_json grain_textures_json(const PlanRecord& r) {
+  ordered_json out = ordered_json::array();
+  for (std::size_t k = 0; k < r.grain_tiled.size(); ++k) {
+    const TiledTexture& t = r.grain_tiled[k];
+    out.push_back({{"file", plan_texture_path("", static_cast<std::uint32_t>(k + 1)).filename().string()},
+                   {"period_mm", pair_json(plan_texture_period_mm(r.parameters.grains[k]))},
+                   {"hash", hex64(t.hash)},
+                   {"quilted", t.quilted},
+                   {"seconds", t.seconds}});
+  }
+  return out;
+}
+
+Status read_grain_textures(const Reader& in, const ordered_json& root, PlanRecord& r) {
+  auto list = in.member(root, "", "grain_textures");
+  GRAIN_TRY(list);
+  if (!list.value()->is_array() || list.value()->size() != r.parameters.grains.size()) {
+    return in.bad("grain_textures", "must be an array of one entry per grain beside the first");
+  }
+  for (std::size_t k = 0; k < list.value()->size(); ++k) {
+    const ordered_json& j = (*list.value())[k];
+    const std::string at = "grain_textures[" + std::to_string(k) + "]";
+    TiledTexture t;
+    auto hash = in.hash(j, at, "hash");
+    GRAIN_TRY(hash);
+    t.hash = hash.value();
+    GRAIN_TRY(in.fields<bool>(j, at, {{"quilted", &t.quilted}}));
+    GRAIN_TRY(in.fields<double>(j, at, {{"seconds", &t.seconds}}));
+    auto file = in.text(j, at, "file");
+    GRAIN_TRY(file);
+    if (file.value() != plan_texture_path("", static_cast<std::uint32_t>(k + 1)).filename().string()) {
+      return in.bad(at + ".file", "is not this grain's texture file");
+    }
+    r.grain_tiled.push_back(t);
+  }
+  return {};
 }
 
 // The tiled texture the plan samples (its size is a parameter of the plan, read back into PlanParameters).
@@ -164,7 +261,7 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
   auto seam_mode = parse_seam_mode(seam.value());
   if (!seam_mode.ok()) return in.bad(at + ".seam", "is not a seam mode");
   p.seam = seam_mode.value();
-  return {};
+  return read_grains(in, j, p);
 }
 
 Status read_label(const Reader& in, const ordered_json& root, PlanRecord& r) {
@@ -189,7 +286,8 @@ Result<PlannedRegion> read_region(const Reader& in, const ordered_json& j, const
       {"triangles", &r.triangles}, {"band_vertices", &r.band_vertices}, {"excluded_vertices", &r.excluded_vertices},
       {"placement_candidates", &r.placement_candidates}, {"seam_edges", &r.seam_edges}, {"overrides", &r.overrides}}));
   GRAIN_TRY(in.fields<std::uint32_t>(j, at, {
-      {"part", &r.part}, {"order", &r.order}, {"band_rings", &r.band_rings}, {"tiles_touched", &r.tiles_touched}}));
+      {"part", &r.part}, {"grain", &r.grain}, {"order", &r.order}, {"band_rings", &r.band_rings},
+      {"tiles_touched", &r.tiles_touched}}));
   if (r.order >= count) return in.bad(at + ".order", "is not below the number of regions");
   auto area = in.number(j, at, "area_mm2");
   GRAIN_TRY(area);
@@ -217,9 +315,19 @@ Status read_totals(const Reader& in, const ordered_json& root, PlanTotals& t) {
       {"band_fallbacks", &t.band_fallbacks}, {"seam_fallbacks", &t.seam_fallbacks},
       {"regions_without_band", &t.regions_without_band}, {"regions_with_narrow_band", &t.regions_with_narrow_band},
       {"tiles_paged", &t.tiles_paged}, {"max_regions_in_flight", &t.max_regions_in_flight},
-      {"peak_rss_bytes", &t.peak_rss_bytes}}));
+      {"peak_rss_bytes", &t.peak_rss_bytes}, {"seam_edges_within_grain", &t.seam_edges_within_grain},
+      {"seam_edges_across_grains", &t.seam_edges_across_grains}}));
   GRAIN_TRY(in.fields<std::optional<double>>(root, "", {
-      {"seam_rms_before", &t.seam_rms_before}, {"seam_rms_after", &t.seam_rms_after}}));
+      {"seam_rms_before", &t.seam_rms_before}, {"seam_rms_after", &t.seam_rms_after},
+      {"seam_rms_within_grain_mm", &t.seam_rms_within_grain_mm},
+      {"seam_rms_across_grains_mm", &t.seam_rms_across_grains_mm}}));
+  auto areas = in.member(root, "", "grain_area_mm2");
+  GRAIN_TRY(areas);
+  if (!areas.value()->is_array()) return in.bad("grain_area_mm2", "must be an array of numbers");
+  for (const ordered_json& a : *areas.value()) {
+    if (!a.is_number()) return in.bad("grain_area_mm2", "must be an array of numbers");
+    t.grain_area_mm2.push_back(a.get<double>());
+  }
   GRAIN_TRY(in.fields<double>(root, "", {{"area_without_band_mm2", &t.area_without_band_mm2},
                                                {"area_with_narrow_band_mm2", &t.area_with_narrow_band_mm2},
                                                {"typical_edge_mm", &t.typical_edge_mm},
@@ -240,6 +348,7 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"bins", r.bins},
                              {"parameters", parameters_json(r.parameters)},
                              {"tiled_texture", tiled_json(r)},
+                             {"grain_textures", grain_textures_json(r)},
                              {"label", label_json(r.label)},
                              {"regions_count", t.regions},
                              {"parts", t.parts},
@@ -253,6 +362,11 @@ Status write_plan_record(const std::filesystem::path& work_dir, const PlanRecord
                              {"seam_fallbacks", t.seam_fallbacks},
                              {"seam_rms_before", optional_json(t.seam_rms_before)},
                              {"seam_rms_after", optional_json(t.seam_rms_after)},
+                             {"grain_area_mm2", t.grain_area_mm2},
+                             {"seam_rms_within_grain_mm", optional_json(t.seam_rms_within_grain_mm)},
+                             {"seam_rms_across_grains_mm", optional_json(t.seam_rms_across_grains_mm)},
+                             {"seam_edges_within_grain", t.seam_edges_within_grain},
+                             {"seam_edges_across_grains", t.seam_edges_across_grains},
                              {"peak_rss_bytes", t.peak_rss_bytes},
                              {"tiles_paged", t.tiles_paged},
                              {"max_regions_in_flight", t.max_regions_in_flight},
@@ -274,6 +388,7 @@ Result<PlanRecord> read_plan(const std::filesystem::path& work_dir) {
   PlanRecord r;
   GRAIN_TRY(read_parameters(in, root, r.parameters));
   GRAIN_TRY(read_tiled(in, root, r));
+  GRAIN_TRY(read_grain_textures(in, root, r));
   GRAIN_TRY(read_label(in, root, r));
   auto regions_count = in.u64(root, "", "regions_count");
   GRAIN_TRY(regions_count);
@@ -292,6 +407,7 @@ Result<PlanRecord> read_plan(const std::filesystem::path& work_dir) {
     auto region = read_region(in, (*regions.value())[i], at, count);
     GRAIN_TRY(region);
     if (region.value().id != i) return in.bad(at + ".id", "must be " + std::to_string(i));
+    if (region.value().grain >= grain_count(r.parameters)) return in.bad(at + ".grain", "names no grain of the plan");
     r.regions.push_back(std::move(region).value());
   }
   return r;

@@ -64,11 +64,18 @@ double texture_height_at(const HeightMap& texture, std::array<double, 2> px, std
   return texture.sample_bilinear_px(px[0] + offset[0], px[1] + offset[1], Wrap::Repeat);
 }
 
-// The current height of a textured band vertex: its override, else its home region's texture.
+// The region whose texture a textured band vertex takes.
+const PlannedRegion& home_region(const Context& ctx, GlobalVertexId g) {
+  return ctx.regions[ctx.order.sequence[ctx.vertices.rank_of(g)]];
+}
+
+// The current height of a textured band vertex, in its home region's grain: its override, else its home region's
+// texture.
 double old_height(const Context& ctx, GlobalVertexId g, Vec3f p) {
   if (const auto o = ctx.vertices.override_of(g)) return *o;
-  const std::uint32_t home = ctx.order.sequence[ctx.vertices.rank_of(g)];
-  return region_texture_height(ctx.regions[home], ctx.texture, ctx.options.pixel_size_mm, p);
+  const PlannedRegion& home = home_region(ctx, g);
+  const GrainView& grain = ctx.grain_of(home);
+  return region_texture_height(home, *grain.texture, grain.pixel_size_mm, p);
 }
 
 struct Template {
@@ -126,8 +133,9 @@ std::array<double, 2> region_offset(const Placement& placed, const Template& t, 
 
 // An initial region (§4.2): a uniformly chosen offset on the torus (any offset holds any region).
 void place_initial(const Context& ctx, PlannedRegion& r, QuiltRng& rng) {
-  const auto width = static_cast<std::uint64_t>(ctx.texture.width());
-  const auto height = static_cast<std::uint64_t>(ctx.texture.height());
+  const HeightMap& texture = *ctx.grain_of(r).texture;
+  const auto width = static_cast<std::uint64_t>(texture.width());
+  const auto height = static_cast<std::uint64_t>(texture.height());
   r.offset_px = {static_cast<double>(rng.uniform_below(width)), static_cast<double>(rng.uniform_below(height))};
 }
 
@@ -179,8 +187,16 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
   for (const std::int32_t ring : band.ring) {
     region.band_rings = std::max(region.band_rings, static_cast<std::uint32_t>(std::max(ring, 0)));
   }
-  const RegionPixels pixels{region, 1.0 / o.pixel_size_mm};
-  const Classes classes = classify(band, region, o.crease_angle_deg * M_PI / 180.0);
+  const GrainView& grain = ctx.grain_of(region);
+  const RegionPixels pixels{region, 1.0 / grain.pixel_size_mm};
+  Classes classes = classify(band, region, o.crease_angle_deg * M_PI / 180.0);
+  // The grain of each band vertex's home; with grain lines, another grain's vertices are left out of the band.
+  std::vector<std::uint32_t> home_grain(n, region.grain);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (band.ring[i] < 1) continue;
+    home_grain[i] = home_region(ctx, band.id[i]).grain;
+    if (o.grain_lines && home_grain[i] != region.grain) classes.excluded[i] = 1;
+  }
   std::optional<PaperBand> paper_loops;
   if (o.band == BandMode::Paper) {
     paper_loops = apply_paper_loops(band, classes.excluded, o.loops);
@@ -197,19 +213,19 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
     ++region.band_vertices;
     used[i] = !classes.excluded[i];
     if (!used[i]) ++region.excluded_vertices;
-    h_old[i] = old_height(ctx, band.id[i], band.position[i]);
+    h_old[i] = ctx.convert_height(old_height(ctx, band.id[i], band.position[i]), home_grain[i], region.grain);
   }
   if (region.band_vertices == region.excluded_vertices) {
     region.no_band = true;
     place_initial(ctx, region, rng);  // nothing to match: plain projection
   } else {
     const Template tmpl = make_template(band, used, px, h_old,
-                                        {region.extent_mm[0] / o.pixel_size_mm, region.extent_mm[1] / o.pixel_size_mm},
-                                        ctx.texture);
-    auto placed = find_placement(ctx.placement_texture, tmpl.pixels,
+                                        {region.extent_mm[0] / grain.pixel_size_mm, region.extent_mm[1] / grain.pixel_size_mm},
+                                        *grain.texture);
+    auto placed = find_placement(*grain.placement, tmpl.pixels,
                                  PlacementOptions{.tolerance = o.tolerance, .wrap = true}, rng);
     GRAIN_TRY(placed);
-    region.offset_px = region_offset(placed.value(), tmpl, ctx.texture);
+    region.offset_px = region_offset(placed.value(), tmpl, *grain.texture);
     region.placement_rms = std::sqrt(placed.value().error);
     region.placement_candidates = placed.value().candidate_count;
   }
@@ -217,7 +233,7 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
   std::uint64_t before_count = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (band.ring[i] < 0) continue;
-    h_new[i] = texture_height_at(ctx.texture, px[i], region.offset_px);
+    h_new[i] = texture_height_at(*grain.texture, px[i], region.offset_px);
     if (!used[i]) continue;
     before_sq += (h_new[i] - h_old[i]) * (h_new[i] - h_old[i]);
     ++before_count;
@@ -270,16 +286,24 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
     if (!used[i] || distance.empty()) continue;
     const double w = quilting::blend_weight(distance[i], o.blend_loops);
     if (!(w > 0)) continue;
-    const auto blended = static_cast<float>(h_old[i] + w * (h_new[i] - h_old[i]));
-    out.overrides.emplace_back(band.id[i], blended);
-    h_final[i] = blended;
+    const double blended = h_old[i] + w * (h_new[i] - h_old[i]);
+    // The vertex keeps its home's texture elsewhere, so its override is in its home's grain.
+    const auto stored = static_cast<float>(ctx.convert_height(blended, region.grain, home_grain[i]));
+    out.overrides.emplace_back(band.id[i], stored);
+    h_final[i] = home_grain[i] == region.grain ? stored : blended;
     ++region.overrides;
   }
   double after_sq = 0;
   for (const auto& [a, b] : band.edges) {
     if (is_new[a] == is_new[b]) continue;
-    after_sq += (h_final[a] - h_final[b]) * (h_final[a] - h_final[b]);
+    const double jump = h_final[a] - h_final[b];
+    after_sq += jump * jump;
     ++region.seam_edges;
+    if (ctx.grains.size() < 2) continue;
+    const double jump_mm = jump * grain.depth_mm;
+    const bool across = home_grain[is_new[a] ? b : a] != region.grain;
+    (across ? sums.across_sq_mm : sums.within_sq_mm) += jump_mm * jump_mm;
+    ++(across ? sums.across_count : sums.within_count);
   }
   if (region.seam_edges > 0) region.seam_rms_after = std::sqrt(after_sq / static_cast<double>(region.seam_edges));
   sums.after_sq += after_sq;

@@ -53,17 +53,24 @@ std::int32_t quilting_block_px(const HeightMap& sample) {
 
 }  // namespace
 
-std::filesystem::path plan_texture_path(const std::filesystem::path& work_dir) {
-  return work_dir / "tiles" / "plan_texture.f32";
+std::filesystem::path plan_texture_path(const std::filesystem::path& work_dir, std::uint32_t grain) {
+  if (grain == 0) return work_dir / "tiles" / "plan_texture.f32";
+  return work_dir / "tiles" / ("plan_texture_" + std::to_string(grain) + ".f32");
 }
 
-std::array<double, 2> plan_texture_period_mm(const PlanParameters& p) {
-  return {p.tiled_width * p.pixel_size_mm, p.tiled_height * p.pixel_size_mm};
+std::array<double, 2> plan_texture_period_mm(const PlanParameters& p) { return plan_texture_period_mm(plan_grain(p, 0)); }
+
+std::array<double, 2> plan_texture_period_mm(const PlanGrain& g) {
+  return {g.tiled_width * g.pixel_size_mm, g.tiled_height * g.pixel_size_mm};
 }
 
-Result<HeightMap> read_plan_texture(const std::filesystem::path& work_dir, const PlanRecord& plan) {
-  const std::filesystem::path path = plan_texture_path(work_dir);
-  const PlanParameters& p = plan.parameters;
+Result<HeightMap> read_plan_texture(const std::filesystem::path& work_dir, const PlanRecord& plan, std::uint32_t grain) {
+  const std::filesystem::path path = plan_texture_path(work_dir, grain);
+  if (grain >= grain_count(plan.parameters) || plan.grain_tiled.size() + 1 != grain_count(plan.parameters)) {
+    return error_in(ErrorCode::Malformed, path.string(), "the plan records no such grain");
+  }
+  const PlanGrain p = plan_grain(plan.parameters, grain);
+  const TiledTexture& tiled = grain == 0 ? plan.tiled : plan.grain_tiled[grain - 1];
   if (p.tiled_width <= 0 || p.tiled_height <= 0 || p.tiled_width > 65536 || p.tiled_height > 65536) {
     return error_in(ErrorCode::Malformed, path.string(), "the plan records no usable tiled texture size");
   }
@@ -93,10 +100,10 @@ Result<HeightMap> read_plan_texture(const std::filesystem::path& work_dir, const
     return error_in(ErrorCode::Malformed, path.string(), "is not a grain plan texture (version 1)");
   }
   if (header.width != std::uint32_t(p.tiled_width) || header.height != std::uint32_t(p.tiled_height) ||
-      header.pixel_size_mm != p.pixel_size_mm || header.hash != plan.tiled.hash) {
+      header.pixel_size_mm != p.pixel_size_mm || header.hash != tiled.hash) {
     return error_in(ErrorCode::Malformed, path.string(), "its header differs from the plan's texture; plan again");
   }
-  if (plan_texture_hash(map.value()) != plan.tiled.hash) {
+  if (plan_texture_hash(map.value()) != tiled.hash) {
     return error_in(ErrorCode::Malformed, path.string(), "its samples differ from the plan's texture; plan again");
   }
   return map;
@@ -163,7 +170,7 @@ Result<HeightMap> make_tiled_texture(HeightMap sample, const PlanOptions& o, Til
 }
 
 Status write_plan_texture(const std::filesystem::path& work_dir, const HeightMap& texture, double pixel_size_mm,
-                          std::uint64_t hash) {
+                          std::uint64_t hash, std::uint32_t grain) {
   TextureFileHeader header{};
   std::memcpy(header.magic, kMagic, sizeof kMagic);
   header.version = kTextureFileVersion;
@@ -171,7 +178,7 @@ Status write_plan_texture(const std::filesystem::path& work_dir, const HeightMap
   header.height = static_cast<std::uint32_t>(texture.height());
   header.pixel_size_mm = pixel_size_mm;
   header.hash = hash;
-  auto file = io::AtomicFile::create(plan_texture_path(work_dir));
+  auto file = io::AtomicFile::create(plan_texture_path(work_dir, grain));
   GRAIN_TRY(file);
   GRAIN_TRY(file.value().write(std::as_bytes(std::span(&header, 1))));
   GRAIN_TRY(file.value().write(std::as_bytes(texture.samples())));
@@ -179,9 +186,13 @@ Status write_plan_texture(const std::filesystem::path& work_dir, const HeightMap
 }
 
 bool has_plan_texture(const std::filesystem::path& work_dir, const PlanParameters& p) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(plan_texture_path(work_dir), ec);
-  return !ec && size == file_bytes(p.tiled_width, p.tiled_height);
+  for (std::uint32_t k = 0; k < grain_count(p); ++k) {
+    const PlanGrain g = plan_grain(p, k);
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(plan_texture_path(work_dir, k), ec);
+    if (ec || size != file_bytes(g.tiled_width, g.tiled_height)) return false;
+  }
+  return true;
 }
 
 }  // namespace plan_detail

@@ -544,7 +544,7 @@ TEST_F(PlanOctant, ThePlanIsReadStrictlyNamingTheFileAndKey) {
   const std::string good = test::read_bytes(plan_path(w));
   ASSERT_TRUE(read_plan(w).ok());
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed plans).
-  const RecordEdit edits[] = {{"\"version\": 3", "\"version\": 9", "version"},
+  const RecordEdit edits[] = {{"\"version\": 4", "\"version\": 9", "version"},
                               {"\"texture_hash\": \"", "\"texture_hash\": \"z", "texture_hash"},
                               {"\"texture_tiles\": ", "\"texture_tiles\": 1, \"x\": ", "texture_tiles"},
                               {"\"size\": [", "\"size\": [0.5, ", "tiled_texture.size"},

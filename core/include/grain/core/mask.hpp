@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -23,6 +24,10 @@ enum class MaskKind {
   Group,       ///< "group:NAME": faces that lie on the input's faces of group NAME (as Mesh, on those faces)
 };
 
+/// The default tolerance of mesh masks, mm: a face of the part lies on the mask mesh when its corners and centroid are
+/// this close to it (a CAD export of the same surface at the same tessellation, or a finer one, is within it).
+inline constexpr double kDefaultMaskToleranceMm = 0.01;
+
 struct MaskSpec {
   MaskKind kind = MaskKind::Box;
   std::string text;                  ///< as given, for messages and records
@@ -38,6 +43,19 @@ struct MaskSpec {
 /// faces before any group), or anything else: a mesh file path.
 /// Errors: InvalidArgument naming `option` and what is wrong.
 Result<MaskSpec> parse_mask(std::string_view text, const char* option);
+
+/// A grain beside the job's main one (`--grain MASK=TEX:PX:DEPTH`): the faces MASK holds take texture TEX at pixel
+/// size PX mm and depth DEPTH mm. PX "file": the pitch the file stores; DEPTH "scan": a scan's measured depth.
+struct GrainSpec {
+  std::string mask;                ///< parse_mask()'s text
+  std::string texture;             ///< a height map file
+  double pixel_size_mm = 0;        ///< > 0, or 0: the file's own
+  std::optional<double> depth_mm;  ///< > 0, or nullopt: the scan's (X3P) measured depth
+};
+
+/// "MASK=TEX:PX:DEPTH": MASK up to the first '=', DEPTH after the last ':', PX after the one before it. Errors:
+/// InvalidArgument naming `option` and what is wrong (the mask's own errors included).
+Result<GrainSpec> parse_grain_spec(std::string_view text, const char* option);
 
 /// Which triangles lie on a surface: a uniform grid over that surface's triangles, for point-to-surface distance.
 /// Memory: about 60 B a triangle.

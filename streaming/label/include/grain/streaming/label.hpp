@@ -18,6 +18,7 @@
 
 #include "grain/core/geometry.hpp"
 #include "grain/core/normal_bins.hpp"
+#include "grain/core/mask.hpp"
 #include "grain/core/status.hpp"
 #include "grain/streaming/progress.hpp"
 #include "grain/streaming/tile_store.hpp"
@@ -93,6 +94,11 @@ struct LabelOptions {
   std::optional<double> eject_auto_draft_deg;
   /// Bins mode only: charts always project along the axis of their smallest cone (minimax), which their bound needs.
   ProjectionRule projection = kDefaultProjection;
+  /// Several grains: grain k + 1 is the faces grain_masks[k] holds (parse_mask(); the first mask that holds a face
+  /// wins; a draft mask against the pull in force), grain 0 the rest. No region holds faces of two grains, so every
+  /// grain border is a region border. Mesh and group masks select faces within grain_mask_tolerance_mm (> 0).
+  std::vector<std::string> grain_masks;
+  double grain_mask_tolerance_mm = kDefaultMaskToleranceMm;
   /// Bins mode: regions under this area (mm², >= 0; 0: no merging) merge into the neighbour with the longest shared
   /// boundary.
   double min_region_area_mm2 = kDefaultMinRegionAreaMm2;
@@ -124,6 +130,9 @@ struct LabelParameters {
   double min_region_area_mm2 = kDefaultMinRegionAreaMm2;
   std::optional<double> max_extent_mm;
   std::uint32_t smoothing_passes = 0;  ///< of the normals the labels were made from (DIR/tiles/normals.json)
+  std::vector<std::string> grain_masks;
+  std::vector<std::uint64_t> grain_mask_hashes;  ///< MaskSurfaces::hashes of the grain masks' surfaces
+  double grain_mask_tolerance_mm = kDefaultMaskToleranceMm;
   friend bool operator==(const LabelParameters&, const LabelParameters&) = default;
 };
 
@@ -137,6 +146,7 @@ struct RegionRecord {
   std::uint32_t id = 0;
   std::int32_t bin = -1;   ///< the bin of its triangles (of the host after merging); -1: no triangle had a normal
   std::uint32_t part = 0;  ///< connected part of the mesh (edge-connected, ignoring bins), 0 .. parts-1
+  std::uint32_t grain = 0;  ///< the grain of its faces (LabelOptions::grain_masks)
   double area_mm2 = 0;
   std::uint64_t triangles = 0;
   Vec3d normal{0, 0, 1};  ///< projection normal (unit)

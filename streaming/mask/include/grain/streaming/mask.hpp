@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "grain/core/mask.hpp"
 #include "grain/core/status.hpp"
 #include "grain/streaming/progress.hpp"
 #include "grain/streaming/tile.hpp"
@@ -20,9 +21,7 @@
 namespace grain::streaming {
 
 inline constexpr std::string_view kMaskStage = "mask";
-/// The default tolerance of mesh masks, mm: a face of the part lies on the mask mesh when its corners and centroid are
-/// this close to it (a CAD export of the same surface at the same tessellation, or a finer one, is within it).
-inline constexpr double kDefaultMaskToleranceMm = 0.01;
+using grain::kDefaultMaskToleranceMm;
 
 struct MaskOptions {
   std::filesystem::path work_dir;  ///< a folder whose label stage has finished

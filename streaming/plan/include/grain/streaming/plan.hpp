@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -72,6 +73,14 @@ struct TexturePixelRange {
 inline constexpr TexturePixelRange kAutoBandWidthPx{21, 42};
 inline constexpr TexturePixelRange kAutoBlendWidthPx{3, 6};
 
+/// A grain beside the main one, as the plan is asked for it: grain k (k >= 1) textures the faces of the label's
+/// grain_masks[k - 1] (LabelOptions) with this texture.
+struct GrainTexture {
+  std::filesystem::path texture;  ///< any height map io::read_height_map reads
+  double pixel_size_mm = 0;       ///< > 0, or 0: the file's own (as PlanOptions::pixel_size_mm)
+  double depth_mm = 0;            ///< > 0
+};
+
 struct PlanOptions {
   std::filesystem::path work_dir;  ///< a folder whose normals stage has finished
   std::filesystem::path texture;   ///< any height map io::read_height_map reads
@@ -86,6 +95,15 @@ struct PlanOptions {
   /// The label stage the plan runs on (run, or kept when done with the same parameters). Regions need not fit the
   /// texture (it is sampled with wrap-around), so max_extent_mm stays as given (default: none).
   LabelOptions label;
+  /// Several grains: grain k + 1 takes grains[k], on the faces of label.grain_masks[k] (as many of each); the main
+  /// texture above is grain 0's. The heights of two grains are compared and blended as the relief they make, in mm
+  /// (depth × (h − height_base)), so a seam between grains is placed and blended like any other.
+  std::vector<GrainTexture> grains;
+  double depth_mm = 0;     ///< with grains: grain 0's depth, mm > 0 (apply must use the same)
+  double height_base = 0;  ///< with grains: the height that stays on the surface (apply's base, 1 − it inverted)
+  /// With grains: no seam crosses a grain border; a region's band leaves out the vertices of other grains, so the
+  /// border is a hard line (a styling line).
+  bool grain_lines = false;
   /// The texture tiles as it is (the user says so): plan on it directly instead of on a tileable texture quilted
   /// from it. Its wrap lines show as seams where it does not tile; the plan still works.
   bool texture_tiles = false;
@@ -115,6 +133,17 @@ struct PlanOptions {
   ProgressCallback on_progress;
 };
 
+/// Grain k's texture as the plan took it (k >= 1; PlanParameters holds grain 0's in its own fields).
+struct PlanGrain {
+  std::string texture_path;
+  std::uint64_t texture_hash = 0;
+  std::int32_t texture_width = 0, texture_height = 0;
+  std::int32_t tiled_width = 0, tiled_height = 0;
+  double pixel_size_mm = 0;  ///< scaled by grain_scale, as PlanParameters'
+  double depth_mm = 0;
+  friend bool operator==(const PlanGrain&, const PlanGrain&) = default;
+};
+
 /// What decides the plan besides the labels; a finished plan with the same ones and the same labels is kept.
 struct PlanParameters {
   std::string texture_path;
@@ -132,8 +161,20 @@ struct PlanParameters {
   double tolerance = 0.1;
   std::uint64_t seed = 1;
   double crease_angle_deg = 30;
+  std::vector<PlanGrain> grains;  ///< grains 1.. (PlanOptions::grains)
+  double depth_mm = 0, height_base = 0;  ///< with grains (PlanOptions)
+  bool grain_lines = false;
   friend bool operator==(const PlanParameters&, const PlanParameters&) = default;
 };
+
+/// Grain k's texture: k = 0 the main one (PlanParameters' own fields, depth_mm), else grains[k - 1].
+PlanGrain plan_grain(const PlanParameters& parameters, std::uint32_t k);
+/// Grain k's pixel size on the part (plan_grain(p, k).pixel_size_mm, without copying).
+inline double grain_pixel_size_mm(const PlanParameters& p, std::uint32_t k) {
+  return k == 0 ? p.pixel_size_mm : p.grains[k - 1].pixel_size_mm;
+}
+/// The number of grains: 1 + grains.size().
+inline std::uint32_t grain_count(const PlanParameters& p) { return static_cast<std::uint32_t>(p.grains.size() + 1); }
 
 /// One region of the plan.
 struct PlannedRegion {
@@ -149,6 +190,7 @@ struct PlannedRegion {
   /// offset_y), sampled bilinearly (pixel centres at i + 0.5, see HeightMap) with wrap-around on the tiled texture;
   /// offsets are whole pixels in [0, tiled width) × [0, tiled height).
   std::array<double, 2> offset_px{0, 0};
+  std::uint32_t grain = 0;  ///< regions.json's: the grain whose texture it takes
   std::uint32_t order = 0;  ///< 0-based position in the texturing order
   bool initial = false;     ///< textured by plain projection (first of its part, §4.2)
   std::optional<double> elongation_bound_percent, elongation_bound2_percent, elongation_max_percent,
@@ -177,6 +219,7 @@ struct PlannedRegion {
 
 struct PlanTotals {
   std::uint64_t regions = 0, parts = 0, initial_regions = 0;
+  std::vector<double> grain_area_mm2;  ///< per grain, the area of its regions
   std::uint64_t overrides = 0;  ///< vertices with a height override (a vertex in several bands counts once)
   std::uint64_t band_fallbacks = 0, seam_fallbacks = 0;
   std::uint64_t regions_without_band = 0;  ///< PlannedRegion::no_band
@@ -184,6 +227,10 @@ struct PlanTotals {
   std::uint64_t regions_with_narrow_band = 0;  ///< with a band of fewer rings than the loops asked (band_rings)
   double area_with_narrow_band_mm2 = 0;
   std::optional<double> seam_rms_before, seam_rms_after;  ///< over every region's band / seam edges together
+  /// With grains: the RMS relief jump (mm) across the seam edges after blending whose old side is of the region's
+  /// own grain (within) and of another grain (across), and how many.
+  std::optional<double> seam_rms_within_grain_mm, seam_rms_across_grains_mm;
+  std::uint64_t seam_edges_within_grain = 0, seam_edges_across_grains = 0;
   std::uint64_t tiles_paged = 0;   ///< tile loads by the band gathering (re-loads after eviction counted)
   std::uint64_t max_regions_in_flight = 0;  ///< the most regions planned at once (bands phase; depends on timing)
   double typical_edge_mm = 0;  ///< plan_typical_edge_mm() of the labels: what automatic loops were counted in
@@ -201,6 +248,7 @@ struct TiledTexture {
 struct PlanRecord {
   PlanParameters parameters;
   TiledTexture tiled;
+  std::vector<TiledTexture> grain_tiled;  ///< grains 1..: their tiled textures
   LabelParameters label;
   std::string bins;  ///< the label stage's bin spec, as text
   PlanTotals totals;
@@ -223,13 +271,18 @@ std::uint64_t plan_texture_hash(const HeightMap& texture);
 /// quilt again, and do not need the user's file). Format: the 8 bytes "GRAINTEX", uint32 version 1, uint32 width,
 /// uint32 height, uint32 0, float64 pixel size (mm), uint64 plan_texture_hash, then width × height little-endian
 /// float32 samples, row 0 (top) first. Written atomically.
-std::filesystem::path plan_texture_path(const std::filesystem::path& work_dir);
-/// Reads the plan's tiled texture, checking its length before allocating, and its header and hash against `plan`.
-/// Memory: 4 B a pixel. Errors: Io, Malformed (naming the file: another size, pixel size or hash than the plan's).
-Result<HeightMap> read_plan_texture(const std::filesystem::path& work_dir, const PlanRecord& plan);
+/// Grain k >= 1's is DIR/tiles/plan_texture_K.f32.
+std::filesystem::path plan_texture_path(const std::filesystem::path& work_dir, std::uint32_t grain = 0);
+/// Reads grain `grain`'s tiled texture, checking its length before allocating, and its header and hash against
+/// `plan`. Memory: 4 B a pixel. Errors: Io, Malformed (naming the file: another size, pixel size or hash than the
+/// plan's).
+Result<HeightMap> read_plan_texture(const std::filesystem::path& work_dir, const PlanRecord& plan,
+                                    std::uint32_t grain = 0);
 
-/// The repetition period of the tiled texture in mm along the regions' u and v: its size × the pixel size.
+/// The repetition period of grain 0's tiled texture in mm along the regions' u and v: its size × the pixel size.
 std::array<double, 2> plan_texture_period_mm(const PlanParameters& parameters);
+/// Grain k's.
+std::array<double, 2> plan_texture_period_mm(const PlanGrain& grain);
 
 /// The height of a point of region `region` without an override: its projected texture, wrapped around (the
 /// texture tiles, so a region of any size reads it; `texture` is the tiled texture, read_plan_texture()).
@@ -238,6 +291,10 @@ double region_texture_height(const PlannedRegion& region, const HeightMap& textu
 /// The height of a vertex: its override when it has one, else its region's projected texture. `region` is the
 /// vertex's plan_region stream value. This is the whole height function apply and the tests use.
 double plan_height(const PlanRecord& plan, const HeightMap& texture, std::uint32_t region,
+                   std::optional<float> override_value, Vec3f position);
+/// The same with several grains: textures[k] is grain k's tiled texture; the height is in the units of the
+/// region's grain (apply scales it by that grain's depth).
+double plan_height(const PlanRecord& plan, std::span<const HeightMap> textures, std::uint32_t region,
                    std::optional<float> override_value, Vec3f position);
 
 /// The texturing order (§4.2): per connected part, in ascending part id, an initial region (the largest of the

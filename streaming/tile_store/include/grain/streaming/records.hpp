@@ -103,6 +103,31 @@ class JsonReader {
     }
     return static_cast<std::uint64_t>(std::stoull(t.value(), nullptr, 16));
   }
+  /// An array of strings.
+  Result<std::vector<std::string>> strings(const ordered_json& j, const std::string& parent, const char* key) const {
+    auto m = member(j, parent, key);
+    GRAIN_TRY(m);
+    std::vector<std::string> out;
+    if (!m.value()->is_array()) return bad(name(parent, key), "must be an array of strings");
+    for (const ordered_json& e : *m.value()) {
+      if (!e.is_string()) return bad(name(parent, key), "must be an array of strings");
+      out.push_back(e.get<std::string>());
+    }
+    return out;
+  }
+  /// An array of hashes written by hex64().
+  Result<std::vector<std::uint64_t>> hashes(const ordered_json& j, const std::string& parent, const char* key) const {
+    auto texts = strings(j, parent, key);
+    GRAIN_TRY(texts);
+    std::vector<std::uint64_t> out;
+    for (const std::string& t : texts.value()) {
+      if (t.size() != 16 || t.find_first_not_of("0123456789abcdef") != std::string::npos) {
+        return bad(name(parent, key), "must be 16 lowercase hex digits");
+      }
+      out.push_back(static_cast<std::uint64_t>(std::stoull(t, nullptr, 16)));
+    }
+    return out;
+  }
   /// Reads every (key, target) of `fields` from the object j into its target: T = double (a number),
   /// std::uint64_t (an unsigned integer), std::uint32_t (one that fits), std::optional<double> (a number or null),
   /// bool, Vec3d (an array of 3 numbers) or TwoNumbers.

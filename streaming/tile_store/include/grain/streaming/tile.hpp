@@ -164,6 +164,11 @@ struct Tile {
     GRAIN_ASSERT(ref < vertex_count());
     return ref < owned_count() ? owned_positions[ref] : ghost_positions[ref - owned_count()];
   }
+  /// Triangle k's corners, in its own order.
+  Triangle triangle(std::uint32_t k) const {
+    const auto& c = triangles[k];
+    return {{position(c[0]), position(c[1]), position(c[2])}};
+  }
   /// Global id of local vertex `ref` (owned or ghost); ref < vertex_count().
   GlobalVertexId global_id(std::uint32_t ref) const {
     GRAIN_ASSERT(ref < vertex_count());

@@ -1,0 +1,32 @@
+// The surfaces that mesh and group masks (core/mask.hpp) select faces by, read once per stage that evaluates masks:
+// the label stage (the faces of each grain, so regions end at grain borders) and the mask stage (the grained set).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "grain/core/mask.hpp"
+#include "grain/core/status.hpp"
+#include "grain/streaming/manifest.hpp"
+
+namespace grain::streaming {
+
+struct MaskSurfaces {
+  std::vector<SurfaceProximity> surfaces;  ///< one per by_surface() mask, in order
+  /// hash_file_contents() of each mesh mask's file, and of the input for each group mask, in order
+  std::vector<std::uint64_t> hashes;
+};
+
+/// Parses each text with parse_mask(); `option` names them in errors.
+Result<std::vector<MaskSpec>> parse_masks(std::span<const std::string> texts, const char* option);
+
+/// Reads the surfaces of the by_surface() masks among `masks`. A group is read from the input as ingest read it
+/// (the manifest's path and units), which must be the file ingested (its hash); its faces of that group are kept.
+/// Errors: InvalidArgument (a group the input does not have, listing its groups; a changed input; a mask mesh
+/// without triangles), those of the mesh readers naming the file.
+Result<MaskSurfaces> load_mask_surfaces(std::span<const MaskSpec> masks, const WorkManifest& manifest,
+                                        double tolerance_mm);
+
+}  // namespace grain::streaming
