@@ -74,6 +74,8 @@ std::optional<TileRange> tiles_of_part(TilePart part, std::uint32_t tile_count) 
 void SeamEdgeCounts::add(const SeamEdgeCounts& other) {
   border_edges += other.border_edges;
   border_exceeding += other.border_exceeding;
+  grain_border_edges += other.grain_border_edges;
+  grain_border_exceeding += other.grain_border_exceeding;
   all_edges += other.all_edges;
   all_exceeding += other.all_exceeding;
   excluded_crease_edges += other.excluded_crease_edges;
@@ -89,6 +91,11 @@ SeamExcess seam_excess(const SeamEdgeCounts& counts, JumpQuantileTable quantiles
                     .all = score(counts.all_exceeding, counts.all_edges),
                     .interior = score(counts.all_exceeding - counts.border_exceeding,
                                       counts.all_edges - counts.border_edges),
+                    .across_grains = score(counts.grain_border_exceeding, counts.grain_border_edges),
+                    .within_grain = counts.grain_border_edges == 0
+                                        ? std::nullopt
+                                        : score(counts.border_exceeding - counts.grain_border_exceeding,
+                                                counts.border_edges - counts.grain_border_edges),
                     .quantiles = std::move(quantiles)};
 }
 
@@ -121,7 +128,7 @@ struct Context {
   std::vector<HeightMap> textures;       // per grain, the plan's tiled texture
   std::vector<DisplacementRule> rules;  // per grain: the options' rule at the grain's depth
   ApplyParameters parameters;
-  JumpQuantileTable quantiles;
+  std::vector<JumpQuantileTable> quantiles;  // per grain, its texture's jump table (the seam measure)
   const apply_detail::CreaseField* creases = nullptr;  // set while tiles are displaced
   const std::vector<ElementHeightImage>* element_shapes = nullptr;  // set when elements are baked
 };
@@ -365,6 +372,27 @@ std::array<double, 2> texture_displacement_px(const PlanRecord& plan, std::int32
   return {dot(d, r.u) * inv, dot(d, r.v) * inv};
 }
 
+std::uint32_t grain_of(const Context& ctx, const VertexHeight& v) {
+  return ctx.plan.regions[static_cast<std::size_t>(v.region)].grain;
+}
+
+// Whether the edge p → q jumps more than its texture does: |h(p) − h(q)| > Q(d) in the grain of the lower region.
+// Between two grains, the jump in relief (mm) against the larger of the two grains' own quantiles in relief, each at
+// the edge's displacement on its end's region: a jump neither texture makes by itself.
+bool exceeds_texture(const Context& ctx, const VertexHeight& p, const VertexHeight& q, Vec3f pp, Vec3f pq) {
+  const std::uint32_t gp = grain_of(ctx, p), gq = grain_of(ctx, q);
+  if (gp == gq) {
+    const auto [dx, dy] = texture_displacement_px(ctx.plan, std::min(p.region, q.region), pp, pq);
+    return std::abs(p.height - q.height) > ctx.quantiles[gp].at(dx, dy);
+  }
+  const double base = ctx.plan.parameters.height_base;
+  const double dp = ctx.rules[gp].depth_mm, dq = ctx.rules[gq].depth_mm;
+  const auto [px, py] = texture_displacement_px(ctx.plan, p.region, pp, pq);
+  const auto [qx, qy] = texture_displacement_px(ctx.plan, q.region, pp, pq);
+  const double allowed = std::max(dp * ctx.quantiles[gp].at(px, py), dq * ctx.quantiles[gq].at(qx, qy));
+  return std::abs(dp * (p.height - base) - dq * (q.height - base)) > allowed;
+}
+
 // The seam_excess counts of the edges this tile counts (SeamExcess in apply.hpp).
 SeamEdgeCounts count_seam_edges(const Context& ctx, const Tile& tile, const std::vector<VertexHeight>& heights) {
   SeamEdgeCounts c;
@@ -378,15 +406,17 @@ SeamEdgeCounts count_seam_edges(const Context& ctx, const Tile& tile, const std:
       ++c.excluded_crease_edges;
       continue;
     }
-    const auto [dx, dy] = texture_displacement_px(ctx.plan, std::min(p.region, q.region), tile.position(e.lo),
-                                                  tile.position(e.hi));
-    const bool exceeds = std::abs(p.height - q.height) > ctx.quantiles.at(dx, dy);
+    const bool exceeds = exceeds_texture(ctx, p, q, tile.position(e.lo), tile.position(e.hi));
     const bool border = p.region != q.region || p.has_override || q.has_override;
     ++c.all_edges;
     c.all_exceeding += exceeds ? 1 : 0;
     if (border) {
       ++c.border_edges;
       c.border_exceeding += exceeds ? 1 : 0;
+    }
+    if (grain_of(ctx, p) != grain_of(ctx, q)) {
+      ++c.grain_border_edges;
+      c.grain_border_exceeding += exceeds ? 1 : 0;
     }
   }
   return c;
@@ -570,7 +600,7 @@ Status run_tiles(Context& ctx, TileRange range, ApplyReport& report) {
     report.figures.add(figures[i]);
   }
   const std::uint64_t crease_edges = report.seam_excess.crease_edges;
-  report.seam_excess = seam_excess(report.figures.seam, ctx.quantiles);
+  report.seam_excess = seam_excess(report.figures.seam, ctx.quantiles.front());
   report.seam_excess.crease_edges = crease_edges;
   return {};
 }
@@ -596,14 +626,19 @@ Result<ApplyReport> apply_displacement(const ApplyOptions& options) {
   GRAIN_TRY(range);
   auto rules = grain_rules(options, plan.value(), parameters.value().eject);
   GRAIN_TRY(rules);
-  auto quantiles = jump_quantile_table(textures.value().front(), {});
-  if (!quantiles.ok()) {
-    return error_in(ErrorCode::InvalidArgument, options.texture.empty() ? plan.value().parameters.texture_path
-                                                                        : options.texture.string(),
-                    "cannot give the seam measure its jump table: " + quantiles.error().message);
+  std::vector<JumpQuantileTable> quantiles;
+  for (std::uint32_t k = 0; k < textures.value().size(); ++k) {
+    auto table = jump_quantile_table(textures.value()[k], {});
+    if (!table.ok()) {
+      return error_in(ErrorCode::InvalidArgument,
+                      k == 0 && !options.texture.empty() ? options.texture.string()
+                                                         : plan_grain(plan.value().parameters, k).texture_path,
+                      "cannot give the seam measure its jump table: " + table.error().message);
+    }
+    quantiles.push_back(std::move(table).value());
   }
   Context ctx{options, store.value(), plan.value(), std::move(textures).value(), std::move(rules).value(),
-              parameters.value(), std::move(quantiles).value()};
+              parameters.value(), std::move(quantiles)};
   std::vector<ElementHeightImage> shapes;
   if (options.elements) {
     auto read = read_element_shapes(options.work_dir);

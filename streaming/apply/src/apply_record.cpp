@@ -11,8 +11,8 @@ namespace grain::streaming {
 namespace {
 
 // 2: the seam edge counts (figures.seam). 3: the elements baked (parameters.elements_hash, element_blend;
-// figures.element_vertices). 4: the mask (parameters.mask_hash).
-constexpr std::uint32_t kAppliedVersion = 4;
+// figures.element_vertices). 4: the mask (parameters.mask_hash). 5: the border edges between grains (figures.seam).
+constexpr std::uint32_t kAppliedVersion = 5;
 using detail::ordered_json;
 using Reader = detail::JsonReader;
 
@@ -31,6 +31,8 @@ ordered_json parameters_json(const ApplyParameters& p) {
 ordered_json seam_json(const SeamEdgeCounts& c) {
   return {{"border_edges", c.border_edges},
           {"border_exceeding", c.border_exceeding},
+          {"grain_border_edges", c.grain_border_edges},
+          {"grain_border_exceeding", c.grain_border_exceeding},
           {"all_edges", c.all_edges},
           {"all_exceeding", c.all_exceeding},
           {"excluded_crease_edges", c.excluded_crease_edges}};
@@ -42,7 +44,8 @@ Result<SeamEdgeCounts> read_seam(const Reader& in, const ordered_json& figures) 
   SeamEdgeCounts c;
   GRAIN_TRY(in.fields<std::uint64_t>(*member.value(), "figures.seam", {
       {"border_edges", &c.border_edges}, {"border_exceeding", &c.border_exceeding}, {"all_edges", &c.all_edges},
-      {"all_exceeding", &c.all_exceeding}, {"excluded_crease_edges", &c.excluded_crease_edges}}));
+      {"all_exceeding", &c.all_exceeding}, {"excluded_crease_edges", &c.excluded_crease_edges},
+      {"grain_border_edges", &c.grain_border_edges}, {"grain_border_exceeding", &c.grain_border_exceeding}}));
   return c;
 }
 

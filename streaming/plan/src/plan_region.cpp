@@ -139,6 +139,29 @@ void place_initial(const Context& ctx, PlannedRegion& r, QuiltRng& rng) {
   r.offset_px = {static_cast<double>(rng.uniform_below(width)), static_cast<double>(rng.uniform_below(height))};
 }
 
+// The grain of each band vertex's home (the region's own for ring 0 and corners). With grain lines, another grain's
+// vertices are left out of the band, so the border stays a hard line.
+std::vector<std::uint32_t> band_home_grains(const Context& ctx, const Band& band, const PlannedRegion& region,
+                                            Classes& classes) {
+  std::vector<std::uint32_t> home_grain(band.id.size(), region.grain);
+  for (std::size_t i = 0; i < band.id.size(); ++i) {
+    if (band.ring[i] < 1) continue;
+    home_grain[i] = home_region(ctx, band.id[i]).grain;
+    if (ctx.options.grain_lines && home_grain[i] != region.grain) classes.excluded[i] = 1;
+  }
+  return home_grain;
+}
+
+// The loops blended each side of the seam. Two grains never agree as two placements of one texture can: where the
+// band meets another grain, the seam is blended over the whole band (a cross-fade), not over the blend loops alone.
+std::int32_t seam_blend_loops(const PlanOptions& o, std::span<const std::uint8_t> used,
+                              std::span<const std::uint32_t> home_grain, std::uint32_t grain) {
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    if (used[i] && home_grain[i] != grain) return std::max(o.blend_loops, (o.loops - 1) / 2);
+  }
+  return o.blend_loops;
+}
+
 struct SeamInput {
   std::vector<double> error;
   std::vector<std::uint32_t> old_nodes, new_nodes;
@@ -190,13 +213,7 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
   const GrainView& grain = ctx.grain_of(region);
   const RegionPixels pixels{region, 1.0 / grain.pixel_size_mm};
   Classes classes = classify(band, region, o.crease_angle_deg * M_PI / 180.0);
-  // The grain of each band vertex's home; with grain lines, another grain's vertices are left out of the band.
-  std::vector<std::uint32_t> home_grain(n, region.grain);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (band.ring[i] < 1) continue;
-    home_grain[i] = home_region(ctx, band.id[i]).grain;
-    if (o.grain_lines && home_grain[i] != region.grain) classes.excluded[i] = 1;
-  }
+  const std::vector<std::uint32_t> home_grain = band_home_grains(ctx, band, region, classes);
   std::optional<PaperBand> paper_loops;
   if (o.band == BandMode::Paper) {
     paper_loops = apply_paper_loops(band, classes.excluded, o.loops);
@@ -243,7 +260,8 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
   sums.before_count += before_count;
 
   // The seam: which band vertices take the new texture.
-  const SeamInput seam = seam_input(band, classes, used, h_old, h_new, o.loops, o.blend_loops);
+  const std::int32_t m = seam_blend_loops(o, used, home_grain, region.grain);
+  const SeamInput seam = seam_input(band, classes, used, h_old, h_new, o.loops, m);
   const quilting::SeamAdjacency adjacency = quilting::make_seam_adjacency(n, band.edges);
   const quilting::SeamGraph graph{seam.error, adjacency.offsets, adjacency.neighbours};
   std::vector<std::uint8_t> is_new(n, 0);
@@ -258,7 +276,7 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
       break;
     }
     case SeamMode::Paper: {
-      auto traced = paper_loops ? paper_seam_sides(band, *paper_loops, seam.error, o.blend_loops)
+      auto traced = paper_loops ? paper_seam_sides(band, *paper_loops, seam.error, m)
                                 : std::nullopt;
       region.seam_fallback = !traced;
       if (traced) {
@@ -284,7 +302,7 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
     }
     h_final[i] = h_old[i];
     if (!used[i] || distance.empty()) continue;
-    const double w = quilting::blend_weight(distance[i], o.blend_loops);
+    const double w = quilting::blend_weight(distance[i], m);
     if (!(w > 0)) continue;
     const double blended = h_old[i] + w * (h_new[i] - h_old[i]);
     // The vertex keeps its home's texture elsewhere, so its override is in its home's grain.

@@ -437,7 +437,7 @@ TEST_F(ApplyParts, TheTileRecordsAreReadStrictlyNamingTheFileAndKeyAndABrokenOne
   const std::string good = test::read_bytes(record);
   ASSERT_TRUE(read_applied_record(path("strict"), 0).ok());
   // Each edit breaks one key; the reader must refuse it and name the key (the corpus of malformed records).
-  const RecordEdit edits[] = {{"\"version\": 4", "\"version\": 7", "version"},
+  const RecordEdit edits[] = {{"\"version\": 5", "\"version\": 7", "version"},
                               {"\"tile\": 0", "\"tile\": 3", "tile"},
                               {"\"plan_hash\": \"", "\"plan_hash\": \"q", "plan_hash"},
                               {"\"base\": \"", "\"base\": \"x", "base"},
