@@ -23,6 +23,7 @@ grain_add_test(grain_stage_tests
     mask/mask_test.cpp
     plan/plan_test.cpp
     plan/grain_frame_test.cpp
+    plan/several_grains_test.cpp
     apply/apply_test.cpp
     apply/seam_excess_test.cpp
     elements/elements_test.cpp

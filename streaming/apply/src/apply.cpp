@@ -215,10 +215,11 @@ struct VertexInputs {
   std::span<const Vec3f> normals;
   std::span<const std::int32_t> regions;
   std::span<const IndexedFloat> overrides;
+  std::span<const IndexedFloat> override_grains;  // several grains only
   std::vector<IndexedFloat> weights;  // the mask's, below 1 (masked only)
 };
 
-Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile, bool masked) {
+Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile, bool masked, bool grains) {
   const auto normals = tile.vertex_attribute<Vec3f>(kSmoothedNormalStream);
   const auto regions = tile.vertex_attribute<std::int32_t>(kPlanRegionStream);
   const auto overrides = tile.sparse_vertex_attribute(kHeightOverrideStream);
@@ -226,7 +227,15 @@ Result<VertexInputs> vertex_inputs(const TileStore& store, const Tile& tile, boo
     return error_in(ErrorCode::Malformed, store.tile_path(tile.id).string(),
                     "lacks the smoothed_normal, plan_region or height_override stream of a planned tile");
   }
-  VertexInputs in{*normals, *regions, *overrides, {}};
+  VertexInputs in{*normals, *regions, *overrides, {}, {}};
+  if (grains) {
+    const auto override_grains = tile.sparse_vertex_attribute(kOverrideGrainStream);
+    if (!override_grains || override_grains->size() != overrides->size()) {
+      return error_in(ErrorCode::Malformed, store.tile_path(tile.id).string(),
+                      "lacks the override_grain stream of a plan of several grains, or it differs from its overrides");
+    }
+    in.override_grains = *override_grains;
+  }
   if (masked) {
     auto weights = read_tile_mask(store.work_dir(), tile.id);
     GRAIN_TRY(weights);
@@ -252,6 +261,8 @@ struct VertexHeight {
   std::int32_t region = -1;  // -1: a vertex of no triangle (no height)
   bool has_override = false;
   bool on_element = false;
+  std::uint32_t grain = 0;        // its region's
+  std::uint32_t blend_grain = 0;  // the grain of the seam that set its override (its own grain without one)
 };
 
 // Owned vertex `local` of `tile`, displaced: the one formula every copy of the vertex goes through.
@@ -271,6 +282,16 @@ Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, con
   }
   const double h = plan_height(ctx.plan, ctx.textures, static_cast<std::uint32_t>(region), override_value, p);
   height.height = h;
+  height.grain = ctx.plan.regions[static_cast<std::size_t>(region)].grain;
+  height.blend_grain = height.grain;
+  if (override_value && !in.override_grains.empty()) {
+    const float grain = override_at(in.override_grains, local).value_or(0.0f);
+    if (!(grain >= 0 && grain < static_cast<float>(ctx.rules.size()))) {
+      return error_in(ErrorCode::Malformed, ctx.store.tile_path(tile.id).string(),
+                      "vertex " + std::to_string(local) + "'s override names no grain of the plan");
+    }
+    height.blend_grain = static_cast<std::uint32_t>(grain);
+  }
   const double element_mm = elements != nullptr ? elements->height_at(p, in.normals[local]) : 0.0;
   height.on_element = element_mm > 0;
   const double weight = override_at(in.weights, local).value_or(1.0f);
@@ -301,7 +322,7 @@ Result<std::optional<ElementLookup>> tile_elements(const Context& ctx, TileId id
 
 Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<DisplacedVertex>& out,
                          std::vector<VertexHeight>& heights) {
-  auto own = vertex_inputs(ctx.store, tile, ctx.options.masked);
+  auto own = vertex_inputs(ctx.store, tile, ctx.options.masked, ctx.rules.size() > 1);
   GRAIN_TRY(own);
   auto found = tile_elements(ctx, tile.id);
   GRAIN_TRY(found);
@@ -326,7 +347,7 @@ Status displace_vertices(const Context& ctx, const Tile& tile, std::vector<Displ
       auto loaded = ctx.store.tile(ghost.owner);
       GRAIN_TRY(loaded);
       owner = std::move(loaded).value();
-      auto in = vertex_inputs(ctx.store, *owner, ctx.options.masked);
+      auto in = vertex_inputs(ctx.store, *owner, ctx.options.masked, ctx.rules.size() > 1);
       GRAIN_TRY(in);
       owner_in = std::move(in).value();
     }
@@ -365,32 +386,38 @@ ApplyFigures owned_figures(const Tile& tile, const std::vector<DisplacedVertex>&
 
 // The edge p → q in the texture, pixels: projected on the (u, v) plane of `region` (the lower of its ends' regions,
 // so either tile counting it finds the same), which is where its two heights are sampled a distance apart.
-std::array<double, 2> texture_displacement_px(const PlanRecord& plan, std::int32_t region, Vec3f p, Vec3f q) {
+std::array<double, 2> texture_displacement_px(const PlanRecord& plan, std::int32_t region, Vec3f p, Vec3f q,
+                                              std::optional<std::uint32_t> grain = std::nullopt) {
   const PlannedRegion& r = plan.regions[static_cast<std::size_t>(region)];
   const Vec3d d = vec_cast<double>(q) - vec_cast<double>(p);
-  const double inv = 1.0 / grain_pixel_size_mm(plan.parameters, r.grain);
+  const double inv = 1.0 / grain_pixel_size_mm(plan.parameters, grain.value_or(r.grain));
   return {dot(d, r.u) * inv, dot(d, r.v) * inv};
 }
 
-std::uint32_t grain_of(const Context& ctx, const VertexHeight& v) {
-  return ctx.plan.regions[static_cast<std::size_t>(v.region)].grain;
+// Whether an edge's ends take part in more than one grain: their regions' grains, or the seams that set their
+// overrides (a cross-fade between grains reaches into a grain's own regions).
+bool between_grains(const VertexHeight& p, const VertexHeight& q) {
+  return p.grain != q.grain || p.blend_grain != p.grain || q.blend_grain != q.grain;
 }
 
 // Whether the edge p → q jumps more than its texture does: |h(p) − h(q)| > Q(d) in the grain of the lower region.
-// Between two grains, the jump in relief (mm) against the larger of the two grains' own quantiles in relief, each at
-// the edge's displacement on its end's region: a jump neither texture makes by itself.
+// Between grains, the jump in relief (mm) against the largest of the grains' own quantiles in relief, each at the
+// edge's displacement on an end's region at that grain's pitch: a jump none of the textures makes by itself.
 bool exceeds_texture(const Context& ctx, const VertexHeight& p, const VertexHeight& q, Vec3f pp, Vec3f pq) {
-  const std::uint32_t gp = grain_of(ctx, p), gq = grain_of(ctx, q);
-  if (gp == gq) {
+  if (!between_grains(p, q)) {
     const auto [dx, dy] = texture_displacement_px(ctx.plan, std::min(p.region, q.region), pp, pq);
-    return std::abs(p.height - q.height) > ctx.quantiles[gp].at(dx, dy);
+    return std::abs(p.height - q.height) > ctx.quantiles[p.grain].at(dx, dy);
   }
   const double base = ctx.plan.parameters.height_base;
-  const double dp = ctx.rules[gp].depth_mm, dq = ctx.rules[gq].depth_mm;
-  const auto [px, py] = texture_displacement_px(ctx.plan, p.region, pp, pq);
-  const auto [qx, qy] = texture_displacement_px(ctx.plan, q.region, pp, pq);
-  const double allowed = std::max(dp * ctx.quantiles[gp].at(px, py), dq * ctx.quantiles[gq].at(qx, qy));
-  return std::abs(dp * (p.height - base) - dq * (q.height - base)) > allowed;
+  double allowed = 0;
+  for (const VertexHeight* end : {&p, &q}) {
+    for (const std::uint32_t g : {end->grain, end->blend_grain}) {
+      const auto [dx, dy] = texture_displacement_px(ctx.plan, end->region, pp, pq, g);
+      allowed = std::max(allowed, ctx.rules[g].depth_mm * ctx.quantiles[g].at(dx, dy));
+    }
+  }
+  const double jump = ctx.rules[p.grain].depth_mm * (p.height - base) - ctx.rules[q.grain].depth_mm * (q.height - base);
+  return std::abs(jump) > allowed;
 }
 
 // The seam_excess counts of the edges this tile counts (SeamExcess in apply.hpp).
@@ -414,7 +441,7 @@ SeamEdgeCounts count_seam_edges(const Context& ctx, const Tile& tile, const std:
       ++c.border_edges;
       c.border_exceeding += exceeds ? 1 : 0;
     }
-    if (grain_of(ctx, p) != grain_of(ctx, q)) {
+    if (between_grains(p, q)) {
       ++c.grain_border_edges;
       c.grain_border_exceeding += exceeds ? 1 : 0;
     }

@@ -480,7 +480,7 @@ class BandScheduler {
     tbb::this_task_arena::isolate([&] { status = plan_region(ctx_, rank, window_band(rank), outcome); });
     // No region that reads these vertices runs before this one is removed from the window, and none runs now.
     if (status.ok()) {
-      for (const auto& [g, h] : outcome.overrides) ctx_.vertices.set_override(g, h);
+      for (const auto& [g, h] : outcome.overrides) ctx_.vertices.set_override(g, h, outcome.grain);
     }
     const std::lock_guard lock(mutex_);
     --planning_;

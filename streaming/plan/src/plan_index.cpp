@@ -69,11 +69,13 @@ Status build_vertex_tables(Context& ctx) {
   VertexTables& v = ctx.vertices;
   v.home_rank.resize(tiles);
   v.override_height.assign(tiles, {});
+  if (ctx.grains.size() > 1) v.override_grain.assign(tiles, {});
   v.holders.assign(tiles, {});
   for (TileId t = 0; t < tiles; ++t) {
     v.home_rank[t] = std::move(local[t].owned);
     // Allocated now, not on a tile's first override: regions that finish at once set overrides concurrently.
     v.override_height[t].assign(v.home_rank[t].size(), std::numeric_limits<float>::quiet_NaN());
+    if (ctx.grains.size() > 1) v.override_grain[t].assign(v.home_rank[t].size(), 0);
   }
   // Ghost minima go to their owners, in tile order (min is order-free; the holder lists are sorted after).
   for (TileId t = 0; t < tiles; ++t) {

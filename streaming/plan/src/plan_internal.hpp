@@ -30,6 +30,8 @@ inline constexpr std::uint32_t kNoRank = std::numeric_limits<std::uint32_t>::max
 struct VertexTables {
   std::vector<std::vector<std::uint32_t>> home_rank;
   std::vector<std::vector<float>> override_height;
+  /// Several grains only: per owned vertex, the grain of the region that set its override.
+  std::vector<std::vector<std::uint8_t>> override_grain;
   /// holders[t]: (owned local index, tile holding it as a ghost), sorted.
   std::vector<std::vector<std::pair<std::uint32_t, TileId>>> holders;
   /// held[t]: a bit per owned vertex, set when holders[t] lists it (most vertices are held by no other tile: the
@@ -42,13 +44,16 @@ struct VertexTables {
     if (std::isnan(h)) return std::nullopt;
     return h;
   }
-  void set_override(GlobalVertexId g, float h) { override_height[g.tile()][g.local()] = h; }
+  void set_override(GlobalVertexId g, float h, std::uint32_t grain) {
+    override_height[g.tile()][g.local()] = h;
+    if (!override_grain.empty()) override_grain[g.tile()][g.local()] = static_cast<std::uint8_t>(grain);
+  }
   bool is_held(GlobalVertexId g) const { return (held[g.tile()][g.local() / 64] >> (g.local() % 64)) & 1u; }
   /// What the tables take: 8 B and a bit per vertex and 8 B per ghost.
   std::uint64_t bytes() const {
     std::uint64_t bytes = 0;
     for (std::size_t t = 0; t < home_rank.size(); ++t) {
-      bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float)) +
+      bytes += home_rank[t].size() * (sizeof(std::uint32_t) + sizeof(float) + (override_grain.empty() ? 0 : 1)) +
                holders[t].size() * sizeof(std::pair<std::uint32_t, TileId>) + held[t].size() * sizeof(std::uint64_t);
     }
     return bytes;
@@ -173,6 +178,7 @@ struct SeamSums {
 /// caller once the region is done) and its seam sums.
 struct RegionOutcome {
   std::vector<std::pair<GlobalVertexId, float>> overrides;
+  std::uint32_t grain = 0;  ///< the region's, which set the overrides
   SeamSums sums;
 };
 /// Places, cuts and blends the region at `rank` over its band (gather_band(); initial regions: placement only, the

@@ -200,6 +200,7 @@ Status plan_region(const Context& ctx, std::uint32_t rank, Band& band, RegionOut
   const PlanOptions& o = ctx.options;
   const std::uint32_t id = ctx.order.sequence[rank];
   PlannedRegion& region = ctx.regions[id];
+  out.grain = region.grain;
   QuiltRng rng = QuiltRng::for_stream(o.seed, id);
   if (region.initial) {
     place_initial(ctx, region, rng);

@@ -22,13 +22,16 @@ Status write_plan_tiles(Context& ctx) {
     for (std::size_t i = 0; i < ranks.size(); ++i) {
       if (ranks[i] != kNoRank) region[i] = static_cast<std::int32_t>(ctx.order.sequence[ranks[i]]);
     }
-    std::vector<IndexedFloat> overrides;
+    std::vector<IndexedFloat> overrides, grains;
     const std::vector<float>& heights = ctx.vertices.override_height[id];
     for (std::uint32_t i = 0; i < heights.size(); ++i) {
-      if (!std::isnan(heights[i])) overrides.push_back({i, heights[i]});
+      if (std::isnan(heights[i])) continue;
+      overrides.push_back({i, heights[i]});
+      if (!ctx.vertices.override_grain.empty()) grains.push_back({i, float(ctx.vertices.override_grain[id][i])});
     }
     tile.set_vertex_attribute(std::string(kPlanRegionStream), std::move(region));
     tile.set_sparse_vertex_attribute(std::string(kHeightOverrideStream), std::move(overrides));
+    if (ctx.grains.size() > 1) tile.set_sparse_vertex_attribute(std::string(kOverrideGrainStream), std::move(grains));
     return ctx.store.write_tile(std::move(tile));
   };
   return detail::for_each_tile(ctx.arena, ctx.store.tile_count(), write_tile, ctx.options.on_progress, "write");

@@ -86,7 +86,8 @@ struct ApplyParameters {
 /// The edge counts behind seam_excess (see SeamExcess), over a set of tiles; each mesh edge is counted in one tile.
 struct SeamEdgeCounts {
   std::uint64_t border_edges = 0, border_exceeding = 0;  ///< edges at region borders and in seam bands
-  /// Of the border edges, those whose ends take their heights from regions of two grains (PlanOptions::grains).
+  /// Of the border edges, those between grains: their ends' regions are of two grains (PlanOptions::grains), or an
+  /// end's override was set by a seam of another grain than its region's (the cross-fade between grains).
   std::uint64_t grain_border_edges = 0, grain_border_exceeding = 0;
   std::uint64_t all_edges = 0, all_exceeding = 0;        ///< every measured edge (the border ones included)
   std::uint64_t excluded_crease_edges = 0;  ///< left out: an end within 0.3 mm of a crease (in neither set)
@@ -115,9 +116,9 @@ struct ApplyFigures {
 /// displacement d in pixels: the edge projected on the (u, v) plane of the lower of its ends' regions, its length
 /// and its direction (jump_quantile_table()'s directional table: 12 direction buckets, linear between distance
 /// buckets of 0.25 px up to 8 px, the last bucket beyond; a grain with a direction jumps more across it than along
-/// it); the edge exceeds when its jump > Q(d). An edge whose ends take their heights from two grains compares its
-/// jump in relief (mm: depth × (h − height_base) at each end) with the larger of the two grains' Q(d) in relief, each
-/// at the edge's displacement on its end's region: it exceeds when neither texture jumps as much by itself. seam_excess of a set of edges = (share of them that
+/// it); the edge exceeds when its jump > Q(d). An edge between grains (SeamEdgeCounts::grain_border_edges) compares
+/// its jump in relief (mm: depth × (h − height_base) at each end) with the largest Q(d) in relief of the grains it
+/// takes part in, each at the edge's displacement on an end's region: it exceeds when no texture there jumps as much. seam_excess of a set of edges = (share of them that
 /// exceed) / 0.005, so a quilt without visible seams scores about 1. Sets: `border` = edges whose ends take their
 /// heights from different plan regions or where an end has a height override (the seam and its blend band);
 /// `all` = every edge. Both leave out edges with an end within 0.3 mm (shortest path over mesh edges) of a crease
@@ -131,8 +132,7 @@ struct SeamExcess {
   /// baseline, 1 only as far as the texture under the part is like the whole texture (a small part reads a small
   /// patch of it, whose tail may be heavier or lighter).
   std::optional<double> interior;
-  /// Several grains: over the border edges between two grains (their heights compared as relief in the grain of the
-  /// lower region, against that grain's table), and over the other border edges, within one grain.
+  /// Several grains: over the border edges between grains, and over the other border edges, within one grain.
   std::optional<double> across_grains, within_grain;
   std::uint64_t crease_edges = 0;     ///< found over the whole mesh; 0 when every tile was already applied
   JumpQuantileTable quantiles;

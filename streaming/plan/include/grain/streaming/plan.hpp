@@ -27,6 +27,9 @@ namespace grain::streaming {
 /// vertices) and the height overrides of the band vertices (sparse Float32 over owned vertices).
 inline constexpr std::string_view kPlanRegionStream = "plan_region";
 inline constexpr std::string_view kHeightOverrideStream = "height_override";
+/// With several grains: per height override, the grain of the region whose seam set it (sparse Float32 holding the
+/// grain's number, the same vertices as height_override), so apply knows the vertices of a cross-fade between grains.
+inline constexpr std::string_view kOverrideGrainStream = "override_grain";
 inline constexpr std::string_view kPlanStage = "plan";
 inline constexpr std::uint64_t kMinPlanMemoryBytes = std::uint64_t{64} << 20;
 
