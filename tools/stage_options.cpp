@@ -80,10 +80,12 @@ void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required) {
                   "Another grain, repeatable: MASK=TEXTURE:PIXEL_MM:DEPTH_MM. The faces MASK holds (a mesh file, "
                   "group:NAME, box:X0,Y0,Z0,X1,Y1,Z1 or draft-below:DEG, as --grain-only; the first --grain that holds "
                   "a face wins) take this texture at this pixel size (or 'file': the file's own) and depth (or "
-                  "'scan': an X3P scan's measured depth); the rest take --texture. Regions end at grain borders");
+                  "'scan': an X3P scan's measured depth); the rest take --texture at --depth. Regions end at grain borders; "
+                  "the plan blends the grains' relief at --depth, --base and --invert, which apply must then use");
   cmd->add_option("--grain-border", args.grain_border,
-                  "Where two grains meet: blend (the seam is placed and blended like any region seam, in mm of "
-                  "relief) or line (a hard line on the border: a styling line)")
+                  "Where two grains meet: blend (the seam is placed like any region seam, comparing the grains' "
+                  "relief in mm, and cross-fades over the whole overlap band) or line (a hard line along the border: "
+                  "a styling line)")
       ->capture_default_str();
   cmd->add_option("--crease-angle", args.crease_angle_deg,
                   "Band vertices whose normal is further than this from the region's are left out; vertices where "

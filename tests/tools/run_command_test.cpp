@@ -155,6 +155,41 @@ TEST(RunCommand, MasksKeepTheWallsSmoothAndTheOutputClosed) {
   EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work"));
 }
 
+// Two grains in a run: the box's walls take a second texture at their own depth; the report gives the area per
+// grain and the seams between grains; the output is closed. A bad --grain is refused before any work.
+TEST(RunCommand, TwoGrainsMeetOnTheBoxAndTheReportGivesEach) {
+  ScratchDir dir;
+  make_box(dir);
+  for (const char* made : {"gen texture --size 128 --pitch 0.5 --cell 3 -o ", "gen texture --kind cells --size 64 --pitch 0.4 --cell 2 -o "}) {
+    const std::string name = std::string(made).find("cells") != std::string::npos ? "walls.exr" : "t.png";
+    auto texture = run_grain(made + quoted(dir / name));
+    ASSERT_EQ(texture.exit_code, 0) << texture.output;
+  }
+  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + kSmall +
+                                " --texture " + quoted(dir / "t.png") + " --pixel-size 0.5 --depth 0.2 --grain " +
+                                quoted(std::filesystem::path("draft-below:10=" + (dir / "walls.exr").string() + ":file:0.05")) +
+                                " --check --report " + quoted(dir / "r.json"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("seam_excess between grains"), std::string::npos) << result.output;
+  const nlohmann::json report = read_json(dir / "r.json");
+  ASSERT_FALSE(report.is_discarded());
+  EXPECT_TRUE(report.at("check").at("closed_manifold").get<bool>());
+  const nlohmann::json& plan = report.at("plan");
+  ASSERT_EQ(plan.at("grain_area_mm2").size(), 2u);
+  EXPECT_GT(plan.at("grain_area_mm2")[1].get<double>(), 0.2 * plan.at("grain_area_mm2")[0].get<double>());
+  EXPECT_EQ(plan.at("parameters").at("grains")[0].at("depth_mm"), 0.05);
+  EXPECT_DOUBLE_EQ(plan.at("parameters").at("grains")[0].at("pixel_size_mm").get<double>(), 0.4);
+  EXPECT_GT(report.at("output").at("seam_excess").at("grain_border_edges").get<std::uint64_t>(), 0u);
+  for (const std::string& bad : {std::string("draft-below:10=walls.exr:0.4"), std::string("draft-below:10=") +
+                                     (dir / "walls.exr").string() + ":0.4:deep", std::string("--grain-border x")}) {
+    const std::string option = bad.starts_with("--") ? " " + bad : " --grain " + quoted(std::filesystem::path(bad));
+    const auto refused = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "no.stl") + kSmall + option);
+    EXPECT_EQ(refused.exit_code, 2) << refused.output;
+    EXPECT_NE(refused.output.find("--grain"), std::string::npos) << refused.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << refused.output;
+  }
+}
+
 TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
   ScratchDir dir;
   make_box(dir);
