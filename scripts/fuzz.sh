@@ -25,8 +25,8 @@ for target in stl ply obj swatch image tile record x3p; do
 done
 # A swatch is read from any PLY: the PLY seeds seed the swatch reader too.
 cp -R "$corpus/ply/." "$corpus/swatch/"
-# The records of a small planned, quilted and applied work folder seed the record reader (when the Release tool
-# exists).
+# The records of a small planned (two grains), quilted and applied work folder seed the record reader (when the
+# Release tool exists).
 grain=$root/build/release/tools/grain
 if [ -x "$grain" ]; then
   seed=$fuzz/record_seed
@@ -36,7 +36,7 @@ if [ -x "$grain" ]; then
      "$grain" gen texture --size 128 --pitch 0.5 --cell 3 -o "$seed/grain.png" >/dev/null &&
      "$grain" normals --work "$seed/w" --memory 64M >/dev/null 2>&1 &&
      "$grain" plan --work "$seed/w" --texture "$seed/grain.png" --pixel-size 0.5 --loops 5 --blend-loops 1 \
-       --memory 64M >/dev/null 2>&1 &&
+       --grain "draft-below:30=$seed/grain.png:0.5:0.05" --memory 64M >/dev/null 2>&1 &&
      "$grain" gen swatch --kind domes --pitch 5 -o "$seed/domes.ply" >/dev/null &&
      "$grain" elements --work "$seed/w" --swatch "$seed/domes.ply" --memory 64M >/dev/null 2>&1 &&
      "$grain" mask --work "$seed/w" --no-grain draft-below:20 --mask-fade 3 --memory 64M >/dev/null 2>&1 &&

@@ -544,6 +544,7 @@ Result<GrainSample> read_grain_sample(const PlanOptions& given, std::uint32_t k)
     o.texture = given.grains[k - 1].texture;
     o.pixel_size_mm = given.grains[k - 1].pixel_size_mm;
     o.seed = given.seed + k;
+    o.texture_tiles = false;  // said of --texture alone: another grain is always made tileable
   }
   o.memory_budget_bytes = given.memory_budget_bytes / (given.grains.size() + 1);
   auto loaded = io::read_height_map(o.texture);

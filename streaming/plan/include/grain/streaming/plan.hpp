@@ -99,7 +99,7 @@ struct PlanOptions {
   /// texture (it is sampled with wrap-around), so max_extent_mm stays as given (default: none).
   LabelOptions label;
   /// Several grains: grain k + 1 takes grains[k], on the faces of label.grain_masks[k] (as many of each); the main
-  /// texture above is grain 0's. The heights of two grains are compared and blended as the relief they make, in mm
+  /// texture above is grain 0's (texture_tiles is said of it alone: the others are always made tileable). The heights of two grains are compared and blended as the relief they make, in mm
   /// (depth × (h − height_base)), so a seam between grains is placed and blended like any other.
   std::vector<GrainTexture> grains;
   double depth_mm = 0;     ///< with grains: grain 0's depth, mm > 0 (apply must use the same)
