@@ -344,7 +344,7 @@ Result<ElementBlend> element_blend(const ApplyArgs& args) { return parse_element
 void add_mask_options(CLI::App* cmd, MaskArgs& args) {
   const std::string kinds =
       "MASK is a mesh file (the part's faces that lie on it, within --mask-tolerance), group:NAME (the input's face "
-      "group: OBJ g or usemtl, ASCII STL solid name), box:X0,Y0,Z0,X1,Y1,Z1 (faces whose centroid is in the box, "
+      "group: OBJ g or usemtl, ASCII STL solid name, PLY face group number or colour as #rrggbb), box:X0,Y0,Z0,X1,Y1,Z1 (faces whose centroid is in the box, "
       "mm) or draft-below:DEG (faces with less draft than DEG against the pull)";
   cmd->add_option("--grain-only", args.grain_only,
                   "Grain only the faces this mask holds (repeatable: any of them); " + kinds);

@@ -1,4 +1,5 @@
 // PLY header parsing and the checks that make the body safe to read (counts against the bytes present).
+#include <optional>
 #include "ply_header.hpp"
 
 #include <array>
@@ -205,6 +206,20 @@ Result<std::size_t> find_index_list(const PlyElement& element, const std::string
                            "element " + shown_token(element.name) + " has no 'vertex_indices' list");
 }
 
+// The face's group properties (PlyLayout::group_properties): a scalar `group`, else scalar `red`, `green`, `blue`.
+std::vector<std::size_t> find_group_properties(const PlyElement& element) {
+  const auto scalar = [&](std::string_view wanted) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < element.properties.size(); ++i) {
+      if (element.properties[i].name == wanted && !element.properties[i].is_list) return i;
+    }
+    return std::nullopt;
+  };
+  if (const auto group = scalar("group")) return {*group};
+  const auto r = scalar("red"), g = scalar("green"), b = scalar("blue");
+  if (r && g && b) return {*r, *g, *b};
+  return {};
+}
+
 }  // namespace
 
 std::size_t ply_type_bytes(PlyType type) {
@@ -244,6 +259,7 @@ Result<PlyLayout> plan_ply_layout(const PlyHeader& header, const std::string& na
   PlyLayout layout;
   layout.roles.assign(header.elements.size(), PlyRole::Skipped);
   layout.index_property.assign(header.elements.size(), 0);
+  layout.group_properties.assign(header.elements.size(), {});
   bool has_vertex = false;
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
     const PlyElement& element = header.elements[e];
@@ -262,6 +278,7 @@ Result<PlyLayout> plan_ply_layout(const PlyHeader& header, const std::string& na
       if (!index.ok()) return index.error();
       layout.index_property[e] = index.value();
       layout.roles[e] = element.name == "face" ? PlyRole::Face : PlyRole::Tristrips;
+      if (element.name == "face") layout.group_properties[e] = find_group_properties(element);
     }
   }
   GRAIN_TRY(check_counts(header, name, body_bytes));

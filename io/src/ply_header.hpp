@@ -57,6 +57,16 @@ struct PlyLayout {
   std::size_t vertex_element = 0;
   std::size_t xyz[3] = {0, 0, 0};  ///< property indices of x, y, z in the vertex element
   std::vector<std::size_t> index_property;  ///< per element: index of vertex_indices (faces and strips only)
+  /// Per element (faces only): the scalar properties that name a face's group: `group`, else `red`, `green` and
+  /// `blue` (a face colour); empty when it has neither.
+  std::vector<std::vector<std::size_t>> group_properties;
+  /// Whether any element has group properties: then every face and strip triangle is given a group.
+  bool grouped() const {
+    for (const auto& g : group_properties) {
+      if (!g.empty()) return true;
+    }
+    return false;
+  }
   std::uint64_t vertex_count = 0;
 };
 

@@ -1,6 +1,11 @@
 // PLY reader: vertex positions kept in memory, then faces (fan-triangulated) and triangle strips streamed record by
 // record; unknown elements and properties skipped. One parser over the ASCII and binary decoders.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "mesh_reader_impl.hpp"
@@ -23,7 +28,8 @@ class PlyReader final : public StickyMeshReader {
         header_(std::move(header)),
         layout_(std::move(layout)),
         scale_(millimetres_per(options.unit)),
-        drop_nonfinite_(options.drop_nonfinite) {
+        drop_nonfinite_(options.drop_nonfinite),
+        grouped_(layout_.grouped()) {
     stats_.vertices = layout_.vertex_count;
   }
 
@@ -33,6 +39,7 @@ class PlyReader final : public StickyMeshReader {
  protected:
   Result<std::size_t> read_chunk(std::span<Triangle> out) override {
     std::size_t filled = 0;
+    flush_pending(out, filled);
     while (filled < out.size()) {
       if (element_ == header_.elements.size()) {
         if (!finished_) GRAIN_TRY(decoder_.finish());
@@ -125,20 +132,28 @@ class PlyReader final : public StickyMeshReader {
   // Reads face or strip records until the element ends or `out` is full, resuming inside a list if need be.
   Status read_index_records(const PlyElement& element, std::span<Triangle> out, std::size_t& filled) {
     const std::size_t index_property = layout_.index_property[element_];
+    const std::vector<std::size_t>& group = layout_.group_properties[element_];
     while (record_ < element.count) {
+      if (filled == out.size()) return {};
       if (!record_open_) {
         decoder_.begin_record();
         record_open_ = true;
+        group_values_ = {0, 0, 0};
       }
       for (; property_ < element.properties.size(); ++property_) {
         const PlyProperty& property = element.properties[property_];
+        const auto g = std::find(group.begin(), group.end(), property_);
+        if (g != group.end()) {
+          GRAIN_TRY(decoder_.read_number(property.type, group_values_[g - group.begin()], describe(element, property)));
+          continue;
+        }
         if (property_ != index_property) {
           GRAIN_TRY(skip_property(element, property));
           continue;
         }
         if (!in_list_) GRAIN_TRY(begin_list(element, property));
         while (list_remaining_ > 0) {
-          if (filled == out.size()) return {};
+          if (!grouped_ && filled == out.size()) return {};
           GRAIN_TRY(read_corner(element, property, out, filled));
         }
         in_list_ = false;
@@ -148,8 +163,46 @@ class PlyReader final : public StickyMeshReader {
       record_open_ = false;
       property_ = 0;
       ++record_;
+      if (grouped_) {
+        pending_groups_.resize(pending_.size(), group_id(group_name(element, group)));
+        flush_pending(out, filled);
+      }
     }
     return {};
+  }
+
+  // A face's group name: its `group` value in decimal, or its colour as #rrggbb (float components in [0, 1]
+  // scaled to 255); "" for an element without them.
+  std::string group_name(const PlyElement& element, const std::vector<std::size_t>& group) const {
+    char text[32];
+    if (group.size() == 1) {
+      std::snprintf(text, sizeof text, "%.17g", group_values_[0]);
+      return text;
+    }
+    if (group.size() != 3) return "";
+    int c[3];
+    for (int k = 0; k < 3; ++k) {
+      const PlyType type = element.properties[group[k]].type;
+      const bool unit = type == PlyType::Float32 || type == PlyType::Float64;
+      const double v = unit ? group_values_[k] * 255.0 : group_values_[k];
+      c[k] = static_cast<int>(std::lround(std::clamp(std::isfinite(v) ? v : 0.0, 0.0, 255.0)));
+    }
+    std::snprintf(text, sizeof text, "#%02x%02x%02x", c[0], c[1], c[2]);
+    return text;
+  }
+
+  // Hands the finished faces' triangles out, with their groups, as far as `out` has room.
+  void flush_pending(std::span<Triangle> out, std::size_t& filled) {
+    while (pending_next_ < pending_groups_.size() && filled < out.size()) {
+      out[filled++] = pending_[pending_next_];
+      last_groups_.push_back(pending_groups_[pending_next_]);
+      ++pending_next_;
+    }
+    if (pending_next_ == pending_groups_.size()) {
+      pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(pending_next_));
+      pending_groups_.clear();
+      pending_next_ = 0;
+    }
   }
 
   Status begin_list(const PlyElement& element, const PlyProperty& property) {
@@ -219,6 +272,10 @@ class PlyReader final : public StickyMeshReader {
       ++stats_.nonfinite_dropped;
       return;
     }
+    if (grouped_) {
+      pending_.push_back(t);  // its group is known at the record's end
+      return;
+    }
     out[filled++] = t;
   }
 
@@ -229,6 +286,13 @@ class PlyReader final : public StickyMeshReader {
   PlyLayout layout_;
   double scale_;
   bool drop_nonfinite_;
+  // With face groups (PlyLayout::grouped()), triangles wait here until their face's record ends; the ones before
+  // pending_next_ were handed out, pending_groups_ covers the finished faces.
+  bool grouped_;
+  std::vector<Triangle> pending_;
+  std::vector<std::uint32_t> pending_groups_;
+  std::size_t pending_next_ = 0;
+  std::array<double, 3> group_values_{0, 0, 0};
   std::vector<Vec3f> positions_;
   // Where the body stands: element, record, property within the record, list progress.
   std::size_t element_ = 0;

@@ -66,6 +66,63 @@ TEST(PlyReader, ResumesInsideALargePolygonAcrossReads) {
   EXPECT_EQ(total, 8u);
 }
 
+// Reads every triangle with `chunk` triangles a read, and each one's group name.
+std::vector<std::string> groups_of(const std::string& bytes, std::size_t chunk, std::size_t& triangles) {
+  auto reader = open_mesh_reader(test::byte_span(bytes), "groups.ply");
+  EXPECT_TRUE(reader.ok()) << reader.error().message;
+  std::vector<Triangle> out(chunk);
+  std::vector<std::string> names;
+  triangles = 0;
+  for (;;) {
+    auto n = reader.value()->read(out);
+    EXPECT_TRUE(n.ok()) << n.error().message;
+    if (!n.ok() || n.value() == 0) break;
+    const std::size_t groups = reader.value()->last_groups().size();
+    EXPECT_TRUE(groups == n.value() || groups == 0) << groups;  // none: a file without groups
+    for (const std::uint32_t g : reader.value()->last_groups()) names.push_back(reader.value()->group_names().at(g));
+    triangles += n.value();
+  }
+  return names;
+}
+
+// A face's group is its `group` property (before or after the index list, whatever the chunk size), else its colour
+// as #rrggbb; a PLY without either has no groups.
+TEST(PlyReader, EachFaceIsInTheGroupOfItsGroupPropertyOrColour) {
+  const std::string faces = "element face 3\nproperty int group\nproperty list uchar int vertex_indices\n";
+  const std::string text = ascii_header(kQuadVertices + faces) + kVertexBody + "7 4 0 1 2 3\n-2 3 0 1 2\n7 3 0 2 3\n";
+  for (const std::size_t chunk : {1u, 2u, 64u}) {
+    std::size_t n = 0;
+    EXPECT_EQ(groups_of(text, chunk, n), (std::vector<std::string>{"7", "7", "-2", "7"})) << chunk;
+    EXPECT_EQ(n, 4u);
+  }
+  // Colours after the list, as floats in [0, 1] in binary and as bytes in ASCII.
+  std::string binary = "ply\nformat binary_little_endian 1.0\n" + kQuadVertices +
+                       "element face 2\nproperty list uchar int vertex_indices\nproperty float red\n"
+                       "property float green\nproperty float blue\nend_header\n";
+  for (const Vec3f& p : kP) put(binary, p.x), put(binary, p.y), put(binary, p.z);
+  put<std::uint8_t>(binary, 4);
+  for (const int v : {0, 1, 2, 3}) put<std::int32_t>(binary, v);
+  put(binary, 1.0f), put(binary, 0.5f), put(binary, 0.0f);
+  put<std::uint8_t>(binary, 3);
+  for (const int v : {0, 2, 3}) put<std::int32_t>(binary, v);
+  put(binary, 0.0f), put(binary, 0.0f), put(binary, 1.0f);
+  std::size_t n = 0;
+  EXPECT_EQ(groups_of(binary, 1, n), (std::vector<std::string>{"#ff8000", "#ff8000", "#0000ff"}));
+  for (std::size_t length = 0; length < binary.size(); ++length) {  // every cut short is refused, naming the file
+    auto cut = test::read_all_triangles(binary.substr(0, length), "cut.ply");
+    ASSERT_FALSE(cut.ok()) << length;
+    EXPECT_EQ(cut.error().message.rfind("cut.ply: ", 0), 0u) << cut.error().message;
+  }
+  const std::string bytes_colour =
+      ascii_header(kQuadVertices + "element face 1\nproperty list uchar int vertex_indices\nproperty uchar red\n"
+                   "property uchar green\nproperty uchar blue\n") + kVertexBody + "3 0 1 2 10 20 255\n";
+  EXPECT_EQ(groups_of(bytes_colour, 4, n), (std::vector<std::string>{"#0a14ff"}));
+  const std::string plain =
+      ascii_header(kQuadVertices + "element face 1\nproperty list uchar int vertex_indices\n") + kVertexBody + "3 0 1 2\n";
+  EXPECT_TRUE(groups_of(plain, 4, n).empty());
+  EXPECT_EQ(n, 1u);
+}
+
 TEST(PlyReader, ReadsTristripsWithRestartsAndAlternateWinding) {
   const std::string text =
       ascii_header(kQuadVertices + "element tristrips 1\nproperty list int int vertex_indices\n") + kVertexBody +

@@ -37,7 +37,7 @@ Result<std::vector<Triangle>> mesh_triangles(const std::string& path, const io::
     std::string listed;
     for (std::size_t k = 0; k < names.size() && k < 20; ++k) listed.append(k ? ", '" : "'").append(names[k]).append("'");
     return error_in(ErrorCode::InvalidArgument, "group:" + *group,
-                    names.empty() ? path + " names no face groups (OBJ g and usemtl, ASCII STL solids do)"
+                    names.empty() ? path + " names no face groups (OBJ g and usemtl, ASCII STL solids, PLY face group or colour do)"
                                   : "no face of " + path + " is in it (its groups: " + listed + ")");
   }
   if (triangles.empty()) return error_in(ErrorCode::InvalidArgument, path, "a mask mesh without triangles");

@@ -241,6 +241,7 @@ TEST_F(MaskPanel, DamagedMaskFilesAreRefusedNamingTheFile) {
 }
 
 // The same panel as an OBJ whose top is its face group "top": group:top selects the faces the top's own mesh does.
+// OBJ groups and PLY face colours alike.
 TEST_F(MaskPanel, AFaceGroupOfTheInputMasksAsItsOwnMeshDoes) {
   const std::vector<Triangle> top = top_of(*part_);
   std::set<std::array<float, 9>> top_faces;
@@ -269,6 +270,30 @@ TEST_F(MaskPanel, AFaceGroupOfTheInputMasksAsItsOwnMeshDoes) {
   auto refused = mask_grain(missing);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find("its groups: 'top', 'rest'"), std::string::npos) << refused.error().message;
+  // The same top as a PLY face colour: its faces red, the rest grey.
+  std::string ply_faces;
+  std::size_t corners = 0;
+  std::string ply_vertices;
+  for (const Triangle& t : *part_) {
+    const bool is_top = top_faces.count({t.v[0].x, t.v[0].y, t.v[0].z, t.v[1].x, t.v[1].y, t.v[1].z, t.v[2].x,
+                                         t.v[2].y, t.v[2].z}) != 0;
+    for (const Vec3f v : t.v) {
+      std::snprintf(line, sizeof line, "%.9g %.9g %.9g\n", v.x, v.y, v.z);
+      ply_vertices += line;
+    }
+    std::snprintf(line, sizeof line, "3 %zu %zu %zu %s\n", corners, corners + 1, corners + 2,
+                  is_top ? "255 0 0" : "128 128 128");
+    ply_faces += line;
+    corners += 3;
+  }
+  test::write_bytes(*dir_ / "panel.ply", "ply\nformat ascii 1.0\nelement vertex " + std::to_string(corners) +
+                                             "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                                             std::to_string(part_->size()) +
+                                             "\nproperty list uchar int vertex_indices\nproperty uchar red\n"
+                                             "property uchar green\nproperty uchar blue\nend_header\n" +
+                                             ply_vertices + ply_faces);
+  const Folder coloured = planned_and_masked(*dir_, "coloured", kMinTileTriangles, "panel.ply", "group:#ff0000");
+  EXPECT_EQ(weights_by_position(coloured.work), weights_by_position(small_->work));
   MaskOptions stl = mask_options(small_->work, "group:top");  // a binary STL names no groups
   auto none = mask_grain(stl);
   ASSERT_FALSE(none.ok());

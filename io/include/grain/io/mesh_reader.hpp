@@ -54,10 +54,11 @@ class MeshReader {
   /// at least 1 while triangles remain, 0 at the end of the input. An error is sticky: later calls return it again.
   virtual Result<std::size_t> read(std::span<Triangle> out) = 0;
 
-  /// The face group of each triangle the last read() returned (an index into group_names()), or empty for a format
-  /// without groups (binary STL, PLY). OBJ: the name on the last `g` or `usemtl` line before the face (the names of
-  /// a `g` line joined by a space); ASCII STL: the name of the `solid` holding the facet. Faces before any name
-  /// are in the group "".
+  /// The face group of each triangle the last read() returned (an index into group_names()), or empty for a file
+  /// without groups (binary STL, a PLY without face groups). OBJ: the name on the last `g` or `usemtl` line before
+  /// the face (the names of a `g` line joined by a space); ASCII STL: the name of the `solid` holding the facet; PLY:
+  /// the face's scalar `group` property in decimal ("3"), else its `red`, `green`, `blue` colour as "#rrggbb" (float
+  /// components in [0, 1]), and "" for triangle strips. Faces before any name are in the group "".
   std::span<const std::uint32_t> last_groups() const { return last_groups_; }
   /// The groups named so far, in the order they first appeared.
   const std::vector<std::string>& group_names() const { return group_names_; }
@@ -98,8 +99,8 @@ class MeshReader {
 ///   each facet exactly `facet normal n n n / outer loop / vertex x y z ×3 / endloop / endfacet`.
 /// - PLY ascii/binary_little_endian/binary_big_endian 1.0: vertex x, y, z of any scalar type; `face` with a
 ///   `vertex_indices` (or `vertex_index`) list of integers, polygons fan-triangulated; `tristrips` with -1
-///   restarts and alternate winding (triangles with a repeated corner are not emitted); other elements and
-///   properties skipped. The vertex element must precede faces and strips. ASCII records are one per line.
+///   restarts and alternate winding (triangles with a repeated corner are not emitted); a face's scalar `group`, or
+///   `red`, `green` and `blue`, name its group (last_groups()); other elements and properties skipped. The vertex element must precede faces and strips. ASCII records are one per line.
 /// - OBJ: `v x y z [w]` (or `v x y z r g b`), `f` corners as v, v/t, v//n or v/t/n, negative indices relative to
 ///   the vertices read so far, polygons fan-triangulated, `\` line continuations; `g` and `usemtl` name the faces'
 ///   group (last_groups()); vn, vt, vp, o, s, mtllib, l, p, # and display attributes skipped. A face may only use vertices defined before it: a forward
