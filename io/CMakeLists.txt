@@ -5,6 +5,7 @@ add_library(grain_io
   src/byte_source.cpp
   src/text_scanner.cpp
   src/mesh_reader.cpp
+  src/body_list.cpp
   src/stl_binary_reader.cpp
   src/stl_ascii_reader.cpp
   src/ply_header.cpp

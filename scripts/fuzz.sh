@@ -8,7 +8,7 @@ seconds=${1:-20}
 build=$root/build/sanitize
 fuzz=$build/fuzz
 targets="stl_reader_fuzz ply_reader_fuzz obj_reader_fuzz swatch_reader_fuzz image_reader_fuzz tile_reader_fuzz"
-targets="$targets record_reader_fuzz x3p_reader_fuzz"
+targets="$targets record_reader_fuzz x3p_reader_fuzz body_list_fuzz"
 GRAIN_TARGET="$targets" "$root/scripts/build-sanitize.sh"
 
 corpus=$fuzz/corpus
@@ -20,7 +20,7 @@ for tests in io/grain_io_tests streaming/grain_tile_store_tests; do
   [ -x "$exe" ] && { GRAIN_WRITE_CORPUS="$corpus" "$exe" --gtest_filter='*Corpus*' >/dev/null || true; }
 done
 shared=$root/../shared/data
-for target in stl ply obj swatch image tile record x3p; do
+for target in stl ply obj swatch image tile record x3p body_list; do
   mkdir -p "$corpus/$target"
 done
 # A swatch is read from any PLY: the PLY seeds seed the swatch reader too.
@@ -55,8 +55,9 @@ if [ -d "$shared" ]; then
 fi
 
 status=0
-for target in stl ply obj swatch image tile record x3p; do
+for target in stl ply obj swatch image tile record x3p body_list; do
   exe=$build/tests/fuzz/${target}_reader_fuzz
+  [ "$target" = body_list ] && exe=$build/tests/fuzz/body_list_fuzz
   echo "fuzz: $target for ${seconds}s"
   mkdir -p "$fuzz/artifacts/$target"
   if ! "$exe" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=0 \

@@ -68,7 +68,10 @@ int run_ingest(const IngestCommandArgs& args) {
 void register_ingest(CLI::App& app, Action& action) {
   auto args = std::make_shared<IngestCommandArgs>();
   CLI::App* cmd = app.add_subcommand("ingest", "Split a mesh (STL, PLY, OBJ) into a work folder of welded tiles");
-  cmd->add_option("input", args->input, "The mesh file")->required();
+  cmd->add_option("input", args->input,
+                  "The mesh file (STL, PLY, OBJ), or a body list (.bodies: a line NAME=PATH per body, the part in "
+                  "separate files; group:NAME masks select a body)")
+      ->required();
   cmd->add_option("--work", args->work, "Work folder (created; resumed when it holds a finished ingest)")->required();
   add_ingest_options(cmd, args->ingest);
   cmd->add_option("--memory", args->memory, "Memory budget, e.g. 512M or 2G (at least 64M)")->capture_default_str();

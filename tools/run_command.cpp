@@ -525,7 +525,10 @@ std::filesystem::path run_work_dir(const RunArgs& args) {
 }
 
 void add_run_options(CLI::App* cmd, RunArgs& args) {
-  cmd->add_option("input", args.input, "The part's surface mesh (STL, PLY, OBJ)")->required();
+  cmd->add_option("input", args.input,
+                  "The part's surface mesh (STL, PLY, OBJ), or a body list (.bodies: a line NAME=PATH per body, the "
+                  "part in separate files; group:NAME masks select a body)")
+      ->required();
   cmd->add_option("-o,--output", args.output, "The grained mesh: .stl (binary) or .ply (binary, indexed)")
       ->required();
   add_ingest_options(cmd, args.ingest);

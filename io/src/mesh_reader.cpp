@@ -114,6 +114,7 @@ std::string_view mesh_format_name(MeshFormat format) {
     case MeshFormat::PlyBinaryLittleEndian: return "ply-binary-le";
     case MeshFormat::PlyBinaryBigEndian: return "ply-binary-be";
     case MeshFormat::Obj: return "obj";
+    case MeshFormat::BodyList: return "bodies";
   }
   return "unknown";
 }
@@ -136,6 +137,7 @@ double millimetres_per(LengthUnit unit) {
 
 Result<std::unique_ptr<MeshReader>> open_mesh_reader(const std::filesystem::path& path,
                                                      const MeshReadOptions& options) {
+  if (is_body_list(path)) return detail::open_body_list_reader(path, options);
   auto source = ByteSource::open_file(path);
   if (!source.ok()) return source.error();
   return open_source(std::move(source.value()), options);

@@ -191,5 +191,8 @@ ReaderResult make_stl_ascii_reader(std::unique_ptr<ByteSource> source, const Mes
 ReaderResult make_ply_reader(std::unique_ptr<ByteSource> source, const MeshReadOptions& options);
 /// The OBJ reader.
 ReaderResult make_obj_reader(std::unique_ptr<ByteSource> source, const MeshReadOptions& options);
+/// The reader of a body list file (mesh_reader.hpp).
+Result<std::unique_ptr<MeshReader>> open_body_list_reader(const std::filesystem::path& path,
+                                                          const MeshReadOptions& options);
 
 }  // namespace grain::io::detail

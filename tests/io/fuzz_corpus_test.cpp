@@ -1,6 +1,7 @@
 // The malformed corpus: damaged variants of small valid files of every format. Each must be rejected (or, for the
 // few damages that leave a valid file, read) without a crash, with an error that names the file. With
-// GRAIN_WRITE_CORPUS=DIR the files are also written to DIR/{stl,ply,obj,image,x3p}/ as seeds for the fuzz targets.
+// GRAIN_WRITE_CORPUS=DIR the files are also written to DIR/{stl,ply,obj,image,x3p,body_list}/ as seeds for the fuzz
+// targets.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -97,6 +98,34 @@ TEST(FuzzCorpus, DamagedMeshesAreRejectedNamingTheFile) {
     EXPECT_GT(rejected, files.size() / 2) << kind;
     maybe_write_seeds(kind, files);
   }
+}
+
+// Body lists: a valid one and damaged ones, each refused naming the list and its line.
+TEST(FuzzCorpus, DamagedBodyListsAreRejectedNamingTheFileAndLine) {
+  const std::vector<CorpusFile> files = {
+      {"list-valid.bodies", "# two bodies\ntrim = trim.stl\n\ninsert=parts/insert.obj\n"},
+      {"no-equals.bodies", "trim trim.stl\n"},
+      {"no-name.bodies", "=trim.stl\n"},
+      {"no-path.bodies", "trim=\n"},
+      {"twice.bodies", "a=a.stl\na=b.stl\n"},
+      {"nul.bodies", std::string("a=a\0.stl\n", 9)},
+      {"empty.bodies", "# nothing\n\n"}};
+  for (const CorpusFile& f : files) {
+    auto parsed = io::parse_body_list(f.bytes, f.name, "/parts");
+    expect_rejected_by_name_or_read(f, parsed.status());
+    if (f.name.find("-valid") == std::string::npos) {
+      ASSERT_FALSE(parsed.ok()) << f.name;
+      if (f.name != "empty.bodies") {
+        EXPECT_NE(parsed.error().message.find(": line "), std::string::npos) << f.name;
+      }
+    }
+  }
+  auto valid = io::parse_body_list(files[0].bytes, files[0].name, "/parts");
+  ASSERT_TRUE(valid.ok());
+  ASSERT_EQ(valid.value().size(), 2u);
+  EXPECT_EQ(valid.value()[1].name, "insert");
+  EXPECT_EQ(valid.value()[1].path, std::filesystem::path("/parts/parts/insert.obj"));
+  maybe_write_seeds("body_list", files);
 }
 
 TEST(FuzzCorpus, DamagedImagesAreRejectedNamingTheFile) {

@@ -2,6 +2,7 @@
 #include "grain/io/mesh_reader.hpp"
 
 #include <sys/stat.h>
+#include <algorithm>
 #include <unistd.h>
 
 #include "mesh_test_util.hpp"
@@ -25,6 +26,56 @@ TEST(MeshReader, DirectoryIsAnIoErrorNamingThePath) {
   EXPECT_EQ(reader.error().code, ErrorCode::Io);
   EXPECT_NE(reader.error().message.find(dir.path().string() + ": is a directory"), std::string::npos)
       << reader.error().message;
+}
+
+// A body list reads its bodies in turn, each in its own format, every triangle in its body's group; a missing
+// body names its file, a list inside a list is refused.
+TEST(MeshReader, ABodyListReadsItsBodiesAsGroups) {
+  test::ScratchDir dir;
+  const auto box = test::box_triangles({0, 0, 0}, {1, 1, 1});
+  const auto other = test::box_triangles({2, 0, 0}, {3, 1, 1});
+  test::write_mesh(dir / "a.stl", box, MeshFormat::StlBinary);
+  std::filesystem::create_directories(dir / "sub");
+  test::write_mesh(dir / "sub" / "b.ply", other, MeshFormat::PlyAscii);
+  test::write_bytes(dir / "part.bodies", "lid=a.stl\nbase = sub/b.ply\n");
+  auto reader = open_mesh_reader(dir / "part.bodies");
+  ASSERT_TRUE(reader.ok()) << reader.error().message;
+  EXPECT_EQ(reader.value()->format(), MeshFormat::BodyList);
+  std::vector<Triangle> out(5), all;
+  std::vector<std::string> groups;
+  for (;;) {
+    auto n = reader.value()->read(out);
+    ASSERT_TRUE(n.ok()) << n.error().message;
+    if (n.value() == 0) break;
+    ASSERT_EQ(reader.value()->last_groups().size(), n.value());
+    for (std::size_t k = 0; k < n.value(); ++k) {
+      all.push_back(out[k]);
+      groups.push_back(reader.value()->group_names().at(reader.value()->last_groups()[k]));
+    }
+  }
+  ASSERT_EQ(all.size(), box.size() + other.size());
+  EXPECT_TRUE(std::equal(box.begin(), box.end(), all.begin()));
+  EXPECT_EQ(std::count(groups.begin(), groups.end(), "lid"), static_cast<long>(box.size()));
+  EXPECT_EQ(groups.back(), "base");
+  EXPECT_EQ(reader.value()->bytes_consumed(), std::filesystem::file_size(dir / "a.stl") +
+                                                  std::filesystem::file_size(dir / "sub" / "b.ply"));
+  auto files = mesh_input_files(dir / "part.bodies");
+  ASSERT_TRUE(files.ok());
+  EXPECT_EQ(files.value().size(), 3u);
+
+  test::write_bytes(dir / "missing.bodies", "lid=a.stl\nbase=gone.stl\n");
+  auto missing = open_mesh_reader(dir / "missing.bodies");
+  ASSERT_TRUE(missing.ok());
+  Result<std::size_t> n = std::size_t{1};
+  while (n.ok() && n.value() > 0) n = missing.value()->read(out);
+  ASSERT_FALSE(n.ok());
+  EXPECT_NE(n.error().message.find((dir / "gone.stl").string()), std::string::npos) << n.error().message;
+  test::write_bytes(dir / "nested.bodies", "inner=part.bodies\n");
+  auto nested = open_mesh_reader(dir / "nested.bodies");
+  ASSERT_TRUE(nested.ok());
+  auto refused = nested.value()->read(out);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("is itself a body list"), std::string::npos) << refused.error().message;
 }
 
 TEST(MeshReader, UnreadableFileIsAnIoError) {

@@ -144,6 +144,7 @@ std::string encode_mesh(const IndexedMesh& mesh, io::MeshFormat format) {
     case io::MeshFormat::PlyBinaryLittleEndian: return ply_binary(mesh, false);
     case io::MeshFormat::PlyBinaryBigEndian: return ply_binary(mesh, true);
     case io::MeshFormat::Obj: return obj(mesh);
+    case io::MeshFormat::BodyList: break;  // a list names files; it holds no mesh
   }
   return {};
 }

@@ -147,7 +147,9 @@ Result<IngestReport> run_passes(const IngestOptions& o, std::future<Result<std::
   WorkManifest& m = report.manifest;
   auto content_hash = hash.get();
   GRAIN_TRY(content_hash);
-  m.input = {o.input.string(), std::filesystem::file_size(o.input), content_hash.value()};
+  auto size = input_size_bytes(o.input);
+  GRAIN_TRY(size);
+  m.input = {o.input.string(), size.value(), content_hash.value()};
   m.parameters = parameters_of(o);
   m.bbox = scan.value().bbox;
 
@@ -211,14 +213,16 @@ Result<IngestReport> ingest_mesh(const IngestOptions& options) {
   GRAIN_TRY(check_folder_is_ours(options.work_dir));
 
   // The hash reads the whole input once; on a fresh ingest it runs beside the scan.
-  auto hash = std::async(std::launch::async, [path = options.input] { return hash_file_contents(path); });
+  auto hash = std::async(std::launch::async, [path = options.input] { return hash_input_contents(path); });
   if (std::filesystem::exists(manifest_path(options.work_dir), ec)) {
     auto manifest = read_manifest(options.work_dir);
     GRAIN_TRY(manifest);
     if (manifest.value().is_stage_done("ingest")) {
       auto content_hash = hash.get();
       GRAIN_TRY(content_hash);
-      const InputRecord input{options.input.string(), std::filesystem::file_size(options.input), content_hash.value()};
+      auto size = input_size_bytes(options.input);
+      GRAIN_TRY(size);
+      const InputRecord input{options.input.string(), size.value(), content_hash.value()};
       return check_finished(options, std::move(manifest).value(), input);
     }
   }

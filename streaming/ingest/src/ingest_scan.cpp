@@ -199,9 +199,8 @@ void refine_batch(const IngestOptions& options, TriangleRefiner* refiner, Batch&
 }  // namespace
 
 std::unique_ptr<PhaseProgress> input_progress(const IngestOptions& options, std::string_view phase) {
-  std::error_code ec;
-  const std::uintmax_t size = std::filesystem::file_size(options.input, ec);
-  return std::make_unique<PhaseProgress>(options.on_progress, phase, ec ? 0 : size, "bytes");
+  const auto size = input_size_bytes(options.input);
+  return std::make_unique<PhaseProgress>(options.on_progress, phase, size.ok() ? size.value() : 0, "bytes");
 }
 
 Result<StreamCounts> stream_triangles(const IngestOptions& options, bool refine,

@@ -63,7 +63,7 @@ Result<MaskSurfaces> load_mask_surfaces(std::span<const MaskSpec> masks, const W
     if (!m.by_surface()) continue;
     const bool group = m.kind == MaskKind::Group;
     const std::string path = group ? manifest.input.path : m.mesh_path;
-    auto hash = hash_file_contents(path);
+    auto hash = group ? hash_input_contents(path) : hash_file_contents(path);
     GRAIN_TRY(hash);
     if (group && hash.value() != manifest.input.content_hash) {
       return error_in(ErrorCode::InvalidArgument, path, "has changed since it was ingested: ingest it again");

@@ -11,6 +11,8 @@
 
 #include "grain/streaming/manifest.hpp"
 
+#include "grain/io/mesh_reader.hpp"
+
 namespace grain::streaming {
 
 namespace {
@@ -112,6 +114,33 @@ Result<std::uint64_t> hash_file_contents(const std::filesystem::path& path) {
   }
   ::close(fd);
   return result;
+}
+
+Result<std::uint64_t> hash_input_contents(const std::filesystem::path& input) {
+  if (!io::is_body_list(input)) return hash_file_contents(input);
+  auto files = io::mesh_input_files(input);
+  GRAIN_TRY(files);
+  std::uint64_t mixed = 0x9e3779b97f4a7c15ull;
+  for (const std::filesystem::path& f : files.value()) {
+    auto h = hash_file_contents(f);
+    GRAIN_TRY(h);
+    mixed = (mixed ^ h.value()) * 0x100000001b3ull;
+    mixed ^= mixed >> 29;
+  }
+  return mixed;
+}
+
+Result<std::uint64_t> input_size_bytes(const std::filesystem::path& input) {
+  auto files = io::mesh_input_files(input);
+  GRAIN_TRY(files);
+  std::uint64_t bytes = 0;
+  for (const std::filesystem::path& f : files.value()) {
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(f, ec);
+    if (ec) return io_error(f, "cannot read the input's size", ec.value());
+    bytes += size;
+  }
+  return bytes;
 }
 
 }  // namespace grain::streaming

@@ -294,6 +294,24 @@ TEST_F(MaskPanel, AFaceGroupOfTheInputMasksAsItsOwnMeshDoes) {
                                              ply_vertices + ply_faces);
   const Folder coloured = planned_and_masked(*dir_, "coloured", kMinTileTriangles, "panel.ply", "group:#ff0000");
   EXPECT_EQ(weights_by_position(coloured.work), weights_by_position(small_->work));
+  // And as two bodies, the top and the rest, in separate files named by a body list.
+  std::vector<Triangle> rest;
+  for (const Triangle& t : *part_) {
+    if (top_faces.count({t.v[0].x, t.v[0].y, t.v[0].z, t.v[1].x, t.v[1].y, t.v[1].z, t.v[2].x, t.v[2].y, t.v[2].z}) == 0) {
+      rest.push_back(t);
+    }
+  }
+  write_stl(*dir_ / "rest.stl", rest);
+  test::write_bytes(*dir_ / "panel.bodies", "# the panel in two bodies\ntop = top.stl\nrest=" +
+                                                (*dir_ / "rest.stl").string() + "\n");
+  const Folder bodies = planned_and_masked(*dir_, "bodies", kMinTileTriangles, "panel.bodies", "group:top");
+  EXPECT_EQ(weights_by_position(bodies.work), weights_by_position(small_->work));
+  // A body changed since ingest is a changed input.
+  write_stl(*dir_ / "rest.stl", std::vector<Triangle>(rest.begin(), rest.end() - 1));
+  auto changed = mask_grain(mask_options(bodies.work, "group:top"));
+  ASSERT_FALSE(changed.ok());
+  EXPECT_NE(changed.error().message.find("has changed since it was ingested"), std::string::npos)
+      << changed.error().message;
   MaskOptions stl = mask_options(small_->work, "group:top");  // a binary STL names no groups
   auto none = mask_grain(stl);
   ASSERT_FALSE(none.ok());

@@ -17,9 +17,9 @@
 
 namespace grain::io {
 
-enum class MeshFormat { StlBinary, StlAscii, PlyAscii, PlyBinaryLittleEndian, PlyBinaryBigEndian, Obj };
+enum class MeshFormat { StlBinary, StlAscii, PlyAscii, PlyBinaryLittleEndian, PlyBinaryBigEndian, Obj, BodyList };
 
-/// "stl-binary", "stl-ascii", "ply-ascii", "ply-binary-le", "ply-binary-be", "obj".
+/// "stl-binary", "stl-ascii", "ply-ascii", "ply-binary-le", "ply-binary-be", "obj", "bodies".
 std::string_view mesh_format_name(MeshFormat format);
 
 /// Length unit of the input file; coordinates are scaled to mm on read.
@@ -113,6 +113,30 @@ class MeshReader {
 /// binary STL, `solid x endsolid x`, a PLY without faces) read as 0 triangles.
 Result<std::unique_ptr<MeshReader>> open_mesh_reader(const std::filesystem::path& path,
                                                      const MeshReadOptions& options = {});
+
+/// A body list (a `.bodies` file): a part given as separate mesh files, one named body each. Text, one body a line:
+/// `NAME=PATH` (both trimmed of spaces; PATH relative to the list's folder unless absolute); blank lines and lines
+/// starting with `#` are skipped; names are unique and not empty. open_mesh_reader() reads the bodies in turn as
+/// one mesh (each in its own format, with the list's options; a body may not be a list), and every triangle's
+/// group (last_groups()) is its body's name, so `group:NAME` masks select bodies. bytes_consumed() counts the
+/// bodies' bytes (mesh_input_bytes()).
+struct MeshBody {
+  std::string name;
+  std::filesystem::path path;
+};
+inline constexpr std::uint64_t kMaxBodyListBytes = std::uint64_t{1} << 20;
+/// Whether `path` names a body list (its extension is .bodies).
+bool is_body_list(const std::filesystem::path& path);
+/// Parses a body list's text; relative paths are taken from `folder`. Errors: Malformed naming `list_name` and the
+/// line (no '=', an empty name or path, a name given twice, a NUL byte), or a list without bodies.
+Result<std::vector<MeshBody>> parse_body_list(std::string_view text, const std::string& list_name,
+                                              const std::filesystem::path& folder);
+/// Reads and parses a body list file. Errors: Io naming the path, TooLarge (over kMaxBodyListBytes), those of
+/// parse_body_list().
+Result<std::vector<MeshBody>> read_body_list(const std::filesystem::path& path);
+/// The files a mesh input is read from: the file itself, and for a body list each body's file after it (what a
+/// content hash of the input must cover). Errors: those of read_body_list().
+Result<std::vector<std::filesystem::path>> mesh_input_files(const std::filesystem::path& path);
 
 /// The same over bytes in memory (tests, fuzzing; safe on hostile bytes); `name` is used in messages and its
 /// extension guides detection. The bytes must outlive the reader. A file is read with read() into one 4 MiB buffer.

@@ -97,6 +97,13 @@ Result<WorkManifest> read_manifest(const std::filesystem::path& work_dir);
 /// only on the bytes. Errors: Io naming the path.
 Result<std::uint64_t> hash_file_contents(const std::filesystem::path& path);
 
+/// The content hash of a mesh input: hash_file_contents() of the file, and for a body list (io::is_body_list()) the
+/// hashes of the list and of every body in order, mixed, so a changed body is a changed input. Errors: Io naming the
+/// path, those of io::read_body_list().
+Result<std::uint64_t> hash_input_contents(const std::filesystem::path& input);
+/// The bytes of a mesh input: the file's size, or the list's and its bodies' together.
+Result<std::uint64_t> input_size_bytes(const std::filesystem::path& input);
+
 /// The same hash over bytes in memory (hash_file_contents(f) == hash_bytes(bytes of f)).
 std::uint64_t hash_bytes(std::span<const std::byte> bytes);
 
