@@ -36,7 +36,7 @@ constexpr double kFarMm = 30;  // beyond any band's reach from the border (the b
 // A second leather, unlike the first: smaller cells, another seed.
 std::filesystem::path write_second_texture(const std::filesystem::path& dir) {
   ProceduralGrainOptions o;
-  o.size_px = 128;
+  o.size_px = 96;
   o.pixel_pitch_mm = 0.3;
   o.cell_size_mm = 1.0;
   o.seed = 7;
@@ -52,6 +52,7 @@ PlanOptions grains_plan(const std::filesystem::path& work, const ScratchDir& dir
   p.work_dir = work;
   p.texture = dir / "grain256.exr";
   p.pixel_size_mm = 0.4;
+  p.texture_tiles = true;  // the procedural leather tiles; the second grain is quilted tileable all the same
   p.label.grain_masks = {kWestHalf};
   p.grains = {{dir / "second.exr", 0.3, kWestDepthMm}};
   p.depth_mm = kMainDepthMm;
