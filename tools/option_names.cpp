@@ -56,6 +56,7 @@ constexpr OptionFlag kOptionFlags[] = {
     {"part", "--tiles"},  // a part K/N is given as --tiles K/N
     {"depth_mm", "--depth"},
     {"base", "--base"},
+    {"invert", "--invert"},
     {"draft_deg_per_mm", "--draft-rule"},
     // ExportOptions, MergeOptions
     {"normals", "--normals"},

@@ -511,6 +511,20 @@ Result<RunSettings> run_settings(const RunArgs& args) {
       }
     }
   }
+  for (const std::string& text : args.plan.grains) {  // a grain's files, before the long stages
+    auto grain = parse_grain_spec(text, "--grain");
+    GRAIN_TRY(grain);
+    auto mask = parse_mask(grain.value().mask, "--grain");
+    GRAIN_TRY(mask);
+    std::error_code ec;
+    if (mask.value().kind == MaskKind::Mesh && !std::filesystem::is_regular_file(mask.value().mesh_path, ec)) {
+      return error_in(ErrorCode::Io, mask.value().mesh_path, "the --grain mask mesh is not a readable file");
+    }
+    if (grain.value().pixel_size_mm == 0) GRAIN_TRY(texture_pitch_mm(grain.value().texture));
+    if (!std::filesystem::is_regular_file(grain.value().texture, ec)) {
+      return error_in(ErrorCode::Io, grain.value().texture, "the --grain texture is not a readable file");
+    }
+  }
   double pixel_size_mm = args.plan.texture.empty() ? kDefaultPixelMm : args.plan.pixel_size_mm;
   if (!(pixel_size_mm > 0)) {  // the texture file's own (an X3P scan's spacing)
     auto pitch = texture_pitch_mm(args.plan.texture);

@@ -188,6 +188,12 @@ TEST(RunCommand, TwoGrainsMeetOnTheBoxAndTheReportGivesEach) {
     EXPECT_NE(refused.output.find("--grain"), std::string::npos) << refused.output;
     EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << refused.output;
   }
+  const auto absent = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "no.stl") + kSmall +
+                                " --grain " + quoted(std::filesystem::path("draft-below:10=" +
+                                                                           (dir / "absent.exr").string() + ":0.4:0.05")));
+  EXPECT_NE(absent.exit_code, 0);
+  EXPECT_NE(absent.output.find("absent.exr"), std::string::npos) << absent.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << absent.output;
 }
 
 TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {

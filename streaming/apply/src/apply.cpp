@@ -6,6 +6,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <mutex>
 #include <system_error>
@@ -192,14 +193,17 @@ Result<std::vector<DisplacementRule>> grain_rules(const ApplyOptions& o, const P
   rule.eject = eject;
   const PlanParameters& p = plan.parameters;
   if (p.grains.empty()) return std::vector<DisplacementRule>{rule};
+  char made[64];
   if (rule.depth_mm != p.depth_mm) {
+    std::snprintf(made, sizeof made, "%.9g", p.depth_mm);
     return error_in(ErrorCode::InvalidArgument, "`depth_mm`",
-                    "must be the " + std::to_string(p.depth_mm) + " mm the plan of several grains was made with");
+                    std::string("must be the ") + made + " mm the plan of several grains was made with");
   }
   const double base = rule.invert ? 1.0 - grain_base_value(rule.base) : grain_base_value(rule.base);
   if (base != p.height_base) {
+    std::snprintf(made, sizeof made, "%.9g", p.height_base);
     return error_in(ErrorCode::InvalidArgument, "`base`",
-                    "and --invert must put the height " + std::to_string(p.height_base) +
+                    std::string("and `invert` must keep the height ") + made +
                         " on the surface, as the plan of several grains was made with");
   }
   std::vector<DisplacementRule> rules{rule};

@@ -246,11 +246,10 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   parameters.bins = given.value().spec();
   auto grain_specs = parse_masks(options.grain_masks, "--grain");
   GRAIN_TRY(grain_specs);
-  auto grain_surfaces =
-      load_mask_surfaces(grain_specs.value(), store.value().manifest(), options.grain_mask_tolerance_mm);
-  GRAIN_TRY(grain_surfaces);
+  auto grain_hashes = mask_surface_hashes(grain_specs.value(), store.value().manifest());
+  GRAIN_TRY(grain_hashes);
   parameters.grain_masks = options.grain_masks;
-  parameters.grain_mask_hashes = grain_surfaces.value().hashes;
+  parameters.grain_mask_hashes = grain_hashes.value();
   parameters.grain_mask_tolerance_mm = options.grain_mask_tolerance_mm;
   if (auto done = finished_record(store.value(), parameters)) {
     return LabelReport{.already_done = true, .record = std::move(*done)};
@@ -274,6 +273,9 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   GRAIN_TRY(found_bins);
   const NormalBins& bins = found_bins.value();
   parameters.eject = bins.frame().pole;
+  auto grain_surfaces =
+      load_mask_surfaces(grain_specs.value(), store.value().manifest(), options.grain_mask_tolerance_mm);
+  GRAIN_TRY(grain_surfaces);
   const GrainMasks grains(std::move(grain_specs).value(), {}, parameters.eject,
                           std::move(grain_surfaces.value().surfaces));
   GRAIN_TRY(make_fresh_tmp_dir(options.work_dir));

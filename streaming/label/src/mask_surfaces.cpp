@@ -56,6 +56,21 @@ Result<std::vector<MaskSpec>> parse_masks(std::span<const std::string> texts, co
   return out;
 }
 
+Result<std::vector<std::uint64_t>> mask_surface_hashes(std::span<const MaskSpec> masks, const WorkManifest& manifest) {
+  std::vector<std::uint64_t> out;
+  for (const MaskSpec& m : masks) {
+    if (!m.by_surface()) continue;
+    if (m.kind == MaskKind::Group) {
+      out.push_back(manifest.input.content_hash);
+      continue;
+    }
+    auto hash = hash_file_contents(m.mesh_path);
+    GRAIN_TRY(hash);
+    out.push_back(hash.value());
+  }
+  return out;
+}
+
 Result<MaskSurfaces> load_mask_surfaces(std::span<const MaskSpec> masks, const WorkManifest& manifest,
                                         double tolerance_mm) {
   MaskSurfaces out;

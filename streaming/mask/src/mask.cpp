@@ -423,9 +423,9 @@ Result<MaskReport> mask_grain(const MaskOptions& options) {
   p.eject = labels.value().parameters.eject;
   std::vector<MaskSpec> all = only.value();
   all.insert(all.end(), no.value().begin(), no.value().end());
-  auto surfaces = load_mask_surfaces(all, store.value().manifest(), options.mesh_tolerance_mm);
-  GRAIN_TRY(surfaces);
-  p.mesh_hashes = surfaces.value().hashes;
+  auto hashes = mask_surface_hashes(all, store.value().manifest());
+  GRAIN_TRY(hashes);
+  p.mesh_hashes = hashes.value();
   if (store.value().manifest().is_stage_done(std::string(kMaskStage))) {
     auto done = read_mask_record(options.work_dir);
     if (done.ok() && done.value().parameters == p) return MaskReport{.already_done = true, .record = done.value()};
@@ -434,6 +434,8 @@ Result<MaskReport> mask_grain(const MaskOptions& options) {
   std::filesystem::remove(mask_record_path(options.work_dir), ec);
   std::filesystem::create_directories(mask_tile_path(options.work_dir, 0).parent_path(), ec);
   if (ec) return io_error(mask_tile_path(options.work_dir, 0).parent_path(), "cannot create folder", ec.value());
+  auto surfaces = load_mask_surfaces(all, store.value().manifest(), options.mesh_tolerance_mm);
+  GRAIN_TRY(surfaces);
   const GrainMasks masks(only.value(), no.value(), p.eject, std::move(surfaces.value().surfaces));
   tbb::task_arena arena(detail::tiles_in_flight(store.value(), options.memory_budget_bytes / 4, 64));
   Context ctx{store.value(), options, masks, arena, {}, {}, {}};

@@ -306,9 +306,15 @@ TEST_F(MaskPanel, AFaceGroupOfTheInputMasksAsItsOwnMeshDoes) {
                                                 (*dir_ / "rest.stl").string() + "\n");
   const Folder bodies = planned_and_masked(*dir_, "bodies", kMinTileTriangles, "panel.bodies", "group:top");
   EXPECT_EQ(weights_by_position(bodies.work), weights_by_position(small_->work));
-  // A body changed since ingest is a changed input.
+  // A body changed since ingest is a changed input: the finished stage stands (its tiles are the ingested ones), a
+  // new mask reads the input again and refuses it.
   write_stl(*dir_ / "rest.stl", std::vector<Triangle>(rest.begin(), rest.end() - 1));
-  auto changed = mask_grain(mask_options(bodies.work, "group:top"));
+  auto kept = mask_grain(mask_options(bodies.work, "group:top"));
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_TRUE(kept.value().already_done);
+  MaskOptions wider = mask_options(bodies.work, "group:top");
+  wider.fade_mm = 2 * kFadeMm;
+  auto changed = mask_grain(wider);
   ASSERT_FALSE(changed.ok());
   EXPECT_NE(changed.error().message.find("has changed since it was ingested"), std::string::npos)
       << changed.error().message;

@@ -22,6 +22,11 @@ struct MaskSurfaces {
 /// Parses each text with parse_mask(); `option` names them in errors.
 Result<std::vector<MaskSpec>> parse_masks(std::span<const std::string> texts, const char* option);
 
+/// The hash each by_surface() mask among `masks` is known by in a stage's parameters, read without any surface: a
+/// mesh mask's file hash, a group mask's the ingested input's (load_mask_surfaces() checks the input against it), so
+/// a finished stage is found without reading a large input again. Errors: Io naming a mesh mask's file.
+Result<std::vector<std::uint64_t>> mask_surface_hashes(std::span<const MaskSpec> masks, const WorkManifest& manifest);
+
 /// Reads the surfaces of the by_surface() masks among `masks`. A group is read from the input as ingest read it
 /// (the manifest's path and units), which must be the file ingested (its hash); its faces of that group are kept.
 /// Errors: InvalidArgument (a group the input does not have, listing its groups; a changed input; a mask mesh
