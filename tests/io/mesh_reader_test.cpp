@@ -3,6 +3,7 @@
 
 #include <sys/stat.h>
 #include <algorithm>
+#include <cmath>
 #include <unistd.h>
 
 #include "mesh_test_util.hpp"
@@ -105,12 +106,16 @@ TEST(MeshReader, FileReadsTheSameAsMemoryForEveryFormat) {
 }
 
 TEST(MeshReader, FilesLargerThanTheReadBufferReadTheSameAsMemory) {
-  // Over 4 MiB in every format, so tokens, records and facets straddle the file reader's buffer refills.
+  // Over 4 MiB in every format, so tokens, records and facets straddle the file reader's buffer refills: each
+  // format's grid sized from a small one's bytes per triangle to about 5 MiB (no larger: the sanitizer build parses
+  // every byte slowly).
   test::ScratchDir dir;
-  const auto grid = test::grid_triangles(400, 300, 0.37f);
   for (MeshFormat format : {MeshFormat::StlBinary, MeshFormat::StlAscii, MeshFormat::PlyAscii,
                             MeshFormat::PlyBinaryLittleEndian, MeshFormat::PlyBinaryBigEndian, MeshFormat::Obj}) {
     const std::string name = format == MeshFormat::Obj ? "m.obj" : format >= MeshFormat::PlyAscii ? "m.ply" : "m.stl";
+    const double per_triangle = static_cast<double>(test::encode_triangles(test::grid_triangles(50, 50, 0.37f), format).size()) / 5000.0;
+    const int side = static_cast<int>(std::ceil(std::sqrt((5u << 20) / per_triangle / 2)));
+    const auto grid = test::grid_triangles(side, side, 0.37f);
     const std::string bytes = test::encode_triangles(grid, format);
     ASSERT_GT(bytes.size(), std::size_t{4} << 20) << mesh_format_name(format);
     test::write_bytes(dir / name, bytes);

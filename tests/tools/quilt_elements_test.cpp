@@ -164,9 +164,13 @@ TEST(ElementsOnTheDie, RunWithASwatchBakesTheStudsAndTheOutputStaysClosed) {
   ASSERT_EQ(run_grain("gen part --shape box --edge 2 -o " + quoted(dir / "box.stl")).exit_code, 0);
   const auto swatch = dir / "studs.ply";
   ASSERT_EQ(run_grain("gen swatch --kind studs --pitch 6 -o " + quoted(swatch)).exit_code, 0);
+  // A small texture of its own: the elements are what is tested here, not the built-in leather (slow to make under
+  // the sanitizers).
+  ASSERT_EQ(run_grain("gen texture --size 128 --pitch 0.5 --cell 3 -o " + quoted(dir / "t.png")).exit_code, 0);
   const auto report = dir / "r.json";
   const auto out = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + " --swatch " +
-                             quoted(swatch) + " --edge 2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 256M --tile-triangles 1024 "
+                             quoted(swatch) + " --texture " + quoted(dir / "t.png") + " --pixel-size 0.5" +
+                             " --edge 2 --bins latlong:4x8 --loops 7 --blend-loops 2 --memory 256M --tile-triangles 1024 "
                              "--check --report " +
                              quoted(report) + " --elements-out " + quoted(dir / "el.ply") + " -q");
   ASSERT_EQ(out.exit_code, 0) << out.output;

@@ -21,6 +21,7 @@
 #include "streaming/ingest_test_util.hpp"
 #include "streaming/stage_test_util.hpp"
 #include "support/mesh_files.hpp"
+#include "support/sanitizers.hpp"
 #include "support/test_paths.hpp"
 
 namespace grain::streaming {
@@ -171,7 +172,7 @@ TEST(Regions, OctantCapReproducesThePaperBoundsAndTheDefaultProjectionMeasuresNo
 
 TEST(Regions, SameRegionsAtEveryTileSizeThreadCountAndBudgetWithIdsInTriangleKeyOrder) {
   ScratchDir dir;
-  write_jittered_demo_part(dir / "box.stl", DemoShape::Box, 1.5);
+  write_jittered_demo_part(dir / "box.stl", DemoShape::Box, test::kUnderAddressSanitizer ? 2.5 : 1.5);
   struct Run {
     std::uint32_t tile_triangles;
     int threads;
