@@ -54,19 +54,34 @@ if [ -d "$shared" ]; then
   find "$shared/textures" -type f -size -300k -exec cp {} "$corpus/image/" \; 2>/dev/null || true
 fi
 
-status=0
-for target in stl ply obj swatch image tile record x3p body_list; do
-  exe=$build/tests/fuzz/${target}_reader_fuzz
+# Each target is single-threaded: they run as many at a time as there are cores (the same fuzzing, less wall time),
+# and report in order.
+fuzz_one() {
+  local target=$1 exe=$build/tests/fuzz/${1}_reader_fuzz
   [ "$target" = body_list ] && exe=$build/tests/fuzz/body_list_fuzz
-  echo "fuzz: $target for ${seconds}s"
   mkdir -p "$fuzz/artifacts/$target"
-  if ! "$exe" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=0 \
-      -artifact_prefix="$fuzz/artifacts/$target/" "$corpus/$target" >"$fuzz/$target.log" 2>&1; then
+  local rc=0
+  "$exe" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=0 \
+    -artifact_prefix="$fuzz/artifacts/$target/" "$corpus/$target" >"$fuzz/$target.log" 2>&1 || rc=$?
+  echo "$rc" >"$fuzz/$target.status"
+}
+all_targets="stl ply obj swatch image tile record x3p body_list"
+jobs=$(nproc 2>/dev/null || echo 2)
+echo "fuzz: $all_targets, ${seconds}s each, $jobs at a time"
+rm -f "$fuzz"/*.status
+for target in $all_targets; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
+  fuzz_one "$target" &
+done
+wait
+status=0
+for target in $all_targets; do
+  if [ "$(cat "$fuzz/$target.status" 2>/dev/null || echo 1)" != 0 ]; then
     echo "fuzz: $target found a failure; see $fuzz/$target.log and $fuzz/artifacts/$target/"
     tail -n 40 "$fuzz/$target.log"
     status=1
   else
-    grep -E "^#[0-9]+.*DONE" "$fuzz/$target.log" | tail -n 1 || true
+    echo "fuzz: $target: $(grep -E "^#[0-9]+.*DONE" "$fuzz/$target.log" | tail -n 1 || true)"
   fi
 done
 exit $status
