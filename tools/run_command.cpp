@@ -520,9 +520,21 @@ Result<RunSettings> run_settings(const RunArgs& args) {
     if (mask.value().kind == MaskKind::Mesh && !std::filesystem::is_regular_file(mask.value().mesh_path, ec)) {
       return error_in(ErrorCode::Io, mask.value().mesh_path, "the --grain mask mesh is not a readable file");
     }
-    if (grain.value().pixel_size_mm == 0) GRAIN_TRY(texture_pitch_mm(grain.value().texture));
     if (!std::filesystem::is_regular_file(grain.value().texture, ec)) {
       return error_in(ErrorCode::Io, grain.value().texture, "the --grain texture is not a readable file");
+    }
+    if (grain.value().pixel_size_mm == 0 || !grain.value().depth_mm) {  // what it must store: one read
+      auto loaded = io::read_height_map(grain.value().texture);
+      GRAIN_TRY(loaded);
+      const io::HeightMapInfo& info = loaded.value().info;
+      if (grain.value().pixel_size_mm == 0 && !(info.pitch_from_file && loaded.value().map.pixel_pitch_mm() > 0)) {
+        return error_in(ErrorCode::InvalidArgument, "--grain",
+                        grain.value().texture + " stores no pixel size: give the grain's in mm");
+      }
+      if (!grain.value().depth_mm && !(info.depth_mm > 0)) {
+        return error_in(ErrorCode::InvalidArgument, "--grain",
+                        grain.value().texture + " is not a metrology scan (X3P) with relief: give the depth in mm");
+      }
     }
   }
   double pixel_size_mm = args.plan.texture.empty() ? kDefaultPixelMm : args.plan.pixel_size_mm;

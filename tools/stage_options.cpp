@@ -122,14 +122,9 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
   for (const std::string& text : args.grains) {
     auto grain = parse_grain_spec(text, "--grain");
     GRAIN_TRY(grain);
-    streaming::GrainTexture g{grain.value().texture, grain.value().pixel_size_mm, grain.value().depth_mm.value_or(0)};
-    if (!grain.value().depth_mm) {
-      auto depth = scan_depth_mm(g.texture);
-      GRAIN_TRY(depth);
-      g.depth_mm = depth.value();
-    }
+    // Depth 0 (scan): the plan takes the scan's measured depth when it reads the texture.
     options.label.grain_masks.push_back(grain.value().mask);
-    options.grains.push_back(std::move(g));
+    options.grains.push_back({grain.value().texture, grain.value().pixel_size_mm, grain.value().depth_mm.value_or(0)});
   }
   return options;
 }
@@ -137,8 +132,7 @@ Result<streaming::PlanOptions> plan_options(const PlanArgs& args) {
 void set_grain_depth(streaming::PlanOptions& options, const DisplacementRule& rule) {
   if (options.grains.empty()) return;
   options.depth_mm = rule.depth_mm;
-  const double base = grain_base_value(rule.base);
-  options.height_base = rule.invert ? 1.0 - base : base;
+  options.height_base = surface_height(rule.base, rule.invert);
 }
 
 std::string describe_tiled_texture(const streaming::PlanRecord& plan) {

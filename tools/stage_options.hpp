@@ -48,7 +48,8 @@ struct PlanArgs {
 /// --blend-loops, --band, --seam, --tolerance, --seed, --crease-angle.
 void add_plan_options(CLI::App* cmd, PlanArgs& args, bool texture_required);
 /// The stage options (work folder, memory and callbacks left to the caller; with --grain, the depth of grain 0 by
-/// set_grain_depth()). Errors: InvalidArgument naming the option, those of scan_depth_mm() for a grain's scan depth.
+/// set_grain_depth(); a grain's `scan` depth is left 0, for the plan to take from the scan). Errors: InvalidArgument
+/// naming the option. Reads no file.
 Result<streaming::PlanOptions> plan_options(const PlanArgs& args);
 /// With grains: grain 0's depth and the height on the surface from the displacement rule apply will use.
 void set_grain_depth(streaming::PlanOptions& options, const DisplacementRule& rule);

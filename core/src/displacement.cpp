@@ -27,6 +27,10 @@ Result<GrainBase> parse_grain_base(std::string_view name) {
   return error_in(ErrorCode::InvalidArgument, "`base`", message);
 }
 
+double surface_height(GrainBase base, bool invert) {
+  return invert ? 1.0 - grain_base_value(base) : grain_base_value(base);
+}
+
 double grain_base_value(GrainBase base) {
   switch (base) {
     case GrainBase::Raise: return 0.0;

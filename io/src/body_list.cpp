@@ -11,12 +11,7 @@ namespace grain::io {
 
 namespace {
 
-std::string_view trimmed(std::string_view s) {
-  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
-  while (!s.empty() && space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && space(s.back())) s.remove_suffix(1);
-  return s;
-}
+using detail::trimmed;
 
 // Reads each body in turn with the list's options; every triangle of body k is in group k.
 class BodyListReader final : public detail::StickyMeshReader {

@@ -29,6 +29,14 @@ inline T byte_swapped(T value) {
   return value;
 }
 
+/// `s` without its leading and trailing white space (group and body names).
+inline std::string_view trimmed(std::string_view s) {
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; };
+  while (!s.empty() && space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && space(s.back())) s.remove_suffix(1);
+  return s;
+}
+
 /// A MeshReader whose first error is kept and returned by every later read(); counts handed-out triangles.
 class StickyMeshReader : public MeshReader {
  public:

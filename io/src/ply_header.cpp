@@ -1,8 +1,8 @@
 // PLY header parsing and the checks that make the body safe to read (counts against the bytes present).
-#include <optional>
 #include "ply_header.hpp"
 
 #include <array>
+#include <optional>
 #include <string_view>
 #include <utility>
 

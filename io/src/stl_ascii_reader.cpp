@@ -1,5 +1,4 @@
 // ASCII STL reader: one or more `solid` blocks of facets, keywords in any case, a facet parsed whole per step.
-#include <cctype>
 #include <optional>
 
 #include "mesh_reader_impl.hpp"
@@ -146,11 +145,6 @@ class StlAsciiReader final : public StickyMeshReader {
   double scale_;
   bool drop_nonfinite_;
   std::string not_binary_note_;
-  static std::string_view trimmed(std::string_view s) {
-    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-    while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-    return s;
-  }
   std::string solid_name_;
   std::optional<std::uint32_t> group_;
   bool in_solid_ = false;

@@ -196,6 +196,38 @@ TEST(RunCommand, TwoGrainsMeetOnTheBoxAndTheReportGivesEach) {
   EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << absent.output;
 }
 
+// A scan as the second grain: its pitch from the file (`file`) and its measured depth (`scan`), which the plan
+// records; an image is refused as a scan before any work.
+TEST(RunCommand, AScanGrainKeepsItsPitchAndMeasuredDepth) {
+  ScratchDir dir;
+  make_box(dir);
+  auto grain = make_procedural_grain({.size_px = 64, .pixel_pitch_mm = 0.4, .cell_size_mm = 2.0});
+  ASSERT_TRUE(grain.ok());
+  ASSERT_TRUE(io::write_height_map_x3p(dir / "walls.x3p", grain.value(), 0.05).ok());
+  const double depth = (grain.value().max() - grain.value().min()) * 0.05;
+  ASSERT_TRUE(io::write_height_map(dir / "t.png", grain.value()).ok());  // grain 0: small, as the budget is shared
+  const auto result = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "out.stl") + kSmall +
+                                " --texture " + quoted(dir / "t.png") + " --pixel-size 0.4 --depth 0.2 --grain " +
+                                quoted(std::filesystem::path("draft-below:10=" + (dir / "walls.x3p").string() +
+                                                             ":file:scan")) +
+                                " --report " + quoted(dir / "r.json"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json report = read_json(dir / "r.json");
+  ASSERT_FALSE(report.is_discarded());
+  const nlohmann::json& g = report.at("plan").at("parameters").at("grains")[0];
+  EXPECT_NEAR(g.at("depth_mm").get<double>(), depth, 1e-9);
+  EXPECT_NEAR(g.at("pixel_size_mm").get<double>(), 0.4, 1e-9);
+  auto png = make_procedural_grain({.size_px = 32, .pixel_pitch_mm = 0.2});
+  ASSERT_TRUE(png.ok());
+  ASSERT_TRUE(io::write_height_map(dir / "image.png", png.value()).ok());
+  const auto refused = run_grain("run " + quoted(dir / "box.stl") + " -o " + quoted(dir / "no.stl") + kSmall +
+                                 " --grain " + quoted(std::filesystem::path("draft-below:10=" +
+                                                                            (dir / "image.png").string() + ":0.2:scan")));
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("metrology scan"), std::string::npos) << refused.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.stl.grain-work")) << refused.output;
+}
+
 TEST(RunCommand, ResumesFromItsWorkFolderAndKeepsItWhenAsked) {
   ScratchDir dir;
   make_box(dir);

@@ -199,8 +199,7 @@ Result<std::vector<DisplacementRule>> grain_rules(const ApplyOptions& o, const P
     return error_in(ErrorCode::InvalidArgument, "`depth_mm`",
                     std::string("must be the ") + made + " mm the plan of several grains was made with");
   }
-  const double base = rule.invert ? 1.0 - grain_base_value(rule.base) : grain_base_value(rule.base);
-  if (base != p.height_base) {
+  if (surface_height(rule.base, rule.invert) != p.height_base) {
     std::snprintf(made, sizeof made, "%.9g", p.height_base);
     return error_in(ErrorCode::InvalidArgument, "`base`",
                     std::string("and `invert` must keep the height ") + made +
@@ -299,8 +298,7 @@ Result<DisplacedVertex> displace_owned(const Context& ctx, const Tile& tile, con
   const double element_mm = elements != nullptr ? elements->height_at(p, in.normals[local]) : 0.0;
   height.on_element = element_mm > 0;
   const double weight = override_at(in.weights, local).value_or(1.0f);
-  const DisplacementRule& rule = ctx.rules[ctx.plan.regions[static_cast<std::size_t>(region)].grain];
-  return displace_vertex_with_element(rule, p, in.normals[local], h, element_mm, ctx.options.element_blend, weight);
+  return displace_vertex_with_element(ctx.rules[height.grain], p, in.normals[local], h, element_mm, ctx.options.element_blend, weight);
 }
 
 struct DisplacedTile {

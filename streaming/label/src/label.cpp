@@ -276,8 +276,7 @@ Result<LabelReport> label_regions(const LabelOptions& options) {
   auto grain_surfaces =
       load_mask_surfaces(grain_specs.value(), store.value().manifest(), options.grain_mask_tolerance_mm);
   GRAIN_TRY(grain_surfaces);
-  const GrainMasks grains(std::move(grain_specs).value(), {}, parameters.eject,
-                          std::move(grain_surfaces.value().surfaces));
+  const GrainMasks grains(std::move(grain_specs).value(), {}, parameters.eject, std::move(grain_surfaces).value());
   GRAIN_TRY(make_fresh_tmp_dir(options.work_dir));
   auto report = run_stage(store.value(), options, bins, parameters, std::move(pull),
                           grains.mask_count() > 0 ? &grains : nullptr, start);

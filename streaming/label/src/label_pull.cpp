@@ -98,8 +98,11 @@ Result<PullSearchRecord> search_pull_direction(TileStore& store, double required
   out.required_draft_deg = required_draft_deg;
   out.raster_cells = kRasterCells;
   std::vector<std::pair<PullScore, std::size_t>> ranked;  // each score with its census
-  for (std::size_t k = 0; k < census.size(); ++k) ranked.emplace_back(score_of(census[k], is_axis(census[k].direction)), k);
-  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first.score < b.first.score; });
+  for (std::size_t k = 0; k < census.size(); ++k) {
+    ranked.emplace_back(score_of(census[k], is_axis(census[k].direction)), k);
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first.score < b.first.score; });
   for (const auto& r : ranked) out.scored.push_back(r.first);
   const PullCensus& best = census[ranked.front().second];
   out.area_mm2 = area_mm2(best.total);

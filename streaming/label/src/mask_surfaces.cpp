@@ -10,38 +10,73 @@ namespace grain::streaming {
 
 namespace {
 
-// The triangles of `path` (all, or those of face group `group`), read with `read`.
-Result<std::vector<Triangle>> mesh_triangles(const std::string& path, const io::MeshReadOptions& read,
-                                             const std::string* group) {
+// The triangles of `path`, each in the list of its face group when `groups` are asked for (one list per asked
+// name, in order), else all in one list.
+Result<std::vector<std::vector<Triangle>>> mesh_triangles(const std::string& path, const io::MeshReadOptions& read,
+                                                          const std::vector<std::string>& groups) {
   auto reader = io::open_mesh_reader(path, read);
   GRAIN_TRY(reader);
-  std::vector<Triangle> triangles;
+  std::vector<std::vector<Triangle>> out(std::max<std::size_t>(groups.size(), 1));
+  std::vector<int> list_of_group;  // per group id of the reader: the asked list, or -1
   std::vector<Triangle> chunk(1 << 16);
-  std::optional<std::uint32_t> wanted;
   for (;;) {
     auto n = reader.value()->read(chunk);
     GRAIN_TRY(n);
     if (n.value() == 0) break;
-    const std::span<const std::uint32_t> groups = reader.value()->last_groups();
-    const std::vector<std::string>& names = reader.value()->group_names();
-    if (group != nullptr && !wanted) {
-      const auto it = std::find(names.begin(), names.end(), *group);
-      if (it != names.end()) wanted = static_cast<std::uint32_t>(it - names.begin());
+    if (groups.empty()) {
+      out[0].insert(out[0].end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(n.value()));
+      continue;
     }
-    for (std::size_t k = 0; k < n.value(); ++k) {
-      if (group == nullptr || (wanted && !groups.empty() && groups[k] == *wanted)) triangles.push_back(chunk[k]);
+    const std::vector<std::string>& names = reader.value()->group_names();
+    for (std::size_t g = list_of_group.size(); g < names.size(); ++g) {
+      const auto it = std::find(groups.begin(), groups.end(), names[g]);
+      list_of_group.push_back(it == groups.end() ? -1 : static_cast<int>(it - groups.begin()));
+    }
+    const std::span<const std::uint32_t> of = reader.value()->last_groups();
+    for (std::size_t k = 0; k < of.size(); ++k) {
+      if (list_of_group[of[k]] >= 0) out[static_cast<std::size_t>(list_of_group[of[k]])].push_back(chunk[k]);
     }
   }
-  if (group != nullptr && triangles.empty()) {
-    const std::vector<std::string>& names = reader.value()->group_names();
+  const std::vector<std::string>& names = reader.value()->group_names();
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    if (!out[g].empty()) continue;
     std::string listed;
     for (std::size_t k = 0; k < names.size() && k < 20; ++k) listed.append(k ? ", '" : "'").append(names[k]).append("'");
-    return error_in(ErrorCode::InvalidArgument, "group:" + *group,
-                    names.empty() ? path + " names no face groups (OBJ g and usemtl, ASCII STL solids, PLY face group or colour do)"
+    return error_in(ErrorCode::InvalidArgument, "group:" + groups[g],
+                    names.empty() ? path + " names no face groups (OBJ g and usemtl, ASCII STL solids, PLY face group "
+                                           "or colour do)"
                                   : "no face of " + path + " is in it (its groups: " + listed + ")");
   }
-  if (triangles.empty()) return error_in(ErrorCode::InvalidArgument, path, "a mask mesh without triangles");
-  return triangles;
+  if (groups.empty() && out[0].empty()) return error_in(ErrorCode::InvalidArgument, path, "a mask mesh without triangles");
+  return out;
+}
+
+// The faces of each group mask's group, read from the input in one pass after checking it is the one ingested.
+Result<std::vector<std::vector<Triangle>>> group_triangles(std::span<const MaskSpec> masks, const WorkManifest& manifest) {
+  std::vector<std::string> groups;
+  for (const MaskSpec& m : masks) {
+    if (m.kind == MaskKind::Group && std::find(groups.begin(), groups.end(), m.group) == groups.end()) {
+      groups.push_back(m.group);
+    }
+  }
+  if (groups.empty()) return std::vector<std::vector<Triangle>>{};
+  auto hash = hash_input_contents(manifest.input.path);
+  GRAIN_TRY(hash);
+  if (hash.value() != manifest.input.content_hash) {
+    return error_in(ErrorCode::InvalidArgument, manifest.input.path, "has changed since it was ingested: ingest it again");
+  }
+  io::MeshReadOptions read;
+  read.unit = io::parse_length_unit(manifest.parameters.units).value_or(io::LengthUnit::Millimetre);
+  read.drop_nonfinite = manifest.parameters.drop_nonfinite;
+  auto lists = mesh_triangles(manifest.input.path, read, groups);
+  GRAIN_TRY(lists);
+  // Back in the masks' order: one list per group mask, repeats of a name sharing its faces.
+  std::vector<std::vector<Triangle>> out;
+  for (const MaskSpec& m : masks) {
+    if (m.kind != MaskKind::Group) continue;
+    out.push_back(lists.value()[static_cast<std::size_t>(std::find(groups.begin(), groups.end(), m.group) - groups.begin())]);
+  }
+  return out;
 }
 
 }  // namespace
@@ -71,27 +106,20 @@ Result<std::vector<std::uint64_t>> mask_surface_hashes(std::span<const MaskSpec>
   return out;
 }
 
-Result<MaskSurfaces> load_mask_surfaces(std::span<const MaskSpec> masks, const WorkManifest& manifest,
-                                        double tolerance_mm) {
-  MaskSurfaces out;
+Result<std::vector<SurfaceProximity>> load_mask_surfaces(std::span<const MaskSpec> masks, const WorkManifest& manifest,
+                                                         double tolerance_mm) {
+  auto groups = group_triangles(masks, manifest);
+  GRAIN_TRY(groups);
+  std::vector<SurfaceProximity> out;
+  std::size_t next_group = 0;
   for (const MaskSpec& m : masks) {
-    if (!m.by_surface()) continue;
-    const bool group = m.kind == MaskKind::Group;
-    const std::string path = group ? manifest.input.path : m.mesh_path;
-    auto hash = group ? hash_input_contents(path) : hash_file_contents(path);
-    GRAIN_TRY(hash);
-    if (group && hash.value() != manifest.input.content_hash) {
-      return error_in(ErrorCode::InvalidArgument, path, "has changed since it was ingested: ingest it again");
+    if (m.kind == MaskKind::Group) {
+      out.emplace_back(std::move(groups.value()[next_group++]), tolerance_mm);
+    } else if (m.kind == MaskKind::Mesh) {
+      auto triangles = mesh_triangles(m.mesh_path, {}, {});
+      GRAIN_TRY(triangles);
+      out.emplace_back(std::move(triangles.value().front()), tolerance_mm);
     }
-    io::MeshReadOptions read;
-    if (group) {
-      read.unit = io::parse_length_unit(manifest.parameters.units).value_or(io::LengthUnit::Millimetre);
-      read.drop_nonfinite = manifest.parameters.drop_nonfinite;
-    }
-    auto triangles = mesh_triangles(path, read, group ? &m.group : nullptr);
-    GRAIN_TRY(triangles);
-    out.surfaces.emplace_back(std::move(triangles).value(), tolerance_mm);
-    out.hashes.push_back(hash.value());
   }
   return out;
 }

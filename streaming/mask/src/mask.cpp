@@ -436,7 +436,7 @@ Result<MaskReport> mask_grain(const MaskOptions& options) {
   if (ec) return io_error(mask_tile_path(options.work_dir, 0).parent_path(), "cannot create folder", ec.value());
   auto surfaces = load_mask_surfaces(all, store.value().manifest(), options.mesh_tolerance_mm);
   GRAIN_TRY(surfaces);
-  const GrainMasks masks(only.value(), no.value(), p.eject, std::move(surfaces.value().surfaces));
+  const GrainMasks masks(only.value(), no.value(), p.eject, std::move(surfaces).value());
   tbb::task_arena arena(detail::tiles_in_flight(store.value(), options.memory_budget_bytes / 4, 64));
   Context ctx{store.value(), options, masks, arena, {}, {}, {}};
   auto totals = grained_set(ctx);

@@ -149,8 +149,9 @@ Status check_grains(const PlanOptions& o) {
       return error_in(ErrorCode::InvalidArgument, g.texture.string(),
                       "its pixel size must be a finite length > 0 mm, or 0: the file's");
     }
-    if (!(g.depth_mm > 0) || !std::isfinite(g.depth_mm)) {
-      return error_in(ErrorCode::InvalidArgument, g.texture.string(), "its depth must be a finite depth > 0 mm");
+    if (!(g.depth_mm >= 0) || !std::isfinite(g.depth_mm)) {
+      return error_in(ErrorCode::InvalidArgument, g.texture.string(),
+                      "its depth must be a finite depth > 0 mm, or 0: a scan's measured depth");
     }
   }
   return {};
@@ -566,7 +567,14 @@ Result<GrainSample> read_grain_sample(const PlanOptions& given, std::uint32_t k)
   // The tiled texture's size is known before it is made: the plan's parameters, and the budget check, need it.
   auto tiled = choose_tiled_size(texture, o);
   GRAIN_TRY(tiled);
-  const double depth_mm = k == 0 ? given.depth_mm : given.grains[k - 1].depth_mm;
+  double depth_mm = k == 0 ? given.depth_mm : given.grains[k - 1].depth_mm;
+  if (k > 0 && depth_mm == 0) {  // the scan's measured depth
+    if (!(loaded.value().info.depth_mm > 0)) {
+      return error_in(ErrorCode::InvalidArgument, o.texture.string(),
+                      "is not a metrology scan (X3P) with relief: give the grain's depth in mm");
+    }
+    depth_mm = loaded.value().info.depth_mm;
+  }
   return GrainSample{std::move(o), std::move(texture), tiled.value(), depth_mm};
 }
 
@@ -589,7 +597,9 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, std::vector
   Phases phases(o, record);
   std::vector<HeightMap> textures;
   std::vector<PlacementTexture> pyramids;
-  std::vector<GrainView> grains;
+  std::vector<GrainView> grains;  // points into the two above, reserved so they do not move
+  textures.reserve(samples.size());
+  pyramids.reserve(samples.size());
   record.grain_tiled.resize(samples.size() - 1);
   for (std::uint32_t k = 0; k < samples.size(); ++k) {
     const double pixel_size_mm = samples[k].options.pixel_size_mm, depth_mm = samples[k].depth_mm;
@@ -600,9 +610,8 @@ Result<PlanReport> run_stage(TileStore& store, const PlanOptions& o, std::vector
     auto pyramid = PlacementTexture::create(textures.back());
     if (!pyramid.ok()) return error_in(pyramid.error().code, file, pyramid.error().message);
     pyramids.push_back(std::move(pyramid).value());
-    grains.push_back({nullptr, nullptr, pixel_size_mm, samples.size() > 1 ? depth_mm : 1.0});
+    grains.push_back({&textures.back(), &pyramids.back(), pixel_size_mm, samples.size() > 1 ? depth_mm : 1.0});
   }
-  for (std::size_t k = 0; k < grains.size(); ++k) grains[k].texture = &textures[k], grains[k].placement = &pyramids[k];
   samples = {};
   phases.done("texture");
   tbb::task_arena arena(detail::tiles_in_flight(store, o.memory_budget_bytes / 4, kScratchBytesPerTriangle));

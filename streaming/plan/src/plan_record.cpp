@@ -85,6 +85,20 @@ Result<std::array<std::int32_t, 2>> read_size(const Reader& in, const ordered_js
   return std::array<std::int32_t, 2>{static_cast<std::int32_t>(size.value()[0]), static_cast<std::int32_t>(size.value()[1])};
 }
 
+// A texture sample's file, hash and size (the main texture's in parameters, or a grain's).
+Status read_sample(const Reader& in, const ordered_json& j, const std::string& at, PlanGrain& g) {
+  auto texture = in.text(j, at, "texture");
+  GRAIN_TRY(texture);
+  g.texture_path = texture.value();
+  auto hash = in.hash(j, at, "texture_hash");
+  GRAIN_TRY(hash);
+  g.texture_hash = hash.value();
+  auto size = read_size(in, j, at, "texture_size");
+  GRAIN_TRY(size);
+  g.texture_width = size.value()[0], g.texture_height = size.value()[1];
+  return {};
+}
+
 Status read_grains(const Reader& in, const ordered_json& j, PlanParameters& p) {
   auto grains = in.member(j, "parameters", "grains");
   GRAIN_TRY(grains);
@@ -93,17 +107,9 @@ Status read_grains(const Reader& in, const ordered_json& j, PlanParameters& p) {
     const ordered_json& g = (*grains.value())[k];
     const std::string at = "parameters.grains[" + std::to_string(k) + "]";
     PlanGrain out;
-    auto texture = in.text(g, at, "texture");
-    GRAIN_TRY(texture);
-    out.texture_path = texture.value();
-    auto hash = in.hash(g, at, "texture_hash");
-    GRAIN_TRY(hash);
-    out.texture_hash = hash.value();
-    auto size = read_size(in, g, at, "texture_size");
-    GRAIN_TRY(size);
+    GRAIN_TRY(read_sample(in, g, at, out));
     auto tiled = read_size(in, g, at, "tiled_size");
     GRAIN_TRY(tiled);
-    out.texture_width = size.value()[0], out.texture_height = size.value()[1];
     out.tiled_width = tiled.value()[0], out.tiled_height = tiled.value()[1];
     GRAIN_TRY(in.fields<double>(g, at, {{"pixel_size_mm", &out.pixel_size_mm}, {"depth_mm", &out.depth_mm}}));
     if (!(out.pixel_size_mm > 0) || !(out.depth_mm > 0)) return in.bad(at, "needs a pixel size and a depth > 0");
@@ -135,17 +141,36 @@ ordered_json parameters_json(const PlanParameters& p) {
           {"grain_lines", p.grain_lines}};
 }
 
+// Grain k's tiled texture: its file, period, hash, how it was made.
+ordered_json tiled_entry_json(const PlanRecord& r, std::uint32_t k) {
+  const TiledTexture& t = k == 0 ? r.tiled : r.grain_tiled[k - 1];
+  return {{"file", plan_texture_path("", k).filename().string()},
+          {"period_mm", pair_json(plan_texture_period_mm(plan_grain(r.parameters, k)))},
+          {"hash", hex64(t.hash)},
+          {"quilted", t.quilted},
+          {"seconds", t.seconds}};
+}
+
+Status read_tiled_entry(const Reader& in, const ordered_json& j, const std::string& at, std::uint32_t k,
+                        TiledTexture& t) {
+  auto period = in.numbers<2>(j, at, "period_mm");
+  GRAIN_TRY(period);
+  auto hash = in.hash(j, at, "hash");
+  GRAIN_TRY(hash);
+  t.hash = hash.value();
+  GRAIN_TRY(in.fields<bool>(j, at, {{"quilted", &t.quilted}}));
+  GRAIN_TRY(in.fields<double>(j, at, {{"seconds", &t.seconds}}));
+  auto file = in.text(j, at, "file");
+  GRAIN_TRY(file);
+  const std::string expected = plan_texture_path("", k).filename().string();
+  if (file.value() != expected) return in.bad(at + ".file", "is not " + expected);
+  return {};
+}
+
 // The tiled textures of grains 1.. (grain 0's is tiled_texture).
 ordered_json grain_textures_json(const PlanRecord& r) {
   ordered_json out = ordered_json::array();
-  for (std::size_t k = 0; k < r.grain_tiled.size(); ++k) {
-    const TiledTexture& t = r.grain_tiled[k];
-    out.push_back({{"file", plan_texture_path("", static_cast<std::uint32_t>(k + 1)).filename().string()},
-                   {"period_mm", pair_json(plan_texture_period_mm(r.parameters.grains[k]))},
-                   {"hash", hex64(t.hash)},
-                   {"quilted", t.quilted},
-                   {"seconds", t.seconds}});
-  }
+  for (std::uint32_t k = 1; k <= r.grain_tiled.size(); ++k) out.push_back(tiled_entry_json(r, k));
   return out;
 }
 
@@ -155,63 +180,30 @@ Status read_grain_textures(const Reader& in, const ordered_json& root, PlanRecor
   if (!list.value()->is_array() || list.value()->size() != r.parameters.grains.size()) {
     return in.bad("grain_textures", "must be an array of one entry per grain beside the first");
   }
+  r.grain_tiled.resize(list.value()->size());
   for (std::size_t k = 0; k < list.value()->size(); ++k) {
-    const ordered_json& j = (*list.value())[k];
-    const std::string at = "grain_textures[" + std::to_string(k) + "]";
-    TiledTexture t;
-    auto hash = in.hash(j, at, "hash");
-    GRAIN_TRY(hash);
-    t.hash = hash.value();
-    GRAIN_TRY(in.fields<bool>(j, at, {{"quilted", &t.quilted}}));
-    GRAIN_TRY(in.fields<double>(j, at, {{"seconds", &t.seconds}}));
-    auto file = in.text(j, at, "file");
-    GRAIN_TRY(file);
-    if (file.value() != plan_texture_path("", static_cast<std::uint32_t>(k + 1)).filename().string()) {
-      return in.bad(at + ".file", "is not this grain's texture file");
-    }
-    r.grain_tiled.push_back(t);
+    GRAIN_TRY(read_tiled_entry(in, (*list.value())[k], "grain_textures[" + std::to_string(k) + "]",
+                               static_cast<std::uint32_t>(k + 1), r.grain_tiled[k]));
   }
   return {};
 }
 
 // The tiled texture the plan samples (its size is a parameter of the plan, read back into PlanParameters).
 ordered_json tiled_json(const PlanRecord& r) {
-  const std::array<double, 2> period = plan_texture_period_mm(r.parameters);
-  return {{"file", plan_texture_path("").filename().string()},
-          {"size", ordered_json::array({r.parameters.tiled_width, r.parameters.tiled_height})},
-          {"period_mm", pair_json(period)},
-          {"hash", hex64(r.tiled.hash)},
-          {"quilted", r.tiled.quilted},
-          {"seconds", r.tiled.seconds}};
+  ordered_json j = tiled_entry_json(r, 0);
+  j["size"] = ordered_json::array({r.parameters.tiled_width, r.parameters.tiled_height});
+  return j;
 }
 
 Status read_tiled(const Reader& in, const ordered_json& root, PlanRecord& r) {
   auto tiled = in.member(root, "", "tiled_texture");
   GRAIN_TRY(tiled);
-  const ordered_json& j = *tiled.value();
   const std::string at = "tiled_texture";
-  auto size = in.numbers<2>(j, at, "size");
+  auto size = read_size(in, *tiled.value(), at, "size");
   GRAIN_TRY(size);
-  for (const double side : size.value()) {
-    if (!(side >= 1 && side <= 65536) || side != std::floor(side)) return in.bad(at + ".size", "is out of range");
-  }
-  r.parameters.tiled_width = static_cast<std::int32_t>(size.value()[0]);
-  r.parameters.tiled_height = static_cast<std::int32_t>(size.value()[1]);
-  auto period = in.numbers<2>(j, at, "period_mm");
-  GRAIN_TRY(period);
-  auto hash = in.hash(j, at, "hash");
-  GRAIN_TRY(hash);
-  r.tiled.hash = hash.value();
-  auto quilted = in.boolean(j, at, "quilted");
-  GRAIN_TRY(quilted);
-  r.tiled.quilted = quilted.value();
-  auto seconds = in.number(j, at, "seconds");
-  GRAIN_TRY(seconds);
-  r.tiled.seconds = seconds.value();
-  auto file = in.text(j, at, "file");
-  GRAIN_TRY(file);
-  if (file.value() != plan_texture_path("").filename().string()) return in.bad(at + ".file", "is not plan_texture.f32");
-  return {};
+  r.parameters.tiled_width = size.value()[0];
+  r.parameters.tiled_height = size.value()[1];
+  return read_tiled_entry(in, *tiled.value(), at, 0, r.tiled);
 }
 
 ordered_json label_json(const LabelParameters& l) {
@@ -225,16 +217,12 @@ Status read_parameters(const Reader& in, const ordered_json& root, PlanParameter
   GRAIN_TRY(params);
   const ordered_json& j = *params.value();
   const std::string at = "parameters";
-  auto texture = in.text(j, at, "texture");
-  GRAIN_TRY(texture);
-  p.texture_path = texture.value();
-  auto hash = in.hash(j, at, "texture_hash");
-  GRAIN_TRY(hash);
-  p.texture_hash = hash.value();
-  auto size = in.numbers<2>(j, at, "texture_size");
-  GRAIN_TRY(size);
-  p.texture_width = static_cast<std::int32_t>(size.value()[0]);
-  p.texture_height = static_cast<std::int32_t>(size.value()[1]);
+  PlanGrain sample;
+  GRAIN_TRY(read_sample(in, j, at, sample));
+  p.texture_path = sample.texture_path;
+  p.texture_hash = sample.texture_hash;
+  p.texture_width = sample.texture_width;
+  p.texture_height = sample.texture_height;
   GRAIN_TRY(in.fields<double>(j, at, {
       {"pixel_size_mm", &p.pixel_size_mm}, {"tolerance", &p.tolerance}, {"crease_angle_deg", &p.crease_angle_deg},
       {"grain_angle_deg", &p.grain_angle_deg}, {"grain_scale", &p.grain_scale}}));

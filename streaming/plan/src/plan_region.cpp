@@ -144,6 +144,7 @@ void place_initial(const Context& ctx, PlannedRegion& r, QuiltRng& rng) {
 std::vector<std::uint32_t> band_home_grains(const Context& ctx, const Band& band, const PlannedRegion& region,
                                             Classes& classes) {
   std::vector<std::uint32_t> home_grain(band.id.size(), region.grain);
+  if (ctx.grains.size() < 2) return home_grain;
   for (std::size_t i = 0; i < band.id.size(); ++i) {
     if (band.ring[i] < 1) continue;
     home_grain[i] = home_region(ctx, band.id[i]).grain;

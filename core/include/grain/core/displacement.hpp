@@ -18,6 +18,9 @@ std::string_view grain_base_name(GrainBase base);
 Result<GrainBase> parse_grain_base(std::string_view name);
 /// The base value b of depth × (h − b): 0, 1 or 0.5.
 double grain_base_value(GrainBase base);
+/// The texture height a rule keeps on the surface: the base's value, or 1 − it when inverted. A height h then makes
+/// the relief depth × (h − this), up to its sign (what several grains are compared and blended by).
+double surface_height(GrainBase base, bool invert);
 
 /// The molders' rule of thumb: 1.5° of draft per 0.025 mm of grain depth, in degrees per mm.
 inline constexpr double kDefaultDraftDegPerMm = 60.0;

@@ -100,11 +100,12 @@ class MeshReader {
 /// - PLY ascii/binary_little_endian/binary_big_endian 1.0: vertex x, y, z of any scalar type; `face` with a
 ///   `vertex_indices` (or `vertex_index`) list of integers, polygons fan-triangulated; `tristrips` with -1
 ///   restarts and alternate winding (triangles with a repeated corner are not emitted); a face's scalar `group`, or
-///   `red`, `green` and `blue`, name its group (last_groups()); other elements and properties skipped. The vertex element must precede faces and strips. ASCII records are one per line.
+///   `red`, `green` and `blue`, name its group (last_groups()); other elements and properties skipped. The vertex
+///   element must precede faces and strips. ASCII records are one per line.
 /// - OBJ: `v x y z [w]` (or `v x y z r g b`), `f` corners as v, v/t, v//n or v/t/n, negative indices relative to
 ///   the vertices read so far, polygons fan-triangulated, `\` line continuations; `g` and `usemtl` name the faces'
-///   group (last_groups()); vn, vt, vp, o, s, mtllib, l, p, # and display attributes skipped. A face may only use vertices defined before it: a forward
-///   reference is an error naming the line. Free-form geometry (curv, surf, ...) is Unsupported.
+///   group (last_groups()); vn, vt, vp, o, s, mtllib, l, p, # and display attributes skipped. A face may only use
+///   vertices defined before it: a forward reference is an error naming the line. Free-form geometry (curv, surf, ...) is Unsupported.
 ///
 /// Errors never crash and never allocate from an unchecked count: Io (missing, unreadable, a directory; message
 /// names the path), Malformed ("FILE: byte N: reason" for binary data, "FILE: line N: reason" for text; includes
@@ -119,7 +120,7 @@ Result<std::unique_ptr<MeshReader>> open_mesh_reader(const std::filesystem::path
 /// starting with `#` are skipped; names are unique and not empty. open_mesh_reader() reads the bodies in turn as
 /// one mesh (each in its own format, with the list's options; a body may not be a list), and every triangle's
 /// group (last_groups()) is its body's name, so `group:NAME` masks select bodies. bytes_consumed() counts the
-/// bodies' bytes (mesh_input_bytes()).
+/// bodies' bytes.
 struct MeshBody {
   std::string name;
   std::filesystem::path path;

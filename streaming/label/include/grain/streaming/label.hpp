@@ -131,7 +131,7 @@ struct LabelParameters {
   std::optional<double> max_extent_mm;
   std::uint32_t smoothing_passes = 0;  ///< of the normals the labels were made from (DIR/tiles/normals.json)
   std::vector<std::string> grain_masks;
-  std::vector<std::uint64_t> grain_mask_hashes;  ///< MaskSurfaces::hashes of the grain masks' surfaces
+  std::vector<std::uint64_t> grain_mask_hashes;  ///< mask_surface_hashes() of the grain masks
   double grain_mask_tolerance_mm = kDefaultMaskToleranceMm;
   friend bool operator==(const LabelParameters&, const LabelParameters&) = default;
 };

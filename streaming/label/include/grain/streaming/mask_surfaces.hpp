@@ -13,12 +13,6 @@
 
 namespace grain::streaming {
 
-struct MaskSurfaces {
-  std::vector<SurfaceProximity> surfaces;  ///< one per by_surface() mask, in order
-  /// hash_file_contents() of each mesh mask's file, and of the input for each group mask, in order
-  std::vector<std::uint64_t> hashes;
-};
-
 /// Parses each text with parse_mask(); `option` names them in errors.
 Result<std::vector<MaskSpec>> parse_masks(std::span<const std::string> texts, const char* option);
 
@@ -27,11 +21,12 @@ Result<std::vector<MaskSpec>> parse_masks(std::span<const std::string> texts, co
 /// a finished stage is found without reading a large input again. Errors: Io naming a mesh mask's file.
 Result<std::vector<std::uint64_t>> mask_surface_hashes(std::span<const MaskSpec> masks, const WorkManifest& manifest);
 
-/// Reads the surfaces of the by_surface() masks among `masks`. A group is read from the input as ingest read it
-/// (the manifest's path and units), which must be the file ingested (its hash); its faces of that group are kept.
-/// Errors: InvalidArgument (a group the input does not have, listing its groups; a changed input; a mask mesh
-/// without triangles), those of the mesh readers naming the file.
-Result<MaskSurfaces> load_mask_surfaces(std::span<const MaskSpec> masks, const WorkManifest& manifest,
-                                        double tolerance_mm);
+/// Reads the surfaces of the by_surface() masks among `masks`, one per such mask, in order. Groups are read from
+/// the input as ingest read it (the manifest's path and units), once for all of them, and the input must be the
+/// one ingested (its hash); each keeps the faces of its group. Errors: InvalidArgument (a group the input does not
+/// have, listing its groups; a changed input; a mask mesh without triangles), those of the mesh readers naming the
+/// file.
+Result<std::vector<SurfaceProximity>> load_mask_surfaces(std::span<const MaskSpec> masks, const WorkManifest& manifest,
+                                                         double tolerance_mm);
 
 }  // namespace grain::streaming

@@ -40,8 +40,7 @@ struct MaskOptions {
 
 struct MaskParameters {
   std::vector<std::string> grain_only, no_grain;
-  /// hash_file_contents() of each mesh mask's file, and of the input for each group mask, in order
-  std::vector<std::uint64_t> mesh_hashes;
+  std::vector<std::uint64_t> mesh_hashes;  ///< mask_surface_hashes(): each mesh mask's file, the input for a group
   double fade_mm = 0;
   double mesh_tolerance_mm = kDefaultMaskToleranceMm;
   Vec3d eject{0, 0, 1};  ///< the label's, for draft masks

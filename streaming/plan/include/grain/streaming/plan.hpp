@@ -81,7 +81,7 @@ inline constexpr TexturePixelRange kAutoBlendWidthPx{3, 6};
 struct GrainTexture {
   std::filesystem::path texture;  ///< any height map io::read_height_map reads
   double pixel_size_mm = 0;       ///< > 0, or 0: the file's own (as PlanOptions::pixel_size_mm)
-  double depth_mm = 0;            ///< > 0
+  double depth_mm = 0;            ///< > 0, or 0: the texture is a metrology scan (X3P), its measured depth
 };
 
 struct PlanOptions {

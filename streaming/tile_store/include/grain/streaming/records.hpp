@@ -121,10 +121,9 @@ class JsonReader {
     GRAIN_TRY(texts);
     std::vector<std::uint64_t> out;
     for (const std::string& t : texts.value()) {
-      if (t.size() != 16 || t.find_first_not_of("0123456789abcdef") != std::string::npos) {
-        return bad(name(parent, key), "must be 16 lowercase hex digits");
-      }
-      out.push_back(static_cast<std::uint64_t>(std::stoull(t, nullptr, 16)));
+      auto h = hash(ordered_json{{key, t}}, parent, key);  // each element as hash() reads one
+      GRAIN_TRY(h);
+      out.push_back(h.value());
     }
     return out;
   }
